@@ -1,0 +1,21 @@
+#pragma once
+// Dynamic limits shared by the planners, the controller and the verifier.
+#include <string>
+
+namespace needle {
+
+struct VehicleLimits {
+  double max_velocity_mps = 10.0;        // per axis (paper sec. 5.2)
+  double max_acceleration_mps2 = 10.0;   // per axis, without gravity
+  double max_jerk_mps3 = 60.0;           // per axis
+  // Mass-normalised collective thrust |a + g e3| must stay in [min, max]; the lower bound
+  // also keeps (a + g e3) pointing upward: a quadrotor cannot pull negative thrust.
+  double min_thrust_acc_mps2 = 2.0;
+  double max_thrust_acc_mps2 = 30.0;
+  double max_tilt_rad = 1.4;  // angle between body z and world z (about 80 deg)
+
+  // Empty when valid; otherwise names the offending field and the broken constraint.
+  std::string Validate() const;
+};
+
+}  // namespace needle

@@ -1,0 +1,86 @@
+#pragma once
+// The map model: obstacle points, each standing for an occupied voxel of edge
+// `resolution` centred on it, a voxel occupancy grid over the map bounds and a KD-tree
+// (nanoflann) over the points. Immutable after construction; queries are const and
+// thread-compatible.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace needle {
+
+// Dense occupancy grid. Voxel (i, j, k) covers origin + [i, i+1) * resolution per axis.
+class VoxelGrid {
+ public:
+  VoxelGrid() = default;
+  // Throws std::invalid_argument for empty/non-finite bounds or resolution <= 0.
+  VoxelGrid(const Eigen::AlignedBox3d& bounds, double resolution_m);
+
+  const Eigen::Vector3i& dims() const { return dims_; }
+  const Eigen::Vector3d& origin() const { return origin_; }
+  double resolution() const { return resolution_; }
+
+  bool InBounds(const Eigen::Vector3i& index) const;
+  Eigen::Vector3i ToIndex(const Eigen::Vector3d& point) const;  // may be out of bounds
+  Eigen::Vector3d ToCenter(const Eigen::Vector3i& index) const;
+
+  // Out-of-bounds voxels count as occupied: the map edge is a wall.
+  bool Occupied(const Eigen::Vector3i& index) const;
+  void SetOccupied(const Eigen::Vector3i& index, bool occupied = true);  // ignores out of bounds
+
+  // A copy where every voxel within `radius_m` (centre to centre) of an occupied voxel is
+  // occupied too.
+  VoxelGrid Inflated(double radius_m) const;
+
+  std::size_t num_occupied() const;
+
+ private:
+  std::size_t Linear(const Eigen::Vector3i& index) const;
+  Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();
+  Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
+  double resolution_ = 0.0;
+  std::vector<std::uint8_t> cells_;
+};
+
+class ObstacleMap {
+ public:
+  // Throws std::invalid_argument for a non-finite point, empty or non-finite bounds, or
+  // resolution <= 0. Points outside the bounds are kept for distance queries but do not
+  // enter the grid. An empty cloud is allowed (free space inside the bounds).
+  ObstacleMap(std::vector<Eigen::Vector3d> points, const Eigen::AlignedBox3d& bounds,
+              double resolution_m);
+  ~ObstacleMap();
+  ObstacleMap(ObstacleMap&&) noexcept;
+  ObstacleMap& operator=(ObstacleMap&&) noexcept;
+  ObstacleMap(const ObstacleMap&) = delete;
+  ObstacleMap& operator=(const ObstacleMap&) = delete;
+
+  const Eigen::AlignedBox3d& bounds() const { return bounds_; }
+  double resolution() const { return resolution_; }
+  const std::vector<Eigen::Vector3d>& points() const;
+  const VoxelGrid& occupancy() const { return grid_; }
+
+  // Distance from q to the nearest obstacle point (voxel centre); +inf for an empty map.
+  double DistanceToNearestPoint(const Eigen::Vector3d& q) const;
+  // Is any obstacle point within `radius_m` of q (centre distance <= radius)?
+  bool AnyPointWithin(const Eigen::Vector3d& q, double radius_m) const;
+  // Appends to `out` the obstacle points within `radius_m` of q (out is cleared first).
+  void PointsWithin(const Eigen::Vector3d& q, double radius_m, std::vector<Eigen::Vector3d>* out) const;
+  // Appends to `out` the obstacle points inside `box` (out is cleared first).
+  void PointsInBox(const Eigen::AlignedBox3d& box, std::vector<Eigen::Vector3d>* out) const;
+
+  // Conservative clearance of q to the nearest obstacle voxel's surface:
+  // DistanceToNearestPoint(q) - sqrt(3)/2 * resolution (a voxel's circumradius).
+  double VoxelClearance(const Eigen::Vector3d& q) const;
+
+ private:
+  struct Index;  // nanoflann KD-tree over the points
+  Eigen::AlignedBox3d bounds_;
+  double resolution_;
+  VoxelGrid grid_;
+  std::unique_ptr<Index> index_;  // owns the points too, so the tree's references stay valid
+};
+
+}  // namespace needle

@@ -1,0 +1,1 @@
+needle_add_stage(collision DEPENDS needle_core needle_corridor needle_map)

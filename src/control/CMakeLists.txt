@@ -1,0 +1,1 @@
+needle_add_stage(control DEPENDS needle_core)

@@ -1,0 +1,1 @@
+needle_add_stage(core DEPENDS Eigen3::Eigen)

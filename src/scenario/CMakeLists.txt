@@ -1,0 +1,1 @@
+needle_add_stage(scenario DEPENDS needle_core)

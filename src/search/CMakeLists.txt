@@ -1,0 +1,1 @@
+needle_add_stage(search DEPENDS needle_core needle_corridor needle_collision needle_map)

@@ -1,0 +1,1 @@
+needle_add_stage(verify DEPENDS needle_core needle_scenario PRIVATE_DEPENDS fcl)

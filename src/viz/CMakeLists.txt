@@ -1,0 +1,1 @@
+needle_add_stage(viz DEPENDS needle_core needle_corridor needle_scenario PRIVATE_DEPENDS nlohmann_json::nlohmann_json)

@@ -1,0 +1,1 @@
+needle_add_test(cli LIBS needle_core)

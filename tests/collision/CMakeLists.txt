@@ -1,0 +1,1 @@
+needle_add_test(collision LIBS needle_collision needle_scenario)

@@ -1,0 +1,1 @@
+needle_add_test(core LIBS needle_core)

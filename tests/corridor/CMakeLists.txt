@@ -1,0 +1,1 @@
+needle_add_test(corridor LIBS needle_corridor needle_guide needle_scenario)

@@ -1,0 +1,1 @@
+needle_add_test(io LIBS needle_io)

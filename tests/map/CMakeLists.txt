@@ -1,0 +1,1 @@
+needle_add_test(map LIBS needle_map)

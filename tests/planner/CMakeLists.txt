@@ -1,0 +1,1 @@
+needle_add_test(planner LIBS needle_planner needle_scenario needle_verify)

@@ -1,0 +1,1 @@
+needle_add_test(scenario LIBS needle_scenario needle_map)

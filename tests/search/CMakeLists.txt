@@ -1,0 +1,1 @@
+needle_add_test(search LIBS needle_search needle_guide needle_scenario needle_verify)

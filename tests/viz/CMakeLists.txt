@@ -1,0 +1,1 @@
+needle_add_test(viz LIBS needle_viz)
