@@ -31,8 +31,12 @@ class VoxelGrid {
   void SetOccupied(const Eigen::Vector3i& index, bool occupied = true);  // ignores out of bounds
 
   // A copy where every voxel within `radius_m` (centre to centre) of an occupied voxel is
-  // occupied too.
+  // occupied too. Out-of-bounds voxels are occupied voxels, so the map edge inflates inwards
+  // as well (same as Inflated(radius_m, true)). Throws std::invalid_argument for a negative or
+  // non-finite radius.
   VoxelGrid Inflated(double radius_m) const;
+  // bounds_are_walls = false: inflate only from the occupied voxels inside the grid.
+  VoxelGrid Inflated(double radius_m, bool bounds_are_walls) const;
 
   std::size_t num_occupied() const;
 

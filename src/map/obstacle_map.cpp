@@ -1,0 +1,170 @@
+// ObstacleMap: the obstacle points, a nanoflann 1.4 KD-tree over them and the voxel grid.
+#include <cmath>
+#include <limits>
+#include <nanoflann.hpp>
+#include <stdexcept>
+#include <string>
+
+#include "needle/map/obstacle_map.hpp"
+
+namespace needle {
+namespace {
+
+constexpr int kDims = 3;
+// Leaf size trades tree depth for linear scans; 10 is nanoflann's default and suits
+// the few-thousand to million point clouds here.
+constexpr std::size_t kLeafMaxSize = 10;
+// sqrt(3) / 2: a unit cube's circumradius.
+constexpr double kHalfSqrt3 = 0.8660254037844386;
+// Relative and absolute widening of the sphere around a query box (see PointsInBox).
+constexpr double kBoxSphereSlack = 1e-9;
+
+// nanoflann's leaf test is `dist < worstDist()`; widening the bound by one ulp makes the
+// inclusive test `dist <= r^2` reachable, which is what the header promises.
+double InclusiveBound(double r2) { return std::nextafter(r2, std::numeric_limits<double>::infinity()); }
+
+// Result set: the nearest point's squared distance.
+struct NearestResult {
+  double best = std::numeric_limits<double>::infinity();
+  double worstDist() const { return best; }
+  bool full() const { return true; }
+  bool addPoint(double d2, std::uint32_t) {
+    if (d2 < best) best = d2;
+    return true;
+  }
+};
+
+// Result set: stops at the first point within the radius.
+struct AnyWithinResult {
+  double r2;
+  double bound;
+  bool found = false;
+  double worstDist() const { return bound; }
+  bool full() const { return true; }
+  bool addPoint(double d2, std::uint32_t) {
+    if (d2 > r2) return true;
+    found = true;
+    return false;
+  }
+};
+
+// Result set: copies each point within the radius (or inside a box) straight into the
+// caller's vector, so a caller that reuses its vector does not allocate.
+struct CollectResult {
+  const std::vector<Eigen::Vector3d>* points;
+  const Eigen::AlignedBox3d* box;  // nullptr: radius query only
+  double r2;
+  double bound;
+  std::vector<Eigen::Vector3d>* out;
+  double worstDist() const { return bound; }
+  bool full() const { return true; }
+  bool addPoint(double d2, std::uint32_t index) {
+    if (d2 > r2) return true;
+    const Eigen::Vector3d& p = (*points)[index];
+    if (box == nullptr || box->contains(p)) out->push_back(p);
+    return true;
+  }
+};
+
+void CheckRadius(double radius_m, const char* what) {
+  if (!std::isfinite(radius_m) || radius_m < 0.0) {
+    throw std::invalid_argument(std::string(what) + ": radius_m must be finite and >= 0, got " +
+                                std::to_string(radius_m));
+  }
+}
+
+}  // namespace
+
+struct ObstacleMap::Index {
+  // The dataset adaptor nanoflann reads the points through.
+  struct Cloud {
+    const std::vector<Eigen::Vector3d>* points;
+    std::size_t kdtree_get_point_count() const { return points->size(); }
+    double kdtree_get_pt(std::uint32_t i, std::size_t dim) const { return (*points)[i](dim); }
+    template <class BBox>
+    bool kdtree_get_bbox(BBox&) const {
+      return false;
+    }
+  };
+  using Tree = nanoflann::KDTreeSingleIndexAdaptor<
+      nanoflann::L2_Simple_Adaptor<double, Cloud, double, std::uint32_t>, Cloud, kDims,
+      std::uint32_t>;
+
+  explicit Index(std::vector<Eigen::Vector3d> pts)
+      : points(std::move(pts)),
+        cloud{&points},
+        tree(kDims, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafMaxSize)) {}
+
+  std::vector<Eigen::Vector3d> points;
+  Cloud cloud;  // refers to `points`; Index lives behind a unique_ptr and never moves
+  Tree tree;
+};
+
+ObstacleMap::ObstacleMap(std::vector<Eigen::Vector3d> points, const Eigen::AlignedBox3d& bounds,
+                         double resolution_m)
+    : bounds_(bounds), resolution_(resolution_m), grid_(bounds, resolution_m) {
+  if (points.size() > std::numeric_limits<std::uint32_t>::max()) {
+    throw std::invalid_argument("ObstacleMap: more than 2^32 - 1 points");
+  }
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!points[i].allFinite()) {
+      throw std::invalid_argument("ObstacleMap: point " + std::to_string(i) + " is not finite");
+    }
+  }
+  for (const Eigen::Vector3d& p : points) {
+    if (bounds_.contains(p)) grid_.SetOccupied(grid_.ToIndex(p));
+  }
+  index_ = std::make_unique<Index>(std::move(points));
+}
+
+ObstacleMap::~ObstacleMap() = default;
+ObstacleMap::ObstacleMap(ObstacleMap&&) noexcept = default;
+ObstacleMap& ObstacleMap::operator=(ObstacleMap&&) noexcept = default;
+
+const std::vector<Eigen::Vector3d>& ObstacleMap::points() const { return index_->points; }
+
+double ObstacleMap::DistanceToNearestPoint(const Eigen::Vector3d& q) const {
+  NearestResult result;
+  index_->tree.findNeighbors(result, q.data(), nanoflann::SearchParams());
+  return std::sqrt(result.best);
+}
+
+bool ObstacleMap::AnyPointWithin(const Eigen::Vector3d& q, double radius_m) const {
+  CheckRadius(radius_m, "ObstacleMap::AnyPointWithin");
+  const double r2 = radius_m * radius_m;
+  AnyWithinResult result{r2, InclusiveBound(r2)};
+  index_->tree.findNeighbors(result, q.data(), nanoflann::SearchParams());
+  return result.found;
+}
+
+void ObstacleMap::PointsWithin(const Eigen::Vector3d& q, double radius_m,
+                               std::vector<Eigen::Vector3d>* out) const {
+  CheckRadius(radius_m, "ObstacleMap::PointsWithin");
+  if (out == nullptr) throw std::invalid_argument("ObstacleMap::PointsWithin: out is null");
+  out->clear();
+  const double r2 = radius_m * radius_m;
+  CollectResult result{&index_->points, nullptr, r2, InclusiveBound(r2), out};
+  index_->tree.findNeighbors(result, q.data(), nanoflann::SearchParams());
+}
+
+void ObstacleMap::PointsInBox(const Eigen::AlignedBox3d& box,
+                              std::vector<Eigen::Vector3d>* out) const {
+  if (out == nullptr) throw std::invalid_argument("ObstacleMap::PointsInBox: out is null");
+  out->clear();
+  if (box.isEmpty()) return;
+  if (!box.min().allFinite() || !box.max().allFinite()) {
+    throw std::invalid_argument("ObstacleMap::PointsInBox: box must be finite");
+  }
+  // The box's circumscribed sphere, then the exact containment test per candidate.
+  const Eigen::Vector3d centre = box.center();
+  // The sphere is widened a little so rounding cannot drop a corner point; the box test is exact.
+  const double r2 = 0.25 * box.sizes().squaredNorm() * (1.0 + kBoxSphereSlack) + kBoxSphereSlack;
+  CollectResult result{&index_->points, &box, r2, InclusiveBound(r2), out};
+  index_->tree.findNeighbors(result, centre.data(), nanoflann::SearchParams());
+}
+
+double ObstacleMap::VoxelClearance(const Eigen::Vector3d& q) const {
+  return DistanceToNearestPoint(q) - kHalfSqrt3 * resolution_;
+}
+
+}  // namespace needle

@@ -1,0 +1,240 @@
+// KD-tree queries against brute force, grid inflation against brute force, input checks.
+#include "needle/map/obstacle_map.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+
+namespace needle {
+namespace {
+
+std::vector<Eigen::Vector3d> RandomCloud(std::mt19937_64& rng, int n, const Eigen::AlignedBox3d& box) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector3d p;
+    for (int a = 0; a < 3; ++a) p(a) = box.min()(a) + u(rng) * box.sizes()(a);
+    pts.push_back(p);
+  }
+  return pts;
+}
+
+bool LexLess(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+}
+
+TEST(ObstacleMap, QueriesMatchBruteForceOnRandomClouds) {
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d(-2, -1, 0), Eigen::Vector3d(3, 4, 2));
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> radius(0.0, 1.5);
+  // Queries reach beyond the bounds: the tree must answer there too.
+  const Eigen::AlignedBox3d query_box(Eigen::Vector3d(-3, -2, -1), Eigen::Vector3d(4, 5, 3));
+  for (int trial = 0; trial < 20; ++trial) {
+    const int n = 1 + trial * 37;
+    std::vector<Eigen::Vector3d> pts = RandomCloud(rng, n, bounds);
+    const std::vector<Eigen::Vector3d> copy = pts;
+    const ObstacleMap map(std::move(pts), bounds, 0.1);
+    ASSERT_EQ(map.points().size(), copy.size());
+    std::vector<Eigen::Vector3d> got;
+    for (int q = 0; q < 50; ++q) {
+      const Eigen::Vector3d x = RandomCloud(rng, 1, query_box)[0];
+      const double r = radius(rng);
+      double best = std::numeric_limits<double>::infinity();
+      std::vector<Eigen::Vector3d> within, in_box;
+      const Eigen::AlignedBox3d box(x - Eigen::Vector3d(r, 0.5 * r, 0.3), x + Eigen::Vector3d(0.2, r, r));
+      for (const auto& p : copy) {
+        best = std::min(best, (p - x).norm());
+        if ((p - x).squaredNorm() <= r * r) within.push_back(p);
+        if (box.contains(p)) in_box.push_back(p);
+      }
+      EXPECT_DOUBLE_EQ(map.DistanceToNearestPoint(x), best);
+      EXPECT_DOUBLE_EQ(map.VoxelClearance(x), best - std::sqrt(3.0) / 2.0 * 0.1);
+      EXPECT_EQ(map.AnyPointWithin(x, r), !within.empty());
+      map.PointsWithin(x, r, &got);
+      std::sort(got.begin(), got.end(), LexLess);
+      std::sort(within.begin(), within.end(), LexLess);
+      EXPECT_EQ(got, within);
+      map.PointsInBox(box, &got);
+      std::sort(got.begin(), got.end(), LexLess);
+      std::sort(in_box.begin(), in_box.end(), LexLess);
+      EXPECT_EQ(got, in_box);
+    }
+  }
+}
+
+TEST(ObstacleMap, RadiusIsInclusiveAndExactPointsAreFound) {
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(2.0));
+  const ObstacleMap map({Eigen::Vector3d(1.0, 1.0, 1.0)}, bounds, 0.1);
+  EXPECT_TRUE(map.AnyPointWithin(Eigen::Vector3d(1.5, 1.0, 1.0), 0.5));
+  EXPECT_FALSE(map.AnyPointWithin(Eigen::Vector3d(1.5, 1.0, 1.0), 0.49));
+  std::vector<Eigen::Vector3d> out{Eigen::Vector3d::Zero()};  // cleared first
+  map.PointsWithin(Eigen::Vector3d(1.5, 1.0, 1.0), 0.5, &out);
+  ASSERT_EQ(out.size(), 1u);
+  map.PointsInBox(Eigen::AlignedBox3d(Eigen::Vector3d::Constant(1.0), Eigen::Vector3d::Constant(1.5)), &out);
+  EXPECT_EQ(out.size(), 1u);
+  EXPECT_DOUBLE_EQ(map.DistanceToNearestPoint(Eigen::Vector3d(1.0, 1.0, 1.0)), 0.0);
+}
+
+TEST(ObstacleMap, MoveKeepsTreeValid) {
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(4.0));
+  std::mt19937_64 rng(3);
+  std::vector<Eigen::Vector3d> pts = RandomCloud(rng, 500, bounds);
+  const std::vector<Eigen::Vector3d> copy = pts;
+  ObstacleMap a(std::move(pts), bounds, 0.1);
+  ObstacleMap b(std::move(a));
+  ObstacleMap c({}, bounds, 0.2);
+  c = std::move(b);
+  const Eigen::Vector3d q(1.3, 2.1, 0.7);
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& p : copy) best = std::min(best, (p - q).norm());
+  EXPECT_DOUBLE_EQ(c.DistanceToNearestPoint(q), best);
+  EXPECT_EQ(c.points(), copy);
+  EXPECT_DOUBLE_EQ(c.resolution(), 0.1);
+}
+
+TEST(ObstacleMap, EmptyCloudIsFreeSpace) {
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(1.0));
+  const ObstacleMap map({}, bounds, 0.1);
+  EXPECT_TRUE(std::isinf(map.DistanceToNearestPoint(Eigen::Vector3d(0.5, 0.5, 0.5))));
+  EXPECT_FALSE(map.AnyPointWithin(Eigen::Vector3d(0.5, 0.5, 0.5), 10.0));
+  std::vector<Eigen::Vector3d> out;
+  map.PointsWithin(Eigen::Vector3d(0.5, 0.5, 0.5), 10.0, &out);
+  EXPECT_TRUE(out.empty());
+  EXPECT_EQ(map.occupancy().num_occupied(), 0u);
+}
+
+TEST(ObstacleMap, GridHoldsPointsInsideBoundsOnly) {
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d::Zero(), Eigen::Vector3d(1.0, 2.0, 0.5));
+  const Eigen::Vector3d inside(0.45, 1.25, 0.35), outside(1.5, 1.0, 0.2);
+  const ObstacleMap map({inside, outside}, bounds, 0.1);
+  EXPECT_EQ(map.occupancy().dims(), Eigen::Vector3i(10, 20, 5));
+  EXPECT_EQ(map.occupancy().num_occupied(), 1u);
+  EXPECT_TRUE(map.occupancy().Occupied(map.occupancy().ToIndex(inside)));
+  EXPECT_EQ(map.occupancy().ToIndex(inside), Eigen::Vector3i(4, 12, 3));
+  EXPECT_DOUBLE_EQ(map.DistanceToNearestPoint(outside), 0.0);  // kept for distances
+}
+
+TEST(ObstacleMap, BadInputThrows) {
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(1.0));
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(ObstacleMap({Eigen::Vector3d(nan, 0, 0)}, bounds, 0.1), std::invalid_argument);
+  EXPECT_THROW(ObstacleMap({Eigen::Vector3d(0, inf, 0)}, bounds, 0.1), std::invalid_argument);
+  EXPECT_THROW(ObstacleMap({}, bounds, 0.0), std::invalid_argument);
+  EXPECT_THROW(ObstacleMap({}, bounds, -0.1), std::invalid_argument);
+  EXPECT_THROW(ObstacleMap({}, bounds, nan), std::invalid_argument);
+  EXPECT_THROW(ObstacleMap({}, Eigen::AlignedBox3d(), 0.1), std::invalid_argument);  // empty
+  EXPECT_THROW(ObstacleMap({}, Eigen::AlignedBox3d(Eigen::Vector3d::Zero(), Eigen::Vector3d(1, 0, 1)), 0.1),
+               std::invalid_argument);
+  EXPECT_THROW(ObstacleMap({}, Eigen::AlignedBox3d(Eigen::Vector3d::Zero(), Eigen::Vector3d(inf, 1, 1)), 0.1),
+               std::invalid_argument);
+  EXPECT_THROW(VoxelGrid(bounds, 1e-4), std::invalid_argument);  // 10^12 voxels
+  const ObstacleMap map({}, bounds, 0.1);
+  EXPECT_THROW(map.AnyPointWithin(Eigen::Vector3d::Zero(), -1.0), std::invalid_argument);
+  EXPECT_THROW(map.PointsWithin(Eigen::Vector3d::Zero(), 1.0, nullptr), std::invalid_argument);
+  EXPECT_THROW(map.occupancy().Inflated(-0.1), std::invalid_argument);
+  EXPECT_THROW(map.occupancy().Inflated(nan), std::invalid_argument);
+}
+
+TEST(VoxelGrid, IndexingAndOutOfBoundsIsOccupied) {
+  VoxelGrid grid(Eigen::AlignedBox3d(Eigen::Vector3d(-1, 0, 0), Eigen::Vector3d(3, 2, 3)), 0.1);
+  EXPECT_EQ(grid.dims(), Eigen::Vector3i(40, 20, 30));
+  EXPECT_EQ(grid.num_occupied(), 0u);
+  for (const Eigen::Vector3i& idx : {Eigen::Vector3i(-1, 0, 0), Eigen::Vector3i(0, 20, 0),
+                                    Eigen::Vector3i(0, 0, 30), Eigen::Vector3i(40, 5, 5)}) {
+    EXPECT_FALSE(grid.InBounds(idx));
+    EXPECT_TRUE(grid.Occupied(idx));
+    grid.SetOccupied(idx, false);  // ignored
+    EXPECT_TRUE(grid.Occupied(idx));
+  }
+  EXPECT_FALSE(grid.Occupied(Eigen::Vector3i(0, 0, 0)));
+  EXPECT_TRUE(grid.Occupied(grid.ToIndex(Eigen::Vector3d(1e300, 0, 0))));
+  EXPECT_TRUE(grid.Occupied(grid.ToIndex(Eigen::Vector3d(std::nan(""), 1, 1))));
+  std::mt19937_64 rng(5);
+  std::uniform_int_distribution<int> ix(0, 39), iy(0, 19), iz(0, 29);
+  for (int t = 0; t < 1000; ++t) {
+    const Eigen::Vector3i idx(ix(rng), iy(rng), iz(rng));
+    EXPECT_EQ(grid.ToIndex(grid.ToCenter(idx)), idx);
+  }
+  grid.SetOccupied(Eigen::Vector3i(3, 4, 5));
+  EXPECT_TRUE(grid.Occupied(Eigen::Vector3i(3, 4, 5)));
+  EXPECT_EQ(grid.num_occupied(), 1u);
+  grid.SetOccupied(Eigen::Vector3i(3, 4, 5), false);
+  EXPECT_EQ(grid.num_occupied(), 0u);
+}
+
+// Brute force: a voxel is occupied iff some occupied voxel (or, with walls, some
+// out-of-bounds voxel) has its centre within r.
+VoxelGrid BruteInflate(const VoxelGrid& g, double r, bool walls) {
+  VoxelGrid out = g;
+  const Eigen::Vector3i d = g.dims();
+  const int pad = static_cast<int>(std::ceil(r / g.resolution())) + 1;
+  for (int z = 0; z < d.z(); ++z)
+    for (int y = 0; y < d.y(); ++y)
+      for (int x = 0; x < d.x(); ++x) {
+        const Eigen::Vector3i v(x, y, z);
+        bool hit = false;
+        for (int c = z - pad; c <= z + pad && !hit; ++c)
+          for (int b = y - pad; b <= y + pad && !hit; ++b)
+            for (int a = x - pad; a <= x + pad && !hit; ++a) {
+              const Eigen::Vector3i u(a, b, c);
+              if (!g.InBounds(u) && !walls) continue;
+              if (!g.Occupied(u)) continue;
+              hit = (g.ToCenter(u) - g.ToCenter(v)).norm() <= r + 1e-12;
+            }
+        if (hit) out.SetOccupied(v);
+      }
+  return out;
+}
+
+TEST(VoxelGrid, InflatedEqualsBruteForce) {
+  std::mt19937_64 rng(11);
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d::Zero(), Eigen::Vector3d(1.3, 1.1, 0.9));
+  std::bernoulli_distribution occ(0.03);
+  int nonempty = 0;
+  for (int trial = 0; trial < 6; ++trial) {
+    VoxelGrid g(bounds, 0.1);
+    const Eigen::Vector3i d = g.dims();
+    // A solid block as well as scattered voxels, so interior (non-surface) voxels exist.
+    for (int z = 2; z < 6; ++z)
+      for (int y = 3; y < 7; ++y)
+        for (int x = 4; x < 9; ++x) g.SetOccupied(Eigen::Vector3i(x, y, z));
+    for (int z = 0; z < d.z(); ++z)
+      for (int y = 0; y < d.y(); ++y)
+        for (int x = 0; x < d.x(); ++x)
+          if (occ(rng)) g.SetOccupied(Eigen::Vector3i(x, y, z));
+    for (const double r : {0.0, 0.1, 0.15, 0.2, 0.27, 0.35}) {
+      for (const bool walls : {false, true}) {
+        const VoxelGrid fast = g.Inflated(r, walls);
+        const VoxelGrid slow = BruteInflate(g, r, walls);
+        int mismatches = 0;
+        for (int z = 0; z < d.z(); ++z)
+          for (int y = 0; y < d.y(); ++y)
+            for (int x = 0; x < d.x(); ++x) {
+              const Eigen::Vector3i v(x, y, z);
+              mismatches += fast.Occupied(v) != slow.Occupied(v);
+            }
+        EXPECT_EQ(mismatches, 0) << "r=" << r << " walls=" << walls << " trial=" << trial;
+        EXPECT_EQ(fast.num_occupied(), slow.num_occupied());
+        if (fast.num_occupied() > g.num_occupied()) ++nonempty;
+      }
+    }
+    // The default treats the map edge as a wall.
+    EXPECT_EQ(g.Inflated(0.25).num_occupied(), g.Inflated(0.25, true).num_occupied());
+  }
+  EXPECT_GT(nonempty, 0);
+}
+
+TEST(VoxelGrid, InflatedEmptyGridWithoutWallsStaysEmpty) {
+  const VoxelGrid g(Eigen::AlignedBox3d(Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(1.0)), 0.1);
+  EXPECT_EQ(g.Inflated(0.3, false).num_occupied(), 0u);
+  // With walls: a 10^3 grid keeps the 4^3 core free at r = 0.3 (3 voxels from each face).
+  EXPECT_EQ(g.Inflated(0.3, true).num_occupied(), 1000u - 64u);
+}
+
+}  // namespace
+}  // namespace needle
