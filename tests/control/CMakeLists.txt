@@ -1,1 +1,1 @@
-needle_add_test(control LIBS needle_control)
+needle_add_test(control LIBS needle_control alglib)

@@ -1,0 +1,58 @@
+#include "needle/control/reference.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "needle/core/flatness.hpp"
+
+namespace needle {
+
+std::string ReferenceOptions::Validate() const {
+  if (horizon_steps < 1) return "horizon_steps must be >= 1";
+  if (!(step_s > 0.0) || !std::isfinite(step_s)) return "step_s must be finite and > 0";
+  if (!(min_heading_speed_mps > 0.0) || !std::isfinite(min_heading_speed_mps)) {
+    return "min_heading_speed_mps must be finite and > 0";
+  }
+  return "";
+}
+
+double UnwrapNear(double angle, double reference) {
+  constexpr double kTwoPi = 2.0 * std::numbers::pi;
+  const double offset = std::remainder(angle - reference, kTwoPi);  // in [-pi, pi]
+  return reference + offset;
+}
+
+ReferenceSampler::ReferenceSampler(Trajectory trajectory, const ReferenceOptions& options)
+    : trajectory_(std::move(trajectory)), options_(options) {
+  if (const std::string error = options.Validate(); !error.empty()) {
+    throw std::invalid_argument("ReferenceOptions: " + error);
+  }
+  if (trajectory_.empty()) throw std::invalid_argument("ReferenceSampler: empty trajectory");
+  samples_.resize(static_cast<std::size_t>(options_.horizon_steps) + 1);
+}
+
+std::span<const ReferenceSample> ReferenceSampler::Sample(double time_s, double anchor_yaw_rad) {
+  const double end = trajectory_.duration();
+  double previous_yaw = anchor_yaw_rad;
+  for (std::size_t k = 0; k < samples_.size(); ++k) {
+    const double t = time_s + static_cast<double>(k) * options_.step_s;
+    ReferenceSample& sample = samples_[k];
+    if (t > end) {
+      // Hold the final state: the vehicle is asked to stop there.
+      sample.state = State{};
+      sample.state.position = trajectory_.Evaluate(end, 0);
+    } else {
+      sample.state = trajectory_.StateAt(t);
+    }
+    const HeadingYaw heading =
+        YawFollowingHeading(sample.state.velocity, sample.state.acceleration, previous_yaw,
+                            options_.min_heading_speed_mps);
+    sample.state.yaw = UnwrapNear(heading.yaw, previous_yaw);
+    sample.yaw_rate_radps = heading.yaw_rate;
+    previous_yaw = sample.state.yaw;
+  }
+  return samples_;
+}
+
+}  // namespace needle
