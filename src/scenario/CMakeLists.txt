@@ -1,1 +1,1 @@
-needle_add_stage(scenario DEPENDS needle_core)
+needle_add_stage(scenario DEPENDS needle_core PRIVATE_DEPENDS needle_map)
