@@ -51,20 +51,22 @@ struct MpcOptions {
   double step_s = 0.15;    // dt of the prediction model (paper sec. 5.3)
 
   // Diagonal weights of Eq. 30 (Q_x split into p, v, a; Q_u = jerk; Q_f terminal), per axis.
-  Eigen::Vector3d weight_position = Eigen::Vector3d::Constant(40.0);
-  Eigen::Vector3d weight_velocity = Eigen::Vector3d::Constant(4.0);
-  Eigen::Vector3d weight_acceleration = Eigen::Vector3d::Constant(0.5);
-  Eigen::Vector3d weight_jerk = Eigen::Vector3d::Constant(0.01);  // must be > 0
-  Eigen::Vector3d terminal_weight_position = Eigen::Vector3d::Constant(40.0);
-  Eigen::Vector3d terminal_weight_velocity = Eigen::Vector3d::Constant(4.0);
-  Eigen::Vector3d terminal_weight_acceleration = Eigen::Vector3d::Constant(0.5);
+  // (The paper gives no values; these track the sec. 5.3-style references closely on the
+  // exact model, see tests/control/df_mpc_test.cpp, without a twitchy jerk.)
+  Eigen::Vector3d weight_position = Eigen::Vector3d::Constant(100.0);
+  Eigen::Vector3d weight_velocity = Eigen::Vector3d::Constant(10.0);
+  Eigen::Vector3d weight_acceleration = Eigen::Vector3d::Constant(1.0);
+  Eigen::Vector3d weight_jerk = Eigen::Vector3d::Constant(0.005);  // must be > 0
+  Eigen::Vector3d terminal_weight_position = Eigen::Vector3d::Constant(100.0);
+  Eigen::Vector3d terminal_weight_velocity = Eigen::Vector3d::Constant(10.0);
+  Eigen::Vector3d terminal_weight_acceleration = Eigen::Vector3d::Constant(1.0);
 
   MpcBoxes boxes = MpcBoxes::FromLimits(VehicleLimits{});  // Eq. 31 (v, a soft; j hard)
   std::optional<Eigen::AlignedBox3d> position_box;  // soft position box, off by default
 
   // L1 penalty per unit of state-box violation (the slack's price). Exactness: whenever
   // the boxes can be met, the slack is zero provided this exceeds the constraint
-  // multipliers, which for the default weights are of order 10^2.
+  // multipliers, which for the default weights are of order 10^2 to 10^3.
   double slack_penalty = 1e4;
   // The attitude command uses the predicted acceleration a_0 + j_0 * lead: the command is
   // held until the next control step and reaches the vehicle late (latency), so the
