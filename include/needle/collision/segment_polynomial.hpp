@@ -1,0 +1,39 @@
+#pragma once
+// A polynomial segment with fixed-capacity storage: the hot-path twin of
+// PolynomialSegment. The search builds thousands of candidate primitives per query;
+// a heap-allocated coefficient matrix per candidate would dominate its run time.
+#include <Eigen/Core>
+
+#include "needle/core/trajectory.hpp"
+
+namespace needle {
+
+// Quintic: the highest degree produced in the search (the LQMT shot of a triple integrator).
+inline constexpr int kMaxSegmentCoefficients = 6;
+
+struct SegmentPolynomial {
+  using Coefficients = Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::ColMajor, 3,
+                                     kMaxSegmentCoefficients>;
+  Coefficients coefficients;  // column k multiplies t^k
+  double duration_s = 0.0;
+
+  int degree() const { return static_cast<int>(coefficients.cols()) - 1; }
+
+  // d-th derivative at local time t (not clamped; callers stay in [0, duration]).
+  Eigen::Vector3d Evaluate(double t, int derivative = 0) const {
+    Eigen::Vector3d value = Eigen::Vector3d::Zero();
+    for (int k = degree(); k >= derivative; --k) {
+      double factor = 1.0;
+      for (int i = 0; i < derivative; ++i) factor *= static_cast<double>(k - i);
+      value = value * t + factor * coefficients.col(k);
+    }
+    return value;
+  }
+
+  // Throws std::invalid_argument when the segment's degree exceeds the capacity.
+  static SegmentPolynomial FromSegment(const PolynomialSegment& segment);
+  PolynomialSegment ToSegment(SegmentType type, std::size_t corridor_index) const;
+  PolynomialSegment ToSegment(SegmentType type) const;
+};
+
+}  // namespace needle

@@ -1,0 +1,195 @@
+#include "needle/collision/hierarchical_check.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "needle/core/trajectory.hpp"
+
+namespace needle {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A vertical slot: |x| <= half_width, wide in y and z.
+HPolytope Slot(double half_width) {
+  return HPolytope::FromBox(Eigen::AlignedBox3d(Eigen::Vector3d(-half_width, -2.0, -2.0),
+                                                Eigen::Vector3d(half_width, 2.0, 2.0)));
+}
+
+CorridorPolytope Typed(const HPolytope& p, SegmentType type) {
+  CorridorPolytope c;
+  c.polytope = p;
+  c.type = type;
+  return c;
+}
+
+TEST(PosCollisionCheck, HonoursSafeDistance) {
+  const HPolytope box = HPolytope::FromBox(
+      Eigen::AlignedBox3d(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 1, 1)));
+  EXPECT_TRUE(PosCollisionCheck(box, Eigen::Vector3d(0.5, 0.5, 0.5), 0.4));
+  EXPECT_FALSE(PosCollisionCheck(box, Eigen::Vector3d(0.5, 0.5, 0.5), 0.6));
+  EXPECT_TRUE(PosCollisionCheck(box, Eigen::Vector3d(0.85, 0.5, 0.5), 0.1));
+  EXPECT_FALSE(PosCollisionCheck(box, Eigen::Vector3d(0.95, 0.5, 0.5), 0.1));
+  EXPECT_FALSE(PosCollisionCheck(box, Eigen::Vector3d(1.5, 0.5, 0.5), 0.0));
+}
+
+TEST(AttCollisionCheck, RolledCuboidFitsSlotTheUprightOneDoesNot) {
+  const BodyShape body;  // 0.70 x 0.70 x 0.15 m
+  const HPolytope slot = Slot(0.25);  // a 0.5 m slot
+  const Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  EXPECT_FALSE(AttCollisionCheck(slot, p, Eigen::Matrix3d::Identity(), body));
+  // Roll 60 deg about the flight axis y: x-extent 0.7 cos 60 + 0.15 sin 60 = 0.48 m.
+  const Eigen::Matrix3d roll60 = Eigen::AngleAxisd(kPi / 3.0, Eigen::Vector3d::UnitY()).matrix();
+  EXPECT_TRUE(AttCollisionCheck(slot, p, roll60, body));
+  // ... but not off-centre by more than the 1 cm margin.
+  EXPECT_FALSE(AttCollisionCheck(slot, Eigen::Vector3d(0.02, 0, 0), roll60, body));
+  // Roll 45 deg: 0.7 cos 45 + 0.15 sin 45 = 0.60 m > 0.5 m.
+  const Eigen::Matrix3d roll45 = Eigen::AngleAxisd(kPi / 4.0, Eigen::Vector3d::UnitY()).matrix();
+  EXPECT_FALSE(AttCollisionCheck(slot, p, roll45, body));
+}
+
+TEST(AttCollisionCheck, FlatnessAttitudeFromLateralAccelerationFitsTheSlot) {
+  const BodyShape body;
+  const CorridorPolytope slab = Typed(Slot(0.25), SegmentType::kAttitudeAware);
+  HierarchicalCheckOptions options;
+  const double yaw = kPi / 2.0;  // heading along +y: the body x axis along the slot
+  EXPECT_FALSE(SampleInPolytope(slab, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), yaw, body,
+                                options));
+  // a = (10, 0, -5): roll atan(10 / 4.81) = 64 deg, x-extent 0.44 m.
+  EXPECT_TRUE(SampleInPolytope(slab, Eigen::Vector3d::Zero(), Eigen::Vector3d(10, 0, -5), yaw,
+                               body, options));
+  // The same slab as a Pos-SFC only tests the centre (with d_safe).
+  const CorridorPolytope pos = Typed(Slot(0.25), SegmentType::kPositionOnly);
+  options.pos_safe_distance_m = 0.2;
+  EXPECT_TRUE(SampleInPolytope(pos, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), yaw, body,
+                               options));
+  options.pos_safe_distance_m = 0.3;
+  EXPECT_FALSE(SampleInPolytope(pos, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), yaw, body,
+                                options));
+}
+
+TEST(AttCollisionCheck, AgreesWithExplicitVertexTransform) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const BodyShape body = BodyShape::Cuboid(0.35, 0.2, 0.075);
+  int inside = 0;
+  int outside = 0;
+  for (int trial = 0; trial < 5000; ++trial) {
+    HPolytope poly = HPolytope::FromBox(Eigen::AlignedBox3d(
+        Eigen::Vector3d(-0.6, -0.6, -0.6), Eigen::Vector3d(0.6, 0.6, 0.6)));
+    poly.AddHalfspace(Eigen::Vector3d(u(rng), u(rng), u(rng)), 0.3 + 0.3 * std::abs(u(rng)));
+    const Eigen::Matrix3d R =
+        Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized().toRotationMatrix();
+    const Eigen::Vector3d p(0.2 * u(rng), 0.2 * u(rng), 0.2 * u(rng));
+    bool all_in = true;
+    for (const auto& q : body.vertices()) all_in &= poly.Contains(R * q + p);  // Eq. 13
+    EXPECT_EQ(AttCollisionCheck(poly, p, R, body), all_in);
+    (all_in ? inside : outside)++;
+  }
+  EXPECT_GT(inside, 100);  // both outcomes are exercised
+  EXPECT_GT(outside, 100);
+}
+
+Corridor TwoBoxes() {
+  Corridor c;
+  c.polytopes.push_back(Typed(HPolytope::FromBox(Eigen::AlignedBox3d(
+                                  Eigen::Vector3d(-1, -1, -1), Eigen::Vector3d(1.2, 1, 1))),
+                              SegmentType::kPositionOnly));
+  c.polytopes.push_back(Typed(HPolytope::FromBox(Eigen::AlignedBox3d(
+                                  Eigen::Vector3d(0.8, -1, -1), Eigen::Vector3d(3, 1, 1))),
+                              SegmentType::kPositionOnly));
+  return c;
+}
+
+SegmentPolynomial StraightX(double x0, double x1, double duration) {
+  SegmentPolynomial s;
+  s.coefficients.resize(3, 2);
+  s.coefficients.col(0) = Eigen::Vector3d(x0, 0, 0);
+  s.coefficients.col(1) = Eigen::Vector3d((x1 - x0) / duration, 0, 0);
+  s.duration_s = duration;
+  return s;
+}
+
+TEST(CheckSegmentInCorridor, AttributesSamplesInCorridorOrder) {
+  const Corridor corridor = TwoBoxes();
+  const BodyShape body;
+  HierarchicalCheckOptions options;
+  options.pos_safe_distance_m = 0.1;
+  options.time_resolution_s = 0.05;
+  // Stays in box 0.
+  auto r = CheckSegmentInCorridor(corridor, StraightX(0.0, 0.5, 1.0), 0, 1, 0.0, body, options);
+  EXPECT_TRUE(r.collision_free);
+  EXPECT_EQ(r.last_polytope, 0u);
+  EXPECT_EQ(r.samples_checked, 20u);  // res 0.05 over 1 s: 20 samples, end included
+  // Moves into box 1 (enters as soon as a sample fits it) and stays there.
+  r = CheckSegmentInCorridor(corridor, StraightX(0.0, 2.5, 1.0), 0, 1, 0.0, body, options);
+  EXPECT_TRUE(r.collision_free);
+  EXPECT_EQ(r.last_polytope, 1u);
+  EXPECT_FALSE(r.attitude_aware);
+  // Not allowed beyond max_polytope.
+  r = CheckSegmentInCorridor(corridor, StraightX(0.0, 2.5, 1.0), 0, 0, 0.0, body, options);
+  EXPECT_FALSE(r.collision_free);
+  // Never walks back: from box 1 to the part of box 0 outside box 1.
+  r = CheckSegmentInCorridor(corridor, StraightX(2.0, 0.0, 1.0), 1, 1, 0.0, body, options);
+  EXPECT_FALSE(r.collision_free);
+  // Leaves the corridor.
+  r = CheckSegmentInCorridor(corridor, StraightX(0.0, 3.5, 1.0), 0, 1, 0.0, body, options);
+  EXPECT_FALSE(r.collision_free);
+}
+
+TEST(CheckSegmentInCorridor, EndPointIsAlwaysChecked) {
+  const Corridor corridor = TwoBoxes();
+  const BodyShape body;
+  HierarchicalCheckOptions options;
+  options.pos_safe_distance_m = 0.1;
+  options.time_resolution_s = 0.3;  // does not divide the duration
+  // Only the end point (x = 3.05) leaves the corridor.
+  const auto r =
+      CheckSegmentInCorridor(corridor, StraightX(1.0, 3.05, 1.0), 1, 1, 0.0, body, options);
+  EXPECT_FALSE(r.collision_free);
+  EXPECT_EQ(r.samples_checked, 4u);  // 0.3, 0.6, 0.9, 1.0
+}
+
+TEST(CheckSegmentInCorridor, AttitudeAwareSlabTypesTheSegment) {
+  Corridor c;
+  c.polytopes.push_back(Typed(Slot(0.25), SegmentType::kAttitudeAware));
+  const BodyShape body;
+  HierarchicalCheckOptions options;
+  // Constant lateral acceleration 10, vertical -5 (roll 64 deg), flying along +y at
+  // 10 m/s, so that x stays within 1.3 cm of the slot centre and the heading within 3 deg
+  // of the slot axis (the rolled body is 0.446 m wide then; a 9.5 deg heading error would
+  // widen it to 0.459 m).
+  SegmentPolynomial s;
+  s.coefficients.resize(3, 3);
+  s.coefficients.col(0) = Eigen::Vector3d(0.0, 0, 0);
+  s.coefficients.col(1) = Eigen::Vector3d(-0.5, 10.0, 0);
+  s.coefficients.col(2) = 0.5 * Eigen::Vector3d(10, 0, -5);
+  s.duration_s = 0.1;
+  auto r = CheckSegmentInCorridor(c, s, 0, 0, kPi / 2.0, body, options, true);
+  EXPECT_TRUE(r.collision_free);
+  EXPECT_TRUE(r.attitude_aware);
+  EXPECT_NEAR(r.end_yaw, std::atan2(10.0, 0.5), 1e-12);  // follows the heading
+  // Off-centre by 3 cm it touches the slot's side.
+  s.coefficients(0, 0) = 0.03;
+  EXPECT_FALSE(CheckSegmentInCorridor(c, s, 0, 0, kPi / 2.0, body, options, true).collision_free);
+  s.coefficients(0, 0) = 0.0;
+  // Without the lateral acceleration the body is upright and does not fit.
+  s.coefficients.col(2) = Eigen::Vector3d::Zero();
+  r = CheckSegmentInCorridor(c, s, 0, 0, kPi / 2.0, body, options, true);
+  EXPECT_FALSE(r.collision_free);
+}
+
+TEST(HierarchicalCheckOptions, ValidateNamesTheField) {
+  HierarchicalCheckOptions o;
+  EXPECT_EQ(o.Validate(), "");
+  o.time_resolution_s = 0.0;
+  EXPECT_NE(o.Validate().find("time_resolution_s"), std::string::npos);
+  o = {};
+  o.pos_safe_distance_m = -1.0;
+  EXPECT_NE(o.Validate().find("pos_safe_distance_m"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace needle
