@@ -1,1 +1,1 @@
-needle_add_test(io LIBS needle_io)
+needle_add_test(io LIBS needle_io liblzf::liblzf yaml-cpp)
