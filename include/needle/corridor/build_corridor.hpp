@@ -1,0 +1,110 @@
+#pragma once
+// Stage 2 entry point: spatial-scale safe flight corridors along a guide path (paper
+// sec. 3.2.1, Fig. 3B).
+//
+// 1. The guide path is densified and every sample q_k is typed by the bounding-sphere test
+//    (Eq. 23), with obstacle points standing for voxels: chi_k = 1 iff the ball of radius
+//    r_s = body.bounding_radius() about q_k meets some obstacle VOXEL (a cube of edge
+//    `resolution` about the point), decided exactly (KD-tree radius query with
+//    r_s + sqrt(3)/2 res, then the point-to-cube distance). Consecutive chi = 1 samples
+//    form an attitude-aware interval; its entrance is the first sample with chi = 1 after
+//    chi = 0 and its exit the last one before chi = 0 again.
+// 2. Seeds: each attitude-aware interval, extended by att_seed_extension_m on both sides,
+//    gives one Att seed (a straight chord; split at guide turning points only if the chord
+//    would not be free); the remaining position-only intervals are split at guide turning
+//    points into straight seeds of at most max_seed_length_m. A Pos seed and the Att seed
+//    next to it overlap along the extension, so the Att-SFC bridges the passage and
+//    overlaps its neighbours instead of two polytopes meeting at the opening (Fig. 3A).
+// 3. One convex polytope per seed, by the ellipsoid-based decomposition of Liu et al.,
+//    "Planning dynamically feasible trajectories for quadrotors using safe flight corridors
+//    in 3-D complex environments", RA-L 2017: an ellipsoid is shrunk around the seed until
+//    no obstacle is inside, then, repeatedly, the obstacle nearest in the ellipsoid metric
+//    gets a separating plane tangent to the scaled ellipsoid and every obstacle beyond it
+//    is dropped. Each plane is shifted by the voxel's support (res/2) |n|_1 so that it keeps
+//    out the whole voxel, not only its centre; where the shifted tangent plane would cut
+//    the seed, the plane through the closest points of the seed and the voxel is used.
+//    The polytope is bounded by a local box (seed bounds + box margin, within the map).
+//
+// Safety guarantee the search can rely on (paper sec. 2.2), for any polytope P of the
+// corridor: P contains no point of any obstacle voxel's interior (every obstacle voxel
+// within the local box lies entirely beyond one of P's faces, and outside the box is
+// outside P). Hence
+//   * Pos-SFC (Eq. 11): a centre p with A p - b + d_safe <= 0, i.e. FaceClearance(p) >=
+//     d_safe, has the ball of radius d_safe about p inside P; with d_safe >= r_s the whole
+//     body is collision-free at ANY attitude (the body lies in its bounding sphere).
+//   * Att-SFC (Eq. 14): the body (a convex polyhedron) at position p and attitude R is
+//     inside P iff all its vertices R q_i + p are inside P, and then it is collision-free.
+// Consecutive polytopes intersect; at a Pos/Att junction their intersection contains a
+// point with d_safe clearance from the Pos-SFC's faces (checked, see CheckJunctions).
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "needle/core/body_shape.hpp"
+#include "needle/core/segment_type.hpp"
+#include "needle/core/status.hpp"
+#include "needle/corridor/corridor.hpp"
+#include "needle/map/obstacle_map.hpp"
+
+namespace needle {
+
+struct CorridorOptions {
+  // Clearance of Eq. 11 for Pos-SFCs, m. Unset: the body's bounding radius r_s, which makes
+  // the Pos-SFC guarantee hold at any attitude; a smaller value voids that guarantee.
+  std::optional<double> d_safe_m;
+  double sample_spacing_m = 0.05;       // densified guide: at most this between samples
+  double max_seed_length_m = 2.0;       // longest Pos seed
+  double pos_box_margin_m = 1.0;        // local box around a Pos seed
+  double att_box_margin_m = 1.0;        // local box around an Att seed (>= r_s: room to turn)
+  double att_seed_extension_m = 0.5;    // Att seed beyond the entrance and the exit
+  double max_att_seed_extension_m = 2.0;  // limit when junction repair extends the seed
+  double min_seed_clearance_m = 0.01;   // a seed chord must keep this from obstacle voxels
+  double time_budget_ms = 200.0;
+  std::string Validate() const;  // "" or the field and the broken constraint
+};
+
+// Overlap of corridor polytopes i and i + 1.
+struct JunctionCheck {
+  std::size_t first = 0;    // i
+  bool intersects = false;  // P_i and P_{i+1} share a point
+  // Pos/Att junctions: the intersection holds a point with FaceClearance >= d_safe in the
+  // Pos-SFC; other junctions: equal to `intersects`.
+  bool body_room = false;
+  Eigen::Vector3d witness = Eigen::Vector3d::Zero();  // a point of the (shrunk) intersection
+  double witness_margin_m = 0.0;  // its Chebyshev radius in that intersection
+};
+
+struct CorridorResult {
+  Status status = Status::kInvalidInput;
+  std::string message;
+  Corridor corridor;
+  std::vector<Eigen::Vector3d> guide_samples;  // densified guide path
+  std::vector<SegmentType> guide_types;        // chi_k of each sample (Eq. 23)
+  std::vector<JunctionCheck> junctions;        // one per consecutive pair
+  double d_safe_m = 0.0;                       // the clearance actually used
+  struct Stats {
+    double classify_ms = 0.0;
+    double polytope_ms = 0.0;
+    double total_ms = 0.0;
+    std::size_t guide_points = 0;
+    std::size_t attitude_points = 0;
+    std::size_t pos_count = 0;
+    std::size_t att_count = 0;
+    std::size_t junction_failures = 0;   // after repair (0 on success)
+    std::size_t repair_rounds = 0;       // seed extensions needed for body room
+    std::size_t pos_seeds_with_clearance = 0;  // Pos seeds with d_safe face clearance
+    std::size_t fallback_planes = 0;     // planes through closest points, not tangent
+  } stats;
+};
+
+// Throws nothing for bad input: an empty/one-point/non-finite guide path or invalid options
+// give kInvalidInput, a guide segment through an obstacle voxel kInvalidInput with the
+// segment named, the time budget kTimeout.
+CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Vector3d>& guide_path,
+                             const BodyShape& body, const CorridorOptions& options = {});
+
+// Overlap check of consecutive polytopes (see JunctionCheck).
+std::vector<JunctionCheck> CheckJunctions(const Corridor& corridor, double d_safe_m);
+
+}  // namespace needle

@@ -1,0 +1,428 @@
+#include "needle/corridor/build_corridor.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "corridor/ellipsoid_decomposition.hpp"
+#include "needle/core/hpolytope_geometry.hpp"
+
+namespace needle {
+namespace {
+
+using corridor_internal::GrowPolytope;
+using corridor_internal::PointCubeDistance;
+
+constexpr double kHalfSqrt3 = 0.8660254037844386;  // voxel circumradius / edge
+constexpr double kArcEpsilon = 1e-9;               // m, arc lengths closer than this are equal
+constexpr double kLpTolerance = 1e-9;              // m, LP feasibility slack
+constexpr int kMaxRepairRounds = 4;
+constexpr double kRepairGrowth = 2.0;              // extension factor per repair round
+
+double MillisecondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// The guide polyline with cumulative arc length.
+class Polyline {
+ public:
+  explicit Polyline(const std::vector<Eigen::Vector3d>& points) : points_(points) {
+    arc_.push_back(0.0);
+    for (std::size_t i = 1; i < points_.size(); ++i) {
+      arc_.push_back(arc_.back() + (points_[i] - points_[i - 1]).norm());
+    }
+  }
+  double length() const { return arc_.back(); }
+  const std::vector<double>& arc() const { return arc_; }
+  const std::vector<Eigen::Vector3d>& points() const { return points_; }
+  Eigen::Vector3d At(double s) const {
+    s = std::clamp(s, 0.0, length());
+    const auto it = std::upper_bound(arc_.begin(), arc_.end(), s);
+    const std::size_t i = std::min<std::size_t>(
+        std::max<std::ptrdiff_t>(it - arc_.begin(), 1) - 1, points_.size() - 2);
+    const double len = arc_[i + 1] - arc_[i];
+    const double t = len > 0.0 ? (s - arc_[i]) / len : 0.0;
+    return points_[i] + std::clamp(t, 0.0, 1.0) * (points_[i + 1] - points_[i]);
+  }
+
+ private:
+  std::vector<Eigen::Vector3d> points_;
+  std::vector<double> arc_;
+};
+
+struct Seed {
+  double s0, s1;  // arc range on the guide
+  Eigen::Vector3d a, b;
+  SegmentType type;
+};
+
+// Conservative clearance of the chord [a, b] to the obstacle voxels: sampled every half
+// voxel, each sample's distance to the nearest voxel centre minus the circumradius, minus
+// half the sample spacing (the distance is 1-Lipschitz along the chord).
+double ChordClearance(const ObstacleMap& map, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const double spacing = 0.5 * map.resolution();
+  const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / spacing)));
+  double clearance = std::numeric_limits<double>::infinity();
+  for (int k = 0; k <= n; ++k) {
+    const Eigen::Vector3d q = a + (b - a) * (static_cast<double>(k) / n);
+    clearance = std::min(clearance, map.VoxelClearance(q));
+  }
+  return clearance - 0.5 * (b - a).norm() / n;
+}
+
+// Eq. 23 with voxels: does the ball of radius r about q meet an obstacle voxel? Returns the
+// answer and a distance along which it provably stays the same (for skipping samples).
+struct SphereTest {
+  bool hit;
+  double valid_for_m;
+};
+SphereTest BoundingSphereTest(const ObstacleMap& map, const Eigen::Vector3d& q, double r,
+                              std::vector<Eigen::Vector3d>* scratch) {
+  const double h = 0.5 * map.resolution();
+  const double circumradius = kHalfSqrt3 * map.resolution();
+  const double nearest = map.DistanceToNearestPoint(q);
+  // The cube of the nearest point is at most nearest - h away (it holds the ball of
+  // radius h), and no cube is closer than nearest - circumradius.
+  if (nearest - circumradius > r) return {false, nearest - circumradius - r};
+  if (nearest - h <= r) return {true, r - (nearest - h)};
+  map.PointsWithin(q, r + circumradius, scratch);
+  for (const auto& o : *scratch) {
+    if (PointCubeDistance(q, o, h) <= r) return {true, 0.0};
+  }
+  return {false, 0.0};
+}
+
+}  // namespace
+
+std::string CorridorOptions::Validate() const {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (d_safe_m && !(std::isfinite(*d_safe_m) && *d_safe_m >= 0.0)) {
+    return "CorridorOptions.d_safe_m must be finite and >= 0";
+  }
+  if (!positive(sample_spacing_m)) return "CorridorOptions.sample_spacing_m must be > 0";
+  if (!positive(max_seed_length_m)) return "CorridorOptions.max_seed_length_m must be > 0";
+  if (!(pos_box_margin_m >= 0.0) || !std::isfinite(pos_box_margin_m)) {
+    return "CorridorOptions.pos_box_margin_m must be finite and >= 0";
+  }
+  if (!(att_box_margin_m >= 0.0) || !std::isfinite(att_box_margin_m)) {
+    return "CorridorOptions.att_box_margin_m must be finite and >= 0";
+  }
+  if (!(att_seed_extension_m >= 0.0) || !std::isfinite(att_seed_extension_m)) {
+    return "CorridorOptions.att_seed_extension_m must be finite and >= 0";
+  }
+  if (!(max_att_seed_extension_m >= att_seed_extension_m) ||
+      !std::isfinite(max_att_seed_extension_m)) {
+    return "CorridorOptions.max_att_seed_extension_m must be finite and >= att_seed_extension_m";
+  }
+  if (!(min_seed_clearance_m >= 0.0) || !std::isfinite(min_seed_clearance_m)) {
+    return "CorridorOptions.min_seed_clearance_m must be finite and >= 0";
+  }
+  if (std::isnan(time_budget_ms) || time_budget_ms < 0.0) {
+    return "CorridorOptions.time_budget_ms must be >= 0";
+  }
+  return "";
+}
+
+std::vector<JunctionCheck> CheckJunctions(const Corridor& corridor, double d_safe_m) {
+  std::vector<JunctionCheck> checks;
+  for (std::size_t i = 0; i + 1 < corridor.polytopes.size(); ++i) {
+    const CorridorPolytope& p = corridor.polytopes[i];
+    const CorridorPolytope& q = corridor.polytopes[i + 1];
+    JunctionCheck check;
+    check.first = i;
+    double radius = 0.0;
+    auto centre = ChebyshevCenter(IntersectPolytopes(p.polytope, q.polytope), &radius, kLpTolerance);
+    check.intersects = centre.has_value();
+    check.body_room = check.intersects;
+    if (centre) {
+      check.witness = *centre;
+      check.witness_margin_m = radius;
+    }
+    if (p.type != q.type) {
+      // Room for the body: a centre with d_safe clearance in the Pos-SFC (Eq. 11) that is
+      // also inside the Att-SFC, where the attitude-aware check takes over.
+      const HPolytope& pos = p.type == SegmentType::kPositionOnly ? p.polytope : q.polytope;
+      const HPolytope& att = p.type == SegmentType::kPositionOnly ? q.polytope : p.polytope;
+      const HPolytope shrunk(pos.A(), pos.b().array() - d_safe_m);
+      centre = ChebyshevCenter(IntersectPolytopes(shrunk, att), &radius, kLpTolerance);
+      check.body_room = centre.has_value();
+      if (centre) {
+        check.witness = *centre;
+        check.witness_margin_m = radius;
+      }
+    }
+    checks.push_back(check);
+  }
+  return checks;
+}
+
+CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Vector3d>& guide_path,
+                             const BodyShape& body, const CorridorOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CorridorResult result;
+  auto fail = [&](Status status, std::string message) {
+    result.status = status;
+    result.message = std::move(message);
+    result.stats.total_ms = MillisecondsSince(t0);
+    return result;
+  };
+  if (const std::string error = options.Validate(); !error.empty()) {
+    return fail(Status::kInvalidInput, error);
+  }
+  if (guide_path.size() < 2) return fail(Status::kInvalidInput, "guide path needs >= 2 points");
+  for (const auto& p : guide_path) {
+    if (!p.allFinite()) return fail(Status::kInvalidInput, "guide path has a non-finite point");
+  }
+  const auto deadline_passed = [&] { return MillisecondsSince(t0) > options.time_budget_ms; };
+  const double r_s = body.bounding_radius();
+  const double d_safe = options.d_safe_m.value_or(r_s);
+  result.d_safe_m = d_safe;
+  const Polyline guide(guide_path);
+
+  // --- 1. densify and classify (Eq. 23) ---------------------------------------------------
+  std::vector<double> sample_arc;
+  for (std::size_t i = 0; i + 1 < guide_path.size(); ++i) {
+    const double len = guide.arc()[i + 1] - guide.arc()[i];
+    const int n = std::max(1, static_cast<int>(std::ceil(len / options.sample_spacing_m)));
+    for (int k = 0; k < n; ++k) {
+      result.guide_samples.push_back(guide_path[i] + (guide_path[i + 1] - guide_path[i]) * (double(k) / n));
+      sample_arc.push_back(guide.arc()[i] + len * k / n);
+    }
+  }
+  result.guide_samples.push_back(guide_path.back());
+  sample_arc.push_back(guide.length());
+  const std::size_t n_samples = result.guide_samples.size();
+  result.guide_types.assign(n_samples, SegmentType::kPositionOnly);
+  std::vector<Eigen::Vector3d> scratch;
+  {
+    std::size_t k = 0;
+    while (k < n_samples) {
+      const SphereTest test = BoundingSphereTest(map, result.guide_samples[k], r_s, &scratch);
+      const SegmentType type = test.hit ? SegmentType::kAttitudeAware : SegmentType::kPositionOnly;
+      result.guide_types[k] = type;
+      // Samples within valid_for_m of arc length (hence of distance) share the answer.
+      std::size_t j = k + 1;
+      while (j < n_samples && sample_arc[j] - sample_arc[k] < test.valid_for_m) {
+        result.guide_types[j++] = type;
+      }
+      k = j;
+    }
+  }
+  result.stats.guide_points = n_samples;
+  result.stats.attitude_points = static_cast<std::size_t>(
+      std::count(result.guide_types.begin(), result.guide_types.end(), SegmentType::kAttitudeAware));
+  result.stats.classify_ms = MillisecondsSince(t0);
+  if (deadline_passed()) return fail(Status::kTimeout, "corridor exceeded time_budget_ms");
+
+  // Attitude-aware intervals [entrance, exit] as arc ranges; intervals closer than twice
+  // the extension are one (their extended seeds would overlap anyway).
+  struct Core {
+    double s_in, s_out, extension;
+  };
+  std::vector<Core> cores;
+  for (std::size_t k = 0; k < n_samples; ++k) {
+    if (result.guide_types[k] != SegmentType::kAttitudeAware) continue;
+    std::size_t j = k;
+    while (j + 1 < n_samples && result.guide_types[j + 1] == SegmentType::kAttitudeAware) ++j;
+    if (!cores.empty() && sample_arc[k] - cores.back().s_out < 2.0 * options.att_seed_extension_m) {
+      cores.back().s_out = sample_arc[j];
+    } else {
+      cores.push_back({sample_arc[k], sample_arc[j], options.att_seed_extension_m});
+    }
+    k = j;
+  }
+
+  // --- 2-3. seeds and polytopes, repaired until every Pos/Att junction has body room -----
+  const auto polytope_t0 = std::chrono::steady_clock::now();
+  std::vector<Seed> seeds;
+  std::vector<Eigen::Vector3d> voxels;
+  std::string guide_error;
+  const double clearance_needed = options.min_seed_clearance_m;
+  auto chord_ok = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return ChordClearance(map, a, b) >= clearance_needed;
+  };
+  // Guide vertices strictly inside (s0, s1), as arc lengths.
+  auto vertices_between = [&](double s0, double s1) {
+    std::vector<double> s;
+    for (double v : guide.arc()) {
+      if (v > s0 + kArcEpsilon && v < s1 - kArcEpsilon) s.push_back(v);
+    }
+    return s;
+  };
+  // Splits [s0, s1] at guide vertices until every chord is free (Douglas-Peucker style).
+  auto split_att = [&](auto&& self, double s0, double s1) -> bool {
+    const Eigen::Vector3d a = guide.At(s0), b = guide.At(s1);
+    if (chord_ok(a, b)) {
+      seeds.push_back({s0, s1, a, b, SegmentType::kAttitudeAware});
+      return true;
+    }
+    const std::vector<double> inner = vertices_between(s0, s1);
+    if (inner.empty()) return false;
+    double split = inner.front(), worst = -1.0;
+    for (double s : inner) {
+      const Eigen::Vector3d p = guide.At(s);
+      const double d = (b - a).norm() > 0.0 ? (p - a).cross(b - a).norm() / (b - a).norm()
+                                            : (p - a).norm();
+      if (d > worst) worst = d, split = s;
+    }
+    return self(self, s0, split) && self(self, split, s1);
+  };
+  // Greedy Pos seeds over [s0, s1]: from each breakpoint, the farthest later breakpoint
+  // (guide vertices, and subdivisions of long guide pieces) with a free chord no longer
+  // than max_seed_length_m.
+  auto split_pos = [&](double s0, double s1) -> bool {
+    std::vector<double> marks = {s0};
+    for (double v : vertices_between(s0, s1)) marks.push_back(v);
+    marks.push_back(s1);
+    std::vector<double> breaks = {s0};
+    for (std::size_t i = 1; i < marks.size(); ++i) {
+      const double len = marks[i] - marks[i - 1];
+      const int pieces = std::max(1, static_cast<int>(std::ceil(len / options.max_seed_length_m)));
+      for (int k = 1; k <= pieces; ++k) breaks.push_back(marks[i - 1] + len * k / pieces);
+    }
+    std::size_t i = 0;
+    while (i + 1 < breaks.size()) {
+      std::size_t best = i + 1;
+      for (std::size_t j = i + 2; j < breaks.size(); ++j) {
+        const Eigen::Vector3d a = guide.At(breaks[i]), b = guide.At(breaks[j]);
+        if ((b - a).norm() > options.max_seed_length_m) break;
+        if (chord_ok(a, b)) best = j;
+      }
+      const Eigen::Vector3d a = guide.At(breaks[i]), b = guide.At(breaks[best]);
+      if (best == i + 1 && !chord_ok(a, b)) return false;
+      seeds.push_back({breaks[i], breaks[best], a, b, SegmentType::kPositionOnly});
+      i = best;
+    }
+    return true;
+  };
+  const Eigen::AlignedBox3d& bounds = map.bounds();
+  const VoxelGrid& grid = map.occupancy();
+  // Interior voxels of a solid can only be reached through its surface voxels, so only
+  // voxels with a free (or out-of-grid) 6-neighbour need planes.
+  auto is_surface = [&](const Eigen::Vector3d& centre) {
+    const Eigen::Vector3i index = grid.ToIndex(centre);
+    if (!grid.InBounds(index)) return true;
+    for (int axis = 0; axis < 3; ++axis) {
+      for (int sign : {-1, 1}) {
+        Eigen::Vector3i n = index;
+        n(axis) += sign;
+        if (!grid.InBounds(n) || !grid.Occupied(n)) return true;
+      }
+    }
+    return false;
+  };
+
+  for (int round = 0;; ++round) {
+    seeds.clear();
+    result.corridor.polytopes.clear();
+    result.stats.fallback_planes = 0;
+    // Seeds in guide order: Pos before each core, the core's Att seed(s), ..., Pos after.
+    double pos_from = 0.0;
+    for (std::size_t c = 0; c <= cores.size(); ++c) {
+      const double pos_to = c < cores.size() ? cores[c].s_in : guide.length();
+      if (pos_to - pos_from > kArcEpsilon && !split_pos(pos_from, pos_to)) {
+        guide_error = "guide path between arc length " + std::to_string(pos_from) + " and " +
+                      std::to_string(pos_to) + " m passes through an obstacle voxel";
+        break;
+      }
+      if (c == cores.size()) break;
+      // The extension stops halfway to the neighbouring cores.
+      const double lo = c > 0 ? 0.5 * (cores[c - 1].s_out + cores[c].s_in) : 0.0;
+      const double hi = c + 1 < cores.size() ? 0.5 * (cores[c].s_out + cores[c + 1].s_in)
+                                             : guide.length();
+      const double s0 = std::max(lo, cores[c].s_in - cores[c].extension);
+      const double s1 = std::min(hi, cores[c].s_out + cores[c].extension);
+      if (!split_att(split_att, s0, s1)) {
+        guide_error = "guide path near arc length " + std::to_string(cores[c].s_in) +
+                      " m passes through an obstacle voxel";
+        break;
+      }
+      pos_from = cores[c].s_out;
+    }
+    if (!guide_error.empty()) return fail(Status::kInvalidInput, guide_error);
+    std::stable_sort(seeds.begin(), seeds.end(), [](const Seed& x, const Seed& y) {
+      return x.s0 + x.s1 < y.s0 + y.s1;
+    });
+    for (const Seed& seed : seeds) {
+      if (deadline_passed()) return fail(Status::kTimeout, "corridor exceeded time_budget_ms");
+      const double margin = seed.type == SegmentType::kPositionOnly ? options.pos_box_margin_m
+                                                                   : options.att_box_margin_m;
+      Eigen::AlignedBox3d box(seed.a.cwiseMin(seed.b), seed.a.cwiseMax(seed.b));
+      box.min().array() -= margin;
+      box.max().array() += margin;
+      box = box.intersection(bounds);
+      Eigen::AlignedBox3d gather = box;
+      gather.min().array() -= 0.5 * map.resolution();
+      gather.max().array() += 0.5 * map.resolution();
+      map.PointsInBox(gather, &voxels);
+      voxels.erase(std::remove_if(voxels.begin(), voxels.end(),
+                                  [&](const Eigen::Vector3d& v) { return !is_surface(v); }),
+                   voxels.end());
+      auto grown = GrowPolytope(seed.a, seed.b, box, map.resolution(), &voxels);
+      if (!grown.ok) {
+        return fail(Status::kInvalidInput, "seed from arc length " + std::to_string(seed.s0) +
+                                               " m touches an obstacle voxel");
+      }
+      result.stats.fallback_planes += grown.fallback_planes;
+      CorridorPolytope cp;
+      cp.polytope = std::move(grown.polytope);
+      cp.type = seed.type;
+      cp.seed_begin = seed.a;
+      cp.seed_end = seed.b;
+      result.corridor.polytopes.push_back(std::move(cp));
+    }
+    result.junctions = CheckJunctions(result.corridor, d_safe);
+    // Repair by construction: a Pos/Att junction without body room gets a longer Att seed
+    // (more overlap with the open space on that side), then everything is rebuilt.
+    bool extended = false;
+    for (const JunctionCheck& j : result.junctions) {
+      if (j.body_room) continue;
+      const std::size_t att = result.corridor.polytopes[j.first].type == SegmentType::kAttitudeAware
+                                  ? j.first
+                                  : j.first + 1;
+      const double s_mid = 0.5 * (seeds[att].s0 + seeds[att].s1);
+      for (Core& core : cores) {
+        if (s_mid >= core.s_in - core.extension - kArcEpsilon &&
+            s_mid <= core.s_out + core.extension + kArcEpsilon &&
+            core.extension < options.max_att_seed_extension_m) {
+          core.extension = std::min(options.max_att_seed_extension_m,
+                                    std::max(kRepairGrowth * core.extension, map.resolution()));
+          extended = true;
+        }
+      }
+    }
+    if (!extended || round + 1 >= kMaxRepairRounds) break;
+    ++result.stats.repair_rounds;
+  }
+  result.stats.polytope_ms = MillisecondsSince(polytope_t0);
+
+  for (const CorridorPolytope& p : result.corridor.polytopes) {
+    if (p.type == SegmentType::kPositionOnly) {
+      ++result.stats.pos_count;
+      // Face clearance is concave, so the seed's minimum is at an endpoint.
+      if (std::min(p.polytope.FaceClearance(p.seed_begin), p.polytope.FaceClearance(p.seed_end)) >=
+          d_safe) {
+        ++result.stats.pos_seeds_with_clearance;
+      }
+    } else {
+      ++result.stats.att_count;
+    }
+  }
+  std::ostringstream failures;
+  for (const JunctionCheck& j : result.junctions) {
+    if (!j.intersects || !j.body_room) {
+      ++result.stats.junction_failures;
+      failures << " " << j.first << "/" << j.first + 1;
+    }
+  }
+  result.status = Status::kSuccess;
+  if (result.stats.junction_failures > 0) {
+    result.message = "junctions without room for the body after repair:" + failures.str();
+  }
+  result.stats.total_ms = MillisecondsSince(t0);
+  return result;
+}
+
+}  // namespace needle

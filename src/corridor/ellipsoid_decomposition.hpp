@@ -1,0 +1,28 @@
+#pragma once
+// Convex polytope around a line segment among voxel obstacles: the ellipsoid-based
+// decomposition of Liu et al., RA-L 2017 (see build_corridor.hpp for the outline).
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "needle/core/hpolytope.hpp"
+
+namespace needle::corridor_internal {
+
+struct GrowResult {
+  bool ok = false;            // false: the seed touches an obstacle voxel
+  HPolytope polytope;
+  std::size_t fallback_planes = 0;
+};
+
+// `voxels`: centres of the obstacle voxels (edge `resolution`) that may meet `box`; the
+// vector is used as scratch and reordered. The polytope lies in `box`, contains the seed
+// segment [a, b], and every voxel is entirely beyond one of its faces.
+GrowResult GrowPolytope(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                        const Eigen::AlignedBox3d& box, double resolution,
+                        std::vector<Eigen::Vector3d>* voxels);
+
+// Distance from p to the cube of half-edge h centred at c.
+double PointCubeDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& c, double h);
+
+}  // namespace needle::corridor_internal

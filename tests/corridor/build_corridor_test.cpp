@@ -1,0 +1,223 @@
+#include "needle/corridor/build_corridor.hpp"
+
+#include <gtest/gtest.h>
+
+#include "guide/test_maps.hpp"
+#include "needle/core/hpolytope_geometry.hpp"
+#include "needle/guide/guide_path.hpp"
+#include "needle/scenario/generators.hpp"
+
+namespace needle {
+namespace {
+
+constexpr double kTol = 1e-9;
+
+// Every property the header promises, checked independently of the construction.
+void ExpectSafeCorridor(const ObstacleMap& map, const CorridorResult& r, const std::string& what) {
+  ASSERT_EQ(r.status, Status::kSuccess) << what << ": " << r.message;
+  ASSERT_FALSE(r.corridor.polytopes.empty()) << what;
+  const double h = 0.5 * map.resolution();
+  std::vector<Eigen::Vector3d> near;
+  for (std::size_t i = 0; i < r.corridor.polytopes.size(); ++i) {
+    const CorridorPolytope& cp = r.corridor.polytopes[i];
+    const HPolytope& P = cp.polytope;
+    EXPECT_TRUE(P.Contains(cp.seed_begin, -kTol)) << what << " polytope " << i;
+    EXPECT_TRUE(P.Contains(cp.seed_end, -kTol)) << what << " polytope " << i;
+    EXPECT_TRUE(P.Contains(0.5 * (cp.seed_begin + cp.seed_end), -kTol)) << what;
+    // No obstacle voxel meets the polytope's interior: no corner strictly inside, and (the
+    // exact test) the cube and the polytope have no common ball of radius 1e-6.
+    const auto vertices = PolytopeVertices(P);
+    ASSERT_GE(vertices.size(), 4u) << what << " polytope " << i;
+    Eigen::AlignedBox3d hull;
+    for (const auto& v : vertices) hull.extend(v);
+    hull.min().array() -= 2.0 * h;
+    hull.max().array() += 2.0 * h;
+    map.PointsInBox(hull, &near);
+    for (const auto& o : near) {
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d corner = o + h * Eigen::Vector3d((c & 1) ? 1 : -1, (c & 2) ? 1 : -1,
+                                                               (c & 4) ? 1 : -1);
+        ASSERT_LE(P.FaceClearance(corner), kTol) << what << " polytope " << i;
+      }
+      const HPolytope cube =
+          HPolytope::FromBox(Eigen::AlignedBox3d(o.array() - h, o.array() + h));
+      ASSERT_FALSE(Intersects(P, cube, 1e-6)) << what << " polytope " << i;
+    }
+  }
+  // Consecutive polytopes overlap; at Pos/Att junctions with room for the body.
+  ASSERT_EQ(r.junctions.size(), r.corridor.polytopes.size() - 1);
+  for (const JunctionCheck& j : r.junctions) {
+    const CorridorPolytope& p = r.corridor.polytopes[j.first];
+    const CorridorPolytope& q = r.corridor.polytopes[j.first + 1];
+    EXPECT_TRUE(j.intersects) << what << " junction " << j.first;
+    EXPECT_TRUE(j.body_room) << what << " junction " << j.first;
+    EXPECT_TRUE(p.polytope.Contains(j.witness, -1e-7));
+    EXPECT_TRUE(q.polytope.Contains(j.witness, -1e-7));
+    if (p.type != q.type) {
+      const HPolytope& pos = p.type == SegmentType::kPositionOnly ? p.polytope : q.polytope;
+      EXPECT_GE(pos.FaceClearance(j.witness), r.d_safe_m - 1e-7) << what;
+    }
+  }
+  EXPECT_EQ(r.stats.junction_failures, 0u);
+  EXPECT_EQ(r.stats.pos_count + r.stats.att_count, r.corridor.polytopes.size());
+  EXPECT_EQ(r.guide_samples.size(), r.guide_types.size());
+}
+
+// Eq. 23 checked by brute force over all obstacle points: chi = 1 iff the bounding sphere
+// meets some voxel cube.
+void ExpectClassification(const ObstacleMap& map, const CorridorResult& r, double r_s) {
+  const double h = 0.5 * map.resolution();
+  for (std::size_t k = 0; k < r.guide_samples.size(); k += 3) {
+    const Eigen::Vector3d& q = r.guide_samples[k];
+    bool hit = false;
+    for (const auto& o : map.points()) {
+      if (((q - o).cwiseAbs().array() - h).max(0.0).matrix().norm() <= r_s) {
+        hit = true;
+        break;
+      }
+    }
+    EXPECT_EQ(r.guide_types[k] == SegmentType::kAttitudeAware, hit) << "sample " << k;
+  }
+}
+
+CorridorResult CorridorFor(const ObstacleMap& map, const Eigen::Vector3d& start,
+                           const Eigen::Vector3d& goal, const BodyShape& body = BodyShape()) {
+  const GuideResult guide = PlanGuidePath(map, start, goal);
+  EXPECT_EQ(guide.status, Status::kSuccess) << guide.message;
+  if (guide.status != Status::kSuccess) return {};
+  CorridorOptions options;
+  options.time_budget_ms = std::numeric_limits<double>::infinity();
+  return BuildCorridor(map, guide.path, body, options);
+}
+
+TEST(BuildCorridor, RandomMapsGiveSafeOverlappingCorridors) {
+  std::size_t att_total = 0;
+  for (std::uint64_t seed = 1; seed <= 15; ++seed) {
+    const test::TestWorld world = test::RandomWorld(seed, Eigen::Vector3d(8.0, 5.0, 2.0), 40);
+    const ObstacleMap map = world.Map();
+    const CorridorResult r = CorridorFor(map, world.start, world.goal);
+    ExpectSafeCorridor(map, r, "seed " + std::to_string(seed));
+    if (seed <= 4) ExpectClassification(map, r, BodyShape().bounding_radius());
+    att_total += r.stats.att_count;
+  }
+  EXPECT_GT(att_total, 0u);  // the maps are cluttered enough to need attitude somewhere
+}
+
+TEST(BuildCorridor, NarrowSlotGetsExactlyOneBridgingAttSfc) {
+  const double r_s = BodyShape().bounding_radius();
+  for (double width : {0.5, 0.65, 0.8}) {
+    const test::TestWorld world = test::SlotWorld(width);
+    const ObstacleMap map = world.Map();
+    const CorridorResult r = CorridorFor(map, world.start, world.goal);
+    const std::string what = "width " + std::to_string(width);
+    ExpectSafeCorridor(map, r, what);
+    ExpectClassification(map, r, r_s);
+    ASSERT_EQ(r.stats.att_count, 1u) << what;
+    // Attitude-aware samples only where the sphere can reach the wall (|x - 3| <= 0.1 +
+    // r_s plus the voxel overhang), and they exist there.
+    for (std::size_t k = 0; k < r.guide_samples.size(); ++k) {
+      if (r.guide_types[k] == SegmentType::kAttitudeAware) {
+        EXPECT_LE(std::abs(r.guide_samples[k].x() - 3.0), 0.15 + r_s) << what;
+      }
+    }
+    // The Att-SFC's seed spans the whole passage and beyond (Fig. 3B), between Pos-SFCs.
+    for (std::size_t i = 0; i < r.corridor.polytopes.size(); ++i) {
+      const CorridorPolytope& p = r.corridor.polytopes[i];
+      if (p.type != SegmentType::kAttitudeAware) continue;
+      EXPECT_LT(std::min(p.seed_begin.x(), p.seed_end.x()), 3.0 - 0.1 - r_s) << what;
+      EXPECT_GT(std::max(p.seed_begin.x(), p.seed_end.x()), 3.0 + 0.1 + r_s) << what;
+      ASSERT_GT(i, 0u);
+      ASSERT_LT(i + 1, r.corridor.polytopes.size());
+      EXPECT_EQ(r.corridor.polytopes[i - 1].type, SegmentType::kPositionOnly);
+      EXPECT_EQ(r.corridor.polytopes[i + 1].type, SegmentType::kPositionOnly);
+    }
+  }
+}
+
+TEST(BuildCorridor, SlotWiderThanTheBoundingSphereNeedsNoAttSfc) {
+  const test::TestWorld world = test::SlotWorld(1.4);
+  const ObstacleMap map = world.Map();
+  const CorridorResult r = CorridorFor(map, world.start, world.goal);
+  ExpectSafeCorridor(map, r, "width 1.4");
+  EXPECT_EQ(r.stats.att_count, 0u);
+  EXPECT_EQ(r.stats.attitude_points, 0u);
+}
+
+TEST(BuildCorridor, GapScenario) {
+  const double r_s = BodyShape().bounding_radius();
+  for (double width : {0.5, 0.65, 0.8, 1.4}) {
+    ScenarioParameters params;
+    params.gap_width_m = width;
+    const Scenario s = GenerateScenario("gap", params);
+    const ObstacleMap map(s.cloud, s.bounds, s.resolution_m);
+    const CorridorResult r = CorridorFor(map, s.start, s.goal);
+    const std::string what = "gap " + std::to_string(width);
+    ExpectSafeCorridor(map, r, what);
+    EXPECT_EQ(r.stats.att_count, width < 2.0 * r_s ? 1u : 0u) << what;
+    for (std::size_t k = 0; k < r.guide_samples.size(); ++k) {
+      if (r.guide_types[k] == SegmentType::kAttitudeAware) {
+        EXPECT_LE(std::abs(r.guide_samples[k].y() - 4.0), 0.15 + r_s) << what;  // wall at y = 4
+      }
+    }
+  }
+}
+
+TEST(BuildCorridor, WindowAndForestScenarios) {
+  for (const char* name : {"window", "forest"}) {
+    for (std::uint64_t seed = 1; seed <= 2; ++seed) {
+      ScenarioParameters params;
+      params.seed = seed;
+      const Scenario s = GenerateScenario(name, params);
+      const ObstacleMap map(s.cloud, s.bounds, s.resolution_m);
+      const CorridorResult r = CorridorFor(map, s.start, s.goal);
+      ExpectSafeCorridor(map, r, std::string(name) + " " + std::to_string(seed));
+      if (std::string(name) == "window") {
+        EXPECT_GE(r.stats.att_count, 1u);
+      }
+    }
+  }
+}
+
+TEST(BuildCorridor, BlockedMapGivesNoPathNotACrash) {
+  test::TestWorld world = test::SlotWorld(0.65);
+  test::AddBox(world.bounds,
+               Eigen::AlignedBox3d(Eigen::Vector3d(2.9, 1.5, 0.0), Eigen::Vector3d(3.1, 2.5, 2.0)),
+               &world.points);
+  const ObstacleMap map = world.Map();
+  const GuideResult guide = PlanGuidePath(map, world.start, world.goal);
+  EXPECT_EQ(guide.status, Status::kNoPath);
+  const CorridorResult r = BuildCorridor(map, guide.path, BodyShape());
+  EXPECT_EQ(r.status, Status::kInvalidInput);
+  EXPECT_FALSE(r.message.empty());
+}
+
+TEST(BuildCorridor, GuideThroughAWallIsRejected) {
+  const test::TestWorld world = test::SlotWorld(0.65);
+  const ObstacleMap map = world.Map();
+  const std::vector<Eigen::Vector3d> through = {Eigen::Vector3d(1.0, 0.5, 1.0),
+                                                Eigen::Vector3d(5.0, 0.5, 1.0)};
+  const CorridorResult r = BuildCorridor(map, through, BodyShape());
+  EXPECT_EQ(r.status, Status::kInvalidInput);
+  EXPECT_NE(r.message.find("obstacle"), std::string::npos);
+}
+
+TEST(BuildCorridor, OptionsAreValidated) {
+  CorridorOptions o;
+  EXPECT_EQ(o.Validate(), "");
+  o.sample_spacing_m = 0.0;
+  EXPECT_NE(o.Validate().find("sample_spacing_m"), std::string::npos);
+  o = CorridorOptions{};
+  o.d_safe_m = -0.1;
+  EXPECT_NE(o.Validate().find("d_safe_m"), std::string::npos);
+  o = CorridorOptions{};
+  o.max_att_seed_extension_m = 0.1;
+  EXPECT_NE(o.Validate().find("max_att_seed_extension_m"), std::string::npos);
+  const test::TestWorld world = test::SlotWorld(0.65);
+  const ObstacleMap map = world.Map();
+  o.time_budget_ms = 0.0;
+  o.max_att_seed_extension_m = 2.0;
+  EXPECT_EQ(BuildCorridor(map, {world.start, world.goal}, BodyShape(), o).status, Status::kTimeout);
+}
+
+}  // namespace
+}  // namespace needle
