@@ -6,6 +6,7 @@
 #include <cmath>
 #include <functional>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -482,24 +483,31 @@ Scenario Aggressive(const ScenarioParameters& p) {
   return Finish("aggressive", bounds, p.resolution_m, std::move(gt), start, goal);
 }
 
+// Shortest decimal form for messages (std::to_string always prints six decimals).
+std::string Num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
 }  // namespace
 
 std::string ScenarioParameters::Validate() const {
   if (!std::isfinite(resolution_m) || resolution_m < kMinResolutionM || resolution_m > kMaxResolutionM) {
-    return "resolution_m must be in [" + std::to_string(kMinResolutionM) + ", " +
-           std::to_string(kMaxResolutionM) + "], got " + std::to_string(resolution_m);
+    return "resolution_m must be in [" + Num(kMinResolutionM) + ", " +
+           Num(kMaxResolutionM) + "], got " + Num(resolution_m);
   }
   if (forest_obstacles < 0 || forest_obstacles > kMaxForestObstacles) {
     return "forest_obstacles must be in [0, " + std::to_string(kMaxForestObstacles) + "], got " +
            std::to_string(forest_obstacles);
   }
   if (!std::isfinite(gap_width_m) || gap_width_m < kMinGapWidthM || gap_width_m > kMaxGapWidthM) {
-    return "gap_width_m must be in [" + std::to_string(kMinGapWidthM) + ", " +
-           std::to_string(kMaxGapWidthM) + "], got " + std::to_string(gap_width_m);
+    return "gap_width_m must be in [" + Num(kMinGapWidthM) + ", " +
+           Num(kMaxGapWidthM) + "], got " + Num(gap_width_m);
   }
   if (!std::isfinite(window_angle_deg) || std::abs(window_angle_deg) > kMaxWindowAngleDeg) {
-    return "window_angle_deg must be finite with |angle| <= " + std::to_string(kMaxWindowAngleDeg) +
-           ", got " + std::to_string(window_angle_deg);
+    return "window_angle_deg must be finite with |angle| <= " + Num(kMaxWindowAngleDeg) +
+           ", got " + Num(window_angle_deg);
   }
   return "";
 }
