@@ -37,7 +37,6 @@ constexpr double kCharWidthPerFontPx = 0.6;  // average glyph width estimate
 constexpr double kFigureTitleBand = 30.0;
 constexpr double kTickLength = 4.0;
 constexpr double kStrokeWidth = 1.6;
-constexpr double kRangePadFraction = 0.05;  // y-range padding
 constexpr double kBarGroupFill = 0.8;       // fraction of a category slot filled by bars
 
 std::string Palette(std::size_t i) { return kPalette[i % kPalette.size()]; }
@@ -82,6 +81,12 @@ struct Range {
     return r;
   }
 };
+
+// Widens a range outwards to whole tick steps, so that the axis starts and ends on a tick.
+Range NiceBounds(const Range& r, int target_ticks) {
+  const double step = NiceStep(r.hi - r.lo, target_ticks);
+  return Range{std::floor(r.lo / step + 1e-9) * step, std::ceil(r.hi / step - 1e-9) * step};
+}
 
 std::vector<double> Ticks(const Range& r, int target_ticks) {
   const double step = NiceStep(r.hi - r.lo, target_ticks);
@@ -243,10 +248,7 @@ void DrawLineChart(std::ostringstream& out, const LineChart& chart, double left,
   }
   const bool has_data = yr.valid();
   xr = xr.Usable();
-  yr = yr.Usable();
-  const double pad = (yr.hi - yr.lo) * kRangePadFraction;
-  yr.lo -= pad;
-  yr.hi += pad;
+  yr = NiceBounds(yr.Usable(), options.target_ticks);
 
   PanelGeometry g{left + kMarginLeft, plot_top, plot_width,
                   std::max(1.0, top + options.panel_height_px - kMarginBottom - plot_top), xr, yr};
@@ -396,8 +398,7 @@ SvgFigure RenderBarTable(const BarTable& table, const SvgPlotOptions& options) {
     Range yr;
     yr.Add(0.0);  // bars grow from zero
     for (std::size_t r = 0; r < n_rows; ++r) yr.Add(table.values[r][c]);
-    yr = yr.Usable();
-    yr.hi += (yr.hi - yr.lo) * kRangePadFraction;
+    yr = NiceBounds(yr.Usable(), options.target_ticks);
     const double plot_top = top + kTitleBand + 4.0;
     PanelGeometry g{left + kMarginLeft, plot_top,
                     options.panel_width_px - kMarginLeft - kMarginRight,
