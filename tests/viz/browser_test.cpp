@@ -156,7 +156,18 @@ class Browser : public ::testing::Test {
 };
 
 TEST_F(Browser, SceneIsBuiltWithTheExpectedCountsAndDrawn) {
-  const VizScene scene = test::SyntheticScene();
+  VizScene scene = test::SyntheticScene();
+  // A flown path (as `needle fly` gives) offset from the plan, with its reference.
+  VizFlight flight;
+  constexpr int kFlightSamples = 141;
+  for (int i = 0; i < kFlightSamples; ++i) {
+    const double t = scene.trajectory.duration() * i / (kFlightSamples - 1);
+    flight.times_s.push_back(t);
+    flight.positions.push_back(scene.trajectory.Evaluate(t) + Eigen::Vector3d(0.0, 0.05 * t, -0.04 * t));
+    flight.attitudes.push_back(Eigen::Quaterniond::Identity());
+    flight.reference_positions.push_back(scene.trajectory.Evaluate(t));
+  }
+  scene.flight = flight;
   const fs::path page = OutputDir() / "scene.html";
   const HtmlReportResult written = WriteHtmlReport(scene, page.string());
   ASSERT_EQ(written.status, Status::kSuccess) << written.message;
@@ -169,6 +180,7 @@ TEST_F(Browser, SceneIsBuiltWithTheExpectedCountsAndDrawn) {
   EXPECT_EQ(run.status["att_polytopes"], 1);
   EXPECT_EQ(run.status["trajectory_samples"].get<std::size_t>(), written.trajectory_samples);
   EXPECT_EQ(run.status["body_snapshots"].get<std::size_t>(), written.body_snapshots);
+  EXPECT_EQ(run.status["flight_samples"], kFlightSamples);
   EXPECT_TRUE(run.status["errors"].empty()) << run.status["errors"].dump();
   EXPECT_NE(run.dom.find("<title>synthetic test scene [ready]</title>"), std::string::npos);
 
