@@ -1,0 +1,143 @@
+#pragma once
+// Stage 5: trajectory refinement (paper sec. 3.2.3, Eq. 20-25).
+//
+// The acceleration-controlled search joins its primitives with jumps in acceleration, hence
+// in the commanded attitude. Refinement keeps every attitude-aware segment exactly as searched
+// (Eq. 24: bit-identical coefficients; they passed the whole-body check) and re-plans every
+// maximal run of position-only segments between the start, the attitude-aware segments and the
+// goal as a minimum-jerk problem (Eq. 25): boundary states (p, v, a) matched to the start, the
+// goal and the fixed segments (25b-d), C2 continuity inside the run (25e), the searched
+// durations (Eq. 20-21), and every piece inside its Pos-SFC with clearance d_safe (25f).
+//
+// How it is solved, and why
+// - Pieces are quintics parametrised by their end-point states (p, v, a) (quintic Hermite).
+//   The free variables are the states at the run's interior junctions, so 25b-e hold by
+//   construction, and the jerk cost (25a) is a quadratic form whose Hessian is
+//   block-tridiagonal (each piece couples only its two junctions). This is the structure that
+//   MINCO exploits for s = 3 (Wang et al., "Geometrically constrained trajectory optimization
+//   for multicopters", IEEE T-RO 2022): the unconstrained optimum is one banded solve.
+//   With free interior junctions and only C2 required, that optimum is the single quintic of
+//   the whole run (the junctions carry no information), so the corridor is what pins the
+//   interior.
+// - Eq. 25f is imposed at dense samples as linear inequalities in the junction states
+//   (A_i p(t_k) <= b_i - d_safe - solver_margin), together with the per-axis v, a, j limits.
+//   With the durations fixed this is a convex QP, solved by ADMM in the form of OSQP
+//   (Stellato et al., "OSQP: an operator splitting solver for quadratic programs", Math. Prog.
+//   Comp. 2020): every iteration is one solve with (P + sigma I + rho A^T A), which keeps the
+//   block-tridiagonal structure, so it costs O(junctions) after one banded factorisation.
+//   We chose the QP over a penalty + L-BFGS formulation (as in GCOPTER) because the QP's
+//   optimum is the optimum of Eq. 25 with the sampled constraints (convex: no local minima,
+//   no penalty weight to tune, constraints met to solver tolerance rather than traded against
+//   the cost), and ADMM needs no feasible start. Sampled rows are generated lazily: the QP
+//   starts with the rows that are nearly active at the searched trajectory and adds the rows
+//   its solution violates until none is (constraint generation), which keeps the row count,
+//   hence the time, small.
+// - Hard guarantee, checked after the solve: for every refined piece and every face,
+//   a^T p(t) - b + d_safe is a quintic in t; its exact maximum over [0, T] (from the real roots
+//   of its derivative, polynomial_bounds.hpp) must be <= 0, and the exact per-axis maxima of
+//   |v|, |a|, |j| must be within the limits. A run that fails is re-solved with twice the
+//   samples (up to max_sample_doublings times); if it still fails, the run falls back to its
+//   searched segments (counted in Stats::runs_fallback and named in the message). No unsafe
+//   refined piece is ever returned.
+#include <cstddef>
+#include <string>
+
+#include "needle/core/status.hpp"
+#include "needle/core/trajectory.hpp"
+#include "needle/core/vehicle_limits.hpp"
+#include "needle/corridor/corridor.hpp"
+
+namespace needle {
+
+// Acceleration imposed at the global start / goal when a run touches them (Eq. 25b).
+enum class BoundaryAcceleration {
+  kSearched,  // the searched trajectory's own acceleration there (the first/last primitive's)
+  kZero,      // hover-like: zero acceleration (gravity excluded)
+};
+
+// Whether the per-axis v, a, j limits bind the refined pieces. The paper imposes none in
+// Eq. 25 and leaves them to the tracking MPC (sec. 4); with tau = 0.2 s a single piece between
+// two fixed segments often cannot bridge their acceleration difference within j_max.
+enum class LimitPolicy {
+  kEnforce,  // rows in the QP, exact check after; a run that cannot meet them falls back
+  kReport,   // not imposed; Stats reports the exact maxima and the pieces beyond the limits
+};
+
+struct RefineOptions {
+  // Clearance from every Pos-SFC face (Eq. 11, 25f). The paper gives no value; it must match
+  // the one the search used for its position-only checks.
+  double d_safe_m = 0.1;
+  VehicleLimits limits;  // per-axis v, a, j of the refined pieces (paper sec. 5.2)
+  LimitPolicy limit_policy = LimitPolicy::kEnforce;
+
+  BoundaryAcceleration start_acceleration = BoundaryAcceleration::kSearched;
+  BoundaryAcceleration goal_acceleration = BoundaryAcceleration::kSearched;
+
+  // Sampling of the constraints inside the QP: at least samples_per_piece per piece, and no
+  // two samples further apart than max_sample_interval_s (the shot segment is long).
+  int samples_per_piece = 8;
+  double max_sample_interval_s = 0.05;
+  // The sampled constraints are tightened by this much beyond d_safe, so that the excursion
+  // between samples and the solver's tolerance stay inside d_safe (checked exactly after).
+  double solver_margin_m = 0.005;
+  // A run whose QP solution passes at the samples but fails the exact check is re-solved with
+  // twice the samples, this many times.
+  int max_sample_doublings = 2;
+
+  // Constraint generation: the first QP holds the rows within this distance (m, or the same
+  // scaled unit for the derivative rows) of being active at the searched trajectory.
+  double activation_distance_m = 0.05;
+  int max_constraint_rounds = 12;
+
+  // ADMM (OSQP) parameters.
+  int admm_max_iterations = 4000;
+  double admm_tolerance = 1e-6;  // absolute and relative residual tolerance
+  double admm_rho = 0.1;         // initial step, adapted every admm_check_interval iterations
+  double admm_sigma = 1e-6;      // proximal regularisation of the x-update
+  double admm_alpha = 1.6;       // over-relaxation, in (0, 2)
+  int admm_check_interval = 25;
+
+  std::string Validate() const;
+};
+
+struct RefineResult {
+  Status status = Status::kInvalidInput;
+  std::string message;
+  Trajectory trajectory;  // same segment count, durations, types and corridor indices
+  struct Stats {
+    std::size_t runs = 0;           // maximal runs of position-only segments
+    std::size_t runs_refined = 0;   // replaced by min-jerk quintics
+    std::size_t runs_fallback = 0;  // kept as searched (corridor or limits unsatisfiable)
+    std::size_t pieces = 0;         // refined quintic pieces
+    double time_ms = 0.0;
+    // Largest jumps over the junctions that touch a refined piece (solver precision).
+    double max_position_jump = 0.0;
+    double max_velocity_jump = 0.0;
+    double max_acceleration_jump = 0.0;
+    // Jerk cost (Eq. 25a summed over all segments). "before" is the C2 trajectory through the
+    // searched junction states (junction acceleration = mean of the two sides), i.e. the
+    // solver's starting point, for the refined runs, plus every other segment as searched;
+    // "after" is the returned trajectory's. jerk_cost_searched is the searched trajectory's
+    // piecewise integral, which ignores the Dirac impulses of its acceleration jumps.
+    double jerk_cost_before = 0.0;
+    double jerk_cost_after = 0.0;
+    double jerk_cost_searched = 0.0;
+    // Exact per-axis maxima over the refined pieces, and how many exceed the limits (always 0
+    // under LimitPolicy::kEnforce).
+    double max_velocity_mps = 0.0;
+    double max_acceleration_mps2 = 0.0;
+    double max_jerk_mps3 = 0.0;
+    std::size_t pieces_over_limits = 0;
+    std::size_t qp_iterations = 0;  // ADMM iterations over all runs and rounds
+    std::size_t qp_rows = 0;        // largest working set of sampled rows in any run
+  } stats;
+};
+
+// Refines `searched` against `corridor` (each position-only segment's corridor_index names its
+// Pos-SFC). Returns kInvalidInput (with the reason) for invalid options, an empty trajectory, a
+// position-only segment without a valid corridor index, or a segment above degree
+// kMaxPolynomialDegree; otherwise kSuccess, possibly with fallback runs (see Stats).
+RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corridor,
+                              const RefineOptions& options = {});
+
+}  // namespace needle

@@ -1,0 +1,381 @@
+#include "refine/min_jerk_run.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "refine/quintic_hermite.hpp"
+
+namespace needle::refine_internal {
+namespace {
+
+constexpr int kAxes = 3;
+constexpr int kOrders = 3;  // p, v, a per axis in a junction block
+// A sampled row whose coefficients on the free junctions are this small touches no
+// variable (e.g. the end point of the run, which is the fixed goal).
+constexpr double kNegligibleRowNorm = 1e-12;
+// rho is re-factorised only when the adapted value moves by more than this factor (OSQP).
+constexpr double kRhoRefactorRatio = 5.0;
+constexpr double kRhoMin = 1e-6;
+constexpr double kRhoMax = 1e6;
+constexpr double kTiny = 1e-30;
+// Tolerance of OSQP's primal infeasibility certificate (its eps_prim_inf default).
+constexpr double kInfeasibilityTolerance = 1e-4;
+
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+int SampleCount(double duration, const RunSettings& s) {
+  const int by_interval = static_cast<int>(std::ceil(duration / s.max_sample_interval_s));
+  return std::max(s.samples_per_piece, by_interval);
+}
+
+}  // namespace
+
+Eigen::VectorXd MinJerkRunSolver::ScaledFromStates(const std::vector<JunctionState>& states) const {
+  // Variables are nondimensionalised as (p, v T_ref, a T_ref^2), all in metres, so that the
+  // ADMM step rho is meaningful for every component.
+  Eigen::VectorXd x(kJunctionDim * states.size());
+  for (std::size_t j = 0; j < states.size(); ++j) {
+    for (int ax = 0; ax < kAxes; ++ax) {
+      for (int d = 0; d < kOrders; ++d) {
+        x(kJunctionDim * j + kOrders * ax + d) = states[j](ax, d) * std::pow(time_scale_s_, d);
+      }
+    }
+  }
+  return x;
+}
+
+JunctionState MinJerkRunSolver::StateFromScaled(const Eigen::VectorXd& x, std::size_t block) const {
+  JunctionState s;
+  for (int ax = 0; ax < kAxes; ++ax) {
+    for (int d = 0; d < kOrders; ++d) {
+      s(ax, d) = x(kJunctionDim * block + kOrders * ax + d) / std::pow(time_scale_s_, d);
+    }
+  }
+  return s;
+}
+
+double MinJerkRunSolver::RowValue(const Row& row, const Eigen::VectorXd& x) const {
+  double v = 0.0;
+  if (row.piece >= 1) v += row.left.dot(x.segment<kJunctionDim>(kJunctionDim * (row.piece - 1)));
+  if (row.piece + 1 < pieces_) v += row.right.dot(x.segment<kJunctionDim>(kJunctionDim * row.piece));
+  return v;
+}
+
+void MinJerkRunSolver::AddRowTranspose(const Row& row, double weight, Eigen::VectorXd& out) const {
+  if (row.piece >= 1) out.segment<kJunctionDim>(kJunctionDim * (row.piece - 1)) += weight * row.left;
+  if (row.piece + 1 < pieces_) out.segment<kJunctionDim>(kJunctionDim * row.piece) += weight * row.right;
+}
+
+void MinJerkRunSolver::Setup(const RunProblem& problem, const RunSettings& settings) {
+  pieces_ = problem.durations_s.size();
+  blocks_ = pieces_ - 1;
+  time_scale_s_ = *std::min_element(problem.durations_s.begin(), problem.durations_s.end());
+
+  std::vector<JunctionState> fixed{problem.start, problem.goal};
+  const Eigen::VectorXd fixed_scaled = ScaledFromStates(fixed);
+  const BlockVector start_scaled = fixed_scaled.head<kJunctionDim>();
+  const BlockVector goal_scaled = fixed_scaled.tail<kJunctionDim>();
+
+  hessian_.Resize(blocks_);
+  linear_ = Eigen::VectorXd::Zero(kJunctionDim * blocks_);
+  rows_.clear();
+
+  Vector6d unscale;
+  for (int side = 0; side < 2; ++side) {
+    for (int d = 0; d < kOrders; ++d) unscale(kOrders * side + d) = 1.0 / std::pow(time_scale_s_, d);
+  }
+  const double limit[kOrders + 1] = {0.0, settings.limits.max_velocity_mps,
+                                     settings.limits.max_acceleration_mps2,
+                                     settings.limits.max_jerk_mps3};
+
+  for (std::size_t k = 0; k < pieces_; ++k) {
+    const double T = problem.durations_s[k];
+    // Coefficients of the piece from its scaled end states, per axis.
+    const Matrix6d H = QuinticHermiteMap(T) * unscale.asDiagonal();
+    // Eq. 25a: the jerk integral as a quadratic form in the end states, 1/2 x^T P x + q^T x.
+    const Matrix6d K = 2.0 * H.transpose() * JerkGram(T) * H;
+    const bool left_free = k >= 1;
+    const bool right_free = k + 1 < pieces_;
+    for (int ax = 0; ax < kAxes; ++ax) {
+      const int o = kOrders * ax;
+      if (left_free) hessian_.diagonal[k - 1].block<3, 3>(o, o) += K.topLeftCorner<3, 3>();
+      if (right_free) hessian_.diagonal[k].block<3, 3>(o, o) += K.bottomRightCorner<3, 3>();
+      if (left_free && right_free) {
+        hessian_.upper[k - 1].block<3, 3>(o, o) += K.topRightCorner<3, 3>();
+      } else if (left_free) {
+        linear_.segment<3>(kJunctionDim * (k - 1) + o) +=
+            K.topRightCorner<3, 3>() * goal_scaled.segment<3>(o);
+      } else if (right_free) {
+        linear_.segment<3>(kJunctionDim * k + o) +=
+            K.bottomLeftCorner<3, 3>() * start_scaled.segment<3>(o);
+      }
+    }
+
+    // Sampled rows: Eq. 25f per face, and the per-axis derivative limits.
+    const HPolytope& poly = *problem.polytopes[k];
+    const int n = SampleCount(T, settings);
+    auto push = [&](Row row) {
+      double offset = 0.0;
+      if (!left_free) {
+        offset += row.left.dot(start_scaled);
+        row.left.setZero();
+      }
+      if (!right_free) {
+        offset += row.right.dot(goal_scaled);
+        row.right.setZero();
+      }
+      if (row.left.norm() + row.right.norm() < kNegligibleRowNorm) return;
+      row.lower -= offset;
+      row.upper -= offset;
+      rows_.push_back(row);
+    };
+    for (int i = 0; i <= n; ++i) {
+      const double t = T * i / n;
+      {  // t = 0 too: a junction must lie in both adjacent pieces' polytopes
+        const Eigen::Matrix<double, 1, 6> w = MonomialDerivativeRow(t, 0).transpose() * H;
+        for (Eigen::Index f = 0; f < poly.num_faces(); ++f) {
+          Row row;
+          row.piece = k;
+          for (int ax = 0; ax < kAxes; ++ax) {
+            for (int d = 0; d < kOrders; ++d) {
+              row.left(kOrders * ax + d) = poly.A()(f, ax) * w(d);
+              row.right(kOrders * ax + d) = poly.A()(f, ax) * w(kOrders + d);
+            }
+          }
+          row.lower = -kInfinity;
+          row.upper = poly.b()(f) - settings.clearance_m;
+          push(row);
+        }
+      }
+      for (int order = 1; order <= kOrders && settings.limit_rows; ++order) {
+        const double scale = std::pow(time_scale_s_, order);
+        const Eigen::Matrix<double, 1, 6> w =
+            scale * MonomialDerivativeRow(t, order).transpose() * H;
+        for (int ax = 0; ax < kAxes; ++ax) {
+          Row row;
+          row.piece = k;
+          row.left.segment<3>(kOrders * ax) = w.head<3>().transpose();
+          row.right.segment<3>(kOrders * ax) = w.tail<3>().transpose();
+          row.lower = -limit[order] * scale;
+          row.upper = limit[order] * scale;
+          push(row);
+        }
+      }
+    }
+  }
+
+  // Normalise the cost so that P is O(1) next to the unit-scale rows.
+  double cost_scale = 0.0;
+  for (const auto& b : hessian_.diagonal) cost_scale = std::max(cost_scale, b.diagonal().maxCoeff());
+  if (cost_scale > 0.0) {
+    for (auto& b : hessian_.diagonal) b /= cost_scale;
+    for (auto& b : hessian_.upper) b /= cost_scale;
+    linear_ /= cost_scale;
+  }
+
+  const std::size_t nv = kJunctionDim * blocks_;
+  x_.resize(nv);
+  x_tilde_.resize(nv);
+  rhs_.resize(nv);
+  px_.resize(nv);
+  aty_.resize(nv);
+  row_gram_.Resize(blocks_);
+  kkt_.Resize(blocks_);
+  working_.clear();
+  in_working_.assign(rows_.size(), 0);
+}
+
+bool MinJerkRunSolver::FactorKkt(double rho) {
+  for (std::size_t j = 0; j < blocks_; ++j) {
+    kkt_.diagonal[j] = hessian_.diagonal[j] + rho * row_gram_.diagonal[j];
+    kkt_.diagonal[j].diagonal().array() += sigma_;
+    if (j + 1 < blocks_) kkt_.upper[j] = hessian_.upper[j] + rho * row_gram_.upper[j];
+  }
+  return factor_.Factor(kkt_);
+}
+
+std::size_t MinJerkRunSolver::Admm(const RunSettings& s) {
+  // OSQP iteration (Stellato et al. 2020, Alg. 1) for min 1/2 x^T P x + q^T x, l <= A x <= u,
+  // with A the working rows. x-update: (P + sigma I + rho A^T A) x~ = sigma x - q + A^T (rho z - y).
+  const std::size_t m = working_.size();
+  converged_ = false;
+  infeasible_ = false;
+  if (!FactorKkt(rho_)) return 0;
+  y_prev_ = y_;
+  std::size_t it = 0;
+  for (it = 1; it <= static_cast<std::size_t>(s.admm_max_iterations); ++it) {
+    rhs_ = sigma_ * x_ - linear_;
+    for (std::size_t r = 0; r < m; ++r) AddRowTranspose(rows_[working_[r]], rho_ * z_(r) - y_(r), rhs_);
+    factor_.Solve(rhs_);
+    x_tilde_ = rhs_;
+    for (std::size_t r = 0; r < m; ++r) {
+      const Row& row = rows_[working_[r]];
+      const double zt = s.admm_alpha * RowValue(row, x_tilde_) + (1.0 - s.admm_alpha) * z_(r);
+      const double z_new = std::clamp(zt + y_(r) / rho_, row.lower, row.upper);
+      y_(r) += rho_ * (zt - z_new);
+      z_(r) = z_new;
+    }
+    x_ = s.admm_alpha * x_tilde_ + (1.0 - s.admm_alpha) * x_;
+
+    if (it % static_cast<std::size_t>(s.admm_check_interval) != 0) continue;
+    // Residuals (OSQP sec. 3.4).
+    double prim = 0.0, ax_norm = 0.0, z_norm = 0.0;
+    aty_.setZero();
+    for (std::size_t r = 0; r < m; ++r) {
+      const Row& row = rows_[working_[r]];
+      const double v = RowValue(row, x_);
+      prim = std::max(prim, std::abs(v - z_(r)));
+      ax_norm = std::max(ax_norm, std::abs(v));
+      z_norm = std::max(z_norm, std::abs(z_(r)));
+      AddRowTranspose(row, y_(r), aty_);
+    }
+    hessian_.Multiply(x_, px_);
+    const double dual = (px_ + linear_ + aty_).lpNorm<Eigen::Infinity>();
+    const double px_norm = px_.lpNorm<Eigen::Infinity>();
+    const double dual_norm = std::max({px_norm, aty_.lpNorm<Eigen::Infinity>(),
+                                       linear_.lpNorm<Eigen::Infinity>()});
+    const double prim_norm = std::max(ax_norm, z_norm);
+    const double eps_prim = s.admm_tolerance * (1.0 + prim_norm);
+    const double eps_dual = s.admm_tolerance * (1.0 + dual_norm);
+    if (prim <= eps_prim && dual <= eps_dual) {
+      converged_ = true;
+      break;
+    }
+    // Primal infeasibility (OSQP sec. 3.4): dy = y - y_prev with A^T dy ~ 0 and
+    // u^T max(dy, 0) + l^T min(dy, 0) < 0 certifies that no x meets every row.
+    {
+      double dy_norm = 0.0;
+      for (std::size_t r = 0; r < m; ++r) dy_norm = std::max(dy_norm, std::abs(y_(r) - y_prev_(r)));
+      if (dy_norm > kTiny) {
+        aty_.setZero();
+        double support = 0.0;
+        bool bounded = true;
+        for (std::size_t r = 0; r < m && bounded; ++r) {
+          const Row& row = rows_[working_[r]];
+          const double dy = y_(r) - y_prev_(r);
+          AddRowTranspose(row, dy, aty_);
+          if (dy > 0.0) {
+            bounded = std::isfinite(row.upper) || dy < kInfeasibilityTolerance * dy_norm;
+            if (std::isfinite(row.upper)) support += row.upper * dy;
+          } else if (dy < 0.0) {
+            bounded = std::isfinite(row.lower) || -dy < kInfeasibilityTolerance * dy_norm;
+            if (std::isfinite(row.lower)) support += row.lower * dy;
+          }
+        }
+        if (bounded && aty_.lpNorm<Eigen::Infinity>() <= kInfeasibilityTolerance * dy_norm &&
+            support < -kInfeasibilityTolerance * dy_norm) {
+          infeasible_ = true;
+          break;
+        }
+      }
+      y_prev_ = y_;
+    }
+    // rho adaptation: balance the normalised residuals (OSQP sec. 5.2).
+    const double ratio = std::sqrt((prim / std::max(prim_norm, kTiny)) /
+                                   std::max(dual / std::max(dual_norm, kTiny), kTiny));
+    const double rho_new = std::clamp(rho_ * ratio, kRhoMin, kRhoMax);
+    if (rho_new > kRhoRefactorRatio * rho_ || rho_new * kRhoRefactorRatio < rho_) {
+      // y is kept; OSQP keeps the dual iterate across rho changes.
+      rho_ = rho_new;
+      if (!FactorKkt(rho_)) return it;
+    }
+  }
+  return std::min(it, static_cast<std::size_t>(s.admm_max_iterations));
+}
+
+RunSolution MinJerkRunSolver::Solve(const RunProblem& problem, const RunSettings& settings) {
+  RunSolution out;
+  const std::size_t n = problem.durations_s.size();
+  out.junctions.reserve(n + 1);
+  out.junctions.push_back(problem.start);
+  if (n == 1) {
+    // No free junction: the piece is the quintic Hermite of its fixed end states.
+    out.junctions.push_back(problem.goal);
+    out.solved = true;
+    out.unconstrained = true;
+    return out;
+  }
+  Setup(problem, settings);
+  sigma_ = settings.admm_sigma;
+  rho_ = settings.admm_rho;
+
+  auto finish = [&](const Eigen::VectorXd& x) {
+    for (std::size_t j = 0; j < blocks_; ++j) out.junctions.push_back(StateFromScaled(x, j));
+    out.junctions.push_back(problem.goal);
+  };
+  auto satisfied = [&](const Row& row, double v) { return v >= row.lower && v <= row.upper; };
+
+  // Unconstrained optimum: one banded solve, P x = -q.
+  if (!factor_.Factor(hessian_)) return out;
+  Eigen::VectorXd x_free = -linear_;
+  factor_.Solve(x_free);
+  bool all_ok = true;
+  for (const Row& row : rows_) {
+    if (!satisfied(row, RowValue(row, x_free))) {
+      all_ok = false;
+      break;
+    }
+  }
+  if (all_ok) {
+    out.solved = true;
+    out.unconstrained = true;
+    finish(x_free);
+    return out;
+  }
+
+  // Constraint generation from the searched junction states.
+  x_ = ScaledFromStates(problem.initial_junctions);
+  row_gram_.SetZero();
+  auto add_row = [&](std::size_t index) {
+    in_working_[index] = 1;
+    working_.push_back(index);
+    const Row& row = rows_[index];
+    const std::size_t k = row.piece;
+    if (k >= 1) row_gram_.diagonal[k - 1].noalias() += row.left * row.left.transpose();
+    if (k + 1 < pieces_) row_gram_.diagonal[k].noalias() += row.right * row.right.transpose();
+    if (k >= 1 && k + 1 < pieces_) row_gram_.upper[k - 1].noalias() += row.left * row.right.transpose();
+  };
+  for (std::size_t i = 0; i < rows_.size(); ++i) {
+    const double v = RowValue(rows_[i], x_);
+    if (v > rows_[i].upper - settings.activation_distance_m ||
+        v < rows_[i].lower + settings.activation_distance_m) {
+      add_row(i);
+    }
+  }
+  auto resize_duals = [&](std::size_t old_size) {
+    z_.conservativeResize(working_.size());
+    y_.conservativeResize(working_.size());
+    for (std::size_t r = old_size; r < working_.size(); ++r) {
+      const Row& row = rows_[working_[r]];
+      z_(r) = std::clamp(RowValue(row, x_), row.lower, row.upper);
+      y_(r) = 0.0;
+    }
+  };
+  z_.resize(0);
+  y_.resize(0);
+  resize_duals(0);
+
+  for (int round = 0; round < settings.max_constraint_rounds; ++round) {
+    out.iterations += Admm(settings);
+    if (infeasible_) {
+      // The working rows alone are infeasible, so is the whole set.
+      out.infeasible = true;
+      break;
+    }
+    const std::size_t before = working_.size();
+    for (std::size_t i = 0; i < rows_.size(); ++i) {
+      if (!in_working_[i] && !satisfied(rows_[i], RowValue(rows_[i], x_))) add_row(i);
+    }
+    if (working_.size() == before) {
+      out.solved = converged_;
+      break;
+    }
+    resize_duals(before);
+  }
+  out.working_rows = working_.size();
+  finish(x_);
+  return out;
+}
+
+}  // namespace needle::refine_internal

@@ -1,0 +1,94 @@
+#pragma once
+// One maximal run of position-only pieces: the minimum-jerk QP of paper Eq. 25 over the
+// states of its interior junctions, solved by ADMM (OSQP form) with constraint generation.
+// Private to the refine stage; refine.hpp documents the method.
+#include <Eigen/Core>
+#include <cstddef>
+#include <vector>
+
+#include "needle/core/hpolytope.hpp"
+#include "needle/core/vehicle_limits.hpp"
+#include "refine/block_tridiagonal.hpp"
+
+namespace needle::refine_internal {
+
+// (p, v, a) of one junction: column 0 position, 1 velocity, 2 acceleration; row = axis.
+using JunctionState = Eigen::Matrix3d;
+
+struct RunProblem {
+  std::vector<double> durations_s;               // one per piece (Eq. 20-21)
+  std::vector<const HPolytope*> polytopes;       // the Pos-SFC of each piece (Eq. 25f)
+  JunctionState start = JunctionState::Zero();   // fixed (25b, 25d)
+  JunctionState goal = JunctionState::Zero();    // fixed (25b, 25c)
+  std::vector<JunctionState> initial_junctions;  // pieces - 1 interior states (the search's)
+};
+
+struct RunSettings {
+  double clearance_m = 0.0;  // d_safe + solver margin: the sampled rows' tightening
+  VehicleLimits limits;
+  int samples_per_piece = 8;
+  double max_sample_interval_s = 0.05;
+  double activation_distance_m = 0.05;
+  int max_constraint_rounds = 12;
+  int admm_max_iterations = 4000;
+  double admm_tolerance = 1e-6;
+  double admm_rho = 0.1;
+  double admm_sigma = 1e-6;
+  double admm_alpha = 1.6;
+  int admm_check_interval = 25;
+  bool limit_rows = true;  // impose the per-axis v, a, j limits in the QP
+};
+
+struct RunSolution {
+  bool solved = false;               // the QP converged with every sampled row satisfied
+  bool infeasible = false;           // ADMM found a certificate of primal infeasibility
+  bool unconstrained = false;        // the unconstrained optimum already met every row
+  std::vector<JunctionState> junctions;  // all pieces + 1 states, start and goal included
+  std::size_t iterations = 0;
+  std::size_t working_rows = 0;
+};
+
+// Reusable workspace (the model/data split): repeated calls reuse its buffers.
+class MinJerkRunSolver {
+ public:
+  RunSolution Solve(const RunProblem& problem, const RunSettings& settings);
+
+ private:
+  struct Row {
+    std::size_t piece = 0;
+    BlockVector left = BlockVector::Zero();   // coefficients on the piece's start junction
+    BlockVector right = BlockVector::Zero();  // ... and on its end junction
+    double lower = 0.0;
+    double upper = 0.0;
+  };
+
+  void Setup(const RunProblem& problem, const RunSettings& settings);
+  double RowValue(const Row& row, const Eigen::VectorXd& x) const;
+  void AddRowTranspose(const Row& row, double weight, Eigen::VectorXd& out) const;
+  bool FactorKkt(double rho);
+  // ADMM on the current working set from (x_, z_, y_); returns iterations used; sets
+  // converged_ and infeasible_.
+  std::size_t Admm(const RunSettings& settings);
+  Eigen::VectorXd ScaledFromStates(const std::vector<JunctionState>& states) const;
+  JunctionState StateFromScaled(const Eigen::VectorXd& x, std::size_t block) const;
+
+  std::size_t pieces_ = 0;
+  std::size_t blocks_ = 0;
+  double time_scale_s_ = 1.0;
+  BlockTridiagonal hessian_;  // P (cost scaled)
+  Eigen::VectorXd linear_;    // q
+  std::vector<Row> rows_;     // every sampled row
+  BlockTridiagonal row_gram_;  // A_W^T A_W of the working set
+  BlockTridiagonal kkt_;
+  BlockTridiagonalCholesky factor_;
+  std::vector<std::size_t> working_;  // indices into rows_
+  std::vector<char> in_working_;
+  Eigen::VectorXd x_, x_tilde_, rhs_, px_, aty_;
+  Eigen::VectorXd z_, y_, y_prev_;
+  bool converged_ = false;
+  bool infeasible_ = false;
+  double rho_ = 0.1;
+  double sigma_ = 1e-6;
+};
+
+}  // namespace needle::refine_internal

@@ -1,0 +1,287 @@
+#include "needle/refine/refine.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "needle/refine/polynomial_bounds.hpp"
+#include "refine/min_jerk_run.hpp"
+#include "refine/quintic_hermite.hpp"
+
+namespace needle {
+namespace {
+
+using refine_internal::JunctionState;
+
+// Slack of the exact post-solve certificate: floating-point rounding only. The QP keeps
+// solver_margin_m of real slack, so a refined piece passing this is inside with d_safe.
+constexpr double kCertificateTolerance = 1e-9;
+// Sample counts double on every retry; more doublings than this is never useful.
+constexpr int kMaxSampleDoublings = 8;
+
+JunctionState StateOf(const PolynomialSegment& segment, double t) {
+  JunctionState s;
+  for (int d = 0; d < 3; ++d) s.col(d) = segment.Evaluate(t, d);
+  return s;
+}
+
+// The quintic piece joining two junction states (Eq. 25: the refined pieces).
+PolynomialSegment QuinticPiece(const JunctionState& from, const JunctionState& to, double duration,
+                               SegmentType type, std::optional<std::size_t> corridor_index) {
+  const refine_internal::Matrix6d M = refine_internal::QuinticHermiteMap(duration);
+  Eigen::Matrix3Xd c(3, 6);
+  for (int ax = 0; ax < 3; ++ax) {
+    refine_internal::Vector6d s;
+    s << from(ax, 0), from(ax, 1), from(ax, 2), to(ax, 0), to(ax, 1), to(ax, 2);
+    c.row(ax) = (M * s).transpose();
+  }
+  return PolynomialSegment(std::move(c), duration, type, corridor_index);
+}
+
+struct Run {
+  std::size_t begin = 0;  // first segment
+  std::size_t end = 0;    // one past the last
+};
+
+std::string RunName(const Run& run) {
+  return "segments [" + std::to_string(run.begin) + ", " + std::to_string(run.end) + ")";
+}
+
+}  // namespace
+
+std::string RefineOptions::Validate() const {
+  auto nonneg = [](double x) { return std::isfinite(x) && x >= 0.0; };
+  auto pos = [](double x) { return std::isfinite(x) && x > 0.0; };
+  if (!nonneg(d_safe_m)) return "d_safe_m must be finite and >= 0";
+  if (const std::string m = limits.Validate(); !m.empty()) return "limits." + m;
+  if (samples_per_piece < 2) return "samples_per_piece must be >= 2";
+  if (!pos(max_sample_interval_s)) return "max_sample_interval_s must be finite and > 0";
+  if (!nonneg(solver_margin_m)) return "solver_margin_m must be finite and >= 0";
+  if (max_sample_doublings < 0 || max_sample_doublings > kMaxSampleDoublings) {
+    return "max_sample_doublings must be in [0, " + std::to_string(kMaxSampleDoublings) + "]";
+  }
+  if (!nonneg(activation_distance_m)) return "activation_distance_m must be finite and >= 0";
+  if (max_constraint_rounds < 1) return "max_constraint_rounds must be >= 1";
+  if (admm_max_iterations < 1) return "admm_max_iterations must be >= 1";
+  if (!pos(admm_tolerance)) return "admm_tolerance must be finite and > 0";
+  if (!pos(admm_rho)) return "admm_rho must be finite and > 0";
+  if (!pos(admm_sigma)) return "admm_sigma must be finite and > 0";
+  if (!(admm_alpha > 0.0 && admm_alpha < 2.0)) return "admm_alpha must be in (0, 2)";
+  if (admm_check_interval < 1) return "admm_check_interval must be >= 1";
+  return {};
+}
+
+RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corridor,
+                              const RefineOptions& options) {
+  const auto clock_start = std::chrono::steady_clock::now();
+  RefineResult result;
+  auto stamp = [&] {
+    result.stats.time_ms = std::chrono::duration<double, std::milli>(
+                               std::chrono::steady_clock::now() - clock_start)
+                               .count();
+  };
+  if (const std::string m = options.Validate(); !m.empty()) {
+    result.message = "RefineOptions." + m;
+    stamp();
+    return result;
+  }
+  if (searched.empty()) {
+    result.message = "searched trajectory is empty";
+    stamp();
+    return result;
+  }
+  const std::size_t M = searched.size();
+  for (std::size_t i = 0; i < M; ++i) {
+    const PolynomialSegment& seg = searched.segment(i);
+    if (seg.degree() > kMaxPolynomialDegree) {
+      result.message = "segment " + std::to_string(i) + " has degree above kMaxPolynomialDegree";
+      stamp();
+      return result;
+    }
+    if (seg.type() == SegmentType::kPositionOnly &&
+        !(seg.corridor_index() && *seg.corridor_index() < corridor.polytopes.size())) {
+      result.message = "position-only segment " + std::to_string(i) +
+                       " has no corridor_index into the corridor (Eq. 25f needs its Pos-SFC)";
+      stamp();
+      return result;
+    }
+  }
+
+  // Maximal runs of position-only segments (the index set P of Eq. 22, split by A).
+  std::vector<Run> runs;
+  for (std::size_t i = 0; i < M;) {
+    if (searched.segment(i).type() != SegmentType::kPositionOnly) {
+      ++i;
+      continue;
+    }
+    Run run{i, i};
+    while (run.end < M && searched.segment(run.end).type() == SegmentType::kPositionOnly) ++run.end;
+    runs.push_back(run);
+    i = run.end;
+  }
+  result.stats.runs = runs.size();
+  result.stats.jerk_cost_searched = searched.JerkCost();
+
+  // Eq. 24: every segment starts as searched; refined runs overwrite theirs.
+  std::vector<PolynomialSegment> out = searched.segments();
+  std::vector<char> refined(M, 0);
+  std::vector<double> cost_before(M);
+  for (std::size_t i = 0; i < M; ++i) cost_before[i] = searched.segment(i).JerkCost();
+
+  refine_internal::RunSettings settings;
+  settings.clearance_m = options.d_safe_m + options.solver_margin_m;
+  settings.limits = options.limits;
+  settings.activation_distance_m = options.activation_distance_m;
+  settings.max_constraint_rounds = options.max_constraint_rounds;
+  settings.admm_max_iterations = options.admm_max_iterations;
+  settings.admm_tolerance = options.admm_tolerance;
+  settings.admm_rho = options.admm_rho;
+  settings.admm_sigma = options.admm_sigma;
+  settings.admm_alpha = options.admm_alpha;
+  settings.admm_check_interval = options.admm_check_interval;
+  settings.limit_rows = options.limit_policy == LimitPolicy::kEnforce;
+  const bool enforce_limits = settings.limit_rows;
+
+  refine_internal::MinJerkRunSolver solver;
+  std::string fallbacks;
+  for (const Run& run : runs) {
+    refine_internal::RunProblem problem;
+    for (std::size_t k = run.begin; k < run.end; ++k) {
+      const PolynomialSegment& seg = searched.segment(k);
+      problem.durations_s.push_back(seg.duration());
+      problem.polytopes.push_back(&corridor.polytopes[*seg.corridor_index()].polytope);
+    }
+    // Eq. 25b-d: the run's ends are the global start/goal or the fixed attitude-aware
+    // segments' boundary states.
+    if (run.begin == 0) {
+      problem.start = StateOf(searched.segment(0), 0.0);
+      if (options.start_acceleration == BoundaryAcceleration::kZero) problem.start.col(2).setZero();
+    } else {
+      const PolynomialSegment& prev = searched.segment(run.begin - 1);
+      problem.start = StateOf(prev, prev.duration());
+    }
+    if (run.end == M) {
+      const PolynomialSegment& last = searched.segment(M - 1);
+      problem.goal = StateOf(last, last.duration());
+      if (options.goal_acceleration == BoundaryAcceleration::kZero) problem.goal.col(2).setZero();
+    } else {
+      problem.goal = StateOf(searched.segment(run.end), 0.0);
+    }
+    // The searched junction states; the acceleration jumps there, so take the mean.
+    for (std::size_t k = run.begin + 1; k < run.end; ++k) {
+      const PolynomialSegment& a = searched.segment(k - 1);
+      problem.initial_junctions.push_back(0.5 * (StateOf(a, a.duration()) +
+                                                 StateOf(searched.segment(k), 0.0)));
+    }
+    {
+      std::vector<JunctionState> guess{problem.start};
+      guess.insert(guess.end(), problem.initial_junctions.begin(), problem.initial_junctions.end());
+      guess.push_back(problem.goal);
+      double guess_cost = 0.0;
+      for (std::size_t k = run.begin; k < run.end; ++k) {
+        guess_cost += QuinticPiece(guess[k - run.begin], guess[k - run.begin + 1],
+                                   problem.durations_s[k - run.begin], SegmentType::kPositionOnly,
+                                   std::nullopt)
+                          .JerkCost();
+      }
+      // Stats::jerk_cost_before counts the solver's starting point for a refined run (reset
+      // to the searched cost below if the run falls back).
+      cost_before[run.begin] = guess_cost;
+      for (std::size_t k = run.begin + 1; k < run.end; ++k) cost_before[k] = 0.0;
+    }
+
+    std::string reason;
+    std::vector<PolynomialSegment> pieces;
+    for (int attempt = 0; attempt <= options.max_sample_doublings; ++attempt) {
+      const int factor = 1 << attempt;
+      settings.samples_per_piece = options.samples_per_piece * factor;
+      settings.max_sample_interval_s = options.max_sample_interval_s / factor;
+      const refine_internal::RunSolution sol = solver.Solve(problem, settings);
+      result.stats.qp_iterations += sol.iterations;
+      result.stats.qp_rows = std::max(result.stats.qp_rows, sol.working_rows);
+      bool finite = true;
+      for (const auto& s : sol.junctions) finite = finite && s.allFinite();
+      if (!finite) {
+        reason = "the QP diverged";
+        break;
+      }
+      if (sol.infeasible) {
+        reason = "the QP is infeasible at the samples";
+        break;
+      }
+      pieces.clear();
+      bool ok = true;
+      for (std::size_t k = run.begin; k < run.end && ok; ++k) {
+        const PolynomialSegment& seg = searched.segment(k);
+        PolynomialSegment piece = QuinticPiece(sol.junctions[k - run.begin],
+                                               sol.junctions[k - run.begin + 1], seg.duration(),
+                                               seg.type(), seg.corridor_index());
+        // The hard guarantee (Eq. 25f with d_safe at all times, and the limits), exact.
+        const ContainmentCertificate cert = CertifyContainment(
+            piece, corridor.polytopes[*seg.corridor_index()].polytope, options.d_safe_m);
+        if (cert.max_violation_m > kCertificateTolerance) {
+          ok = false;
+          reason = "segment " + std::to_string(k) + " leaves its Pos-SFC by " +
+                   std::to_string(cert.max_violation_m) + " m";
+        } else if (enforce_limits &&
+                   !ComputeDerivativeBounds(piece).Within(options.limits, kCertificateTolerance)) {
+          ok = false;
+          reason = "segment " + std::to_string(k) + " exceeds the v/a/j limits";
+        } else {
+          pieces.push_back(std::move(piece));
+        }
+      }
+      if (ok) break;
+      pieces.clear();
+      // More samples only help a QP solution that met every sample but not the exact check;
+      // a single piece has no freedom at all.
+      if (!sol.solved || run.end - run.begin == 1) {
+        reason += sol.iterations > 0 ? " (QP not converged)" : "";
+        break;
+      }
+    }
+
+    if (pieces.empty()) {
+      ++result.stats.runs_fallback;
+      for (std::size_t k = run.begin; k < run.end; ++k) cost_before[k] = searched.segment(k).JerkCost();
+      fallbacks += (fallbacks.empty() ? "" : "; ") + RunName(run) + " kept as searched (" + reason + ")";
+      continue;
+    }
+    ++result.stats.runs_refined;
+    result.stats.pieces += pieces.size();
+    for (const PolynomialSegment& piece : pieces) {
+      const DerivativeBounds b = ComputeDerivativeBounds(piece);
+      result.stats.max_velocity_mps = std::max(result.stats.max_velocity_mps, b.max_abs_velocity_mps);
+      result.stats.max_acceleration_mps2 =
+          std::max(result.stats.max_acceleration_mps2, b.max_abs_acceleration_mps2);
+      result.stats.max_jerk_mps3 = std::max(result.stats.max_jerk_mps3, b.max_abs_jerk_mps3);
+      result.stats.pieces_over_limits += !b.Within(options.limits, kCertificateTolerance);
+    }
+    for (std::size_t k = run.begin; k < run.end; ++k) {
+      out[k] = std::move(pieces[k - run.begin]);
+      refined[k] = 1;
+    }
+  }
+
+  result.trajectory = Trajectory(std::move(out));
+  for (std::size_t i = 0; i < M; ++i) result.stats.jerk_cost_before += cost_before[i];
+  result.stats.jerk_cost_after = result.trajectory.JerkCost();
+  for (std::size_t i = 0; i + 1 < M; ++i) {
+    if (!refined[i] && !refined[i + 1]) continue;
+    const PolynomialSegment& a = result.trajectory.segment(i);
+    const PolynomialSegment& b = result.trajectory.segment(i + 1);
+    auto jump = [&](int d) { return (a.Evaluate(a.duration(), d) - b.Evaluate(0.0, d)).norm(); };
+    result.stats.max_position_jump = std::max(result.stats.max_position_jump, jump(0));
+    result.stats.max_velocity_jump = std::max(result.stats.max_velocity_jump, jump(1));
+    result.stats.max_acceleration_jump = std::max(result.stats.max_acceleration_jump, jump(2));
+  }
+  result.status = Status::kSuccess;
+  result.message = std::to_string(result.stats.runs_refined) + " of " +
+                   std::to_string(result.stats.runs) + " position-only runs refined";
+  if (!fallbacks.empty()) result.message += "; " + fallbacks;
+  stamp();
+  return result;
+}
+
+}  // namespace needle

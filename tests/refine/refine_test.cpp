@@ -1,0 +1,368 @@
+#include "needle/refine/refine.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+#include <random>
+#include <vector>
+
+#include "needle/refine/polynomial_bounds.hpp"
+#include "refine/refine_test_util.hpp"
+
+namespace needle {
+namespace {
+
+using refine_test::Case;
+using refine_test::kTau;
+using refine_test::RandomChain;
+
+constexpr double kDenseStep = 1e-3;  // 1 ms samples
+constexpr double kContinuityTolerance = 1e-6;
+
+bool IsRefined(const PolynomialSegment& s) { return s.degree() == 5; }
+
+// Every structural promise of the stage: same segments, durations, types, indices; the
+// attitude-aware ones bit-identical (Eq. 24); C2 at every junction touching a refined piece
+// (25b-e); every position-only piece inside its polytope with d_safe at 1 ms samples and by
+// the exact certificate (25f).
+void ExpectValidRefinement(const Case& c, const RefineResult& r, const RefineOptions& o) {
+  ASSERT_EQ(r.status, Status::kSuccess) << r.message;
+  const Trajectory& in = c.trajectory;
+  const Trajectory& out = r.trajectory;
+  ASSERT_EQ(out.size(), in.size());
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    const PolynomialSegment& a = in.segment(i);
+    const PolynomialSegment& b = out.segment(i);
+    EXPECT_EQ(a.duration(), b.duration());
+    EXPECT_EQ(a.type(), b.type());
+    EXPECT_EQ(a.corridor_index(), b.corridor_index());
+    if (a.type() == SegmentType::kAttitudeAware) {
+      ASSERT_EQ(a.coefficients().cols(), b.coefficients().cols());
+      EXPECT_TRUE((a.coefficients().array() == b.coefficients().array()).all()) << "segment " << i;
+      continue;
+    }
+    if (!IsRefined(b)) {  // fallback: kept as searched
+      EXPECT_TRUE((a.coefficients().array() == b.coefficients().array()).all()) << "segment " << i;
+    }
+    const HPolytope& poly = c.corridor.polytopes[*b.corridor_index()].polytope;
+    EXPECT_LE(CertifyContainment(b, poly, o.d_safe_m).max_violation_m, 1e-9) << "segment " << i;
+    for (double t = 0.0; t <= b.duration(); t += kDenseStep) {
+      ASSERT_TRUE(poly.Contains(b.Evaluate(t), o.d_safe_m - 1e-9)) << "segment " << i << " t " << t;
+    }
+    if (IsRefined(b) && o.limit_policy == LimitPolicy::kEnforce) {
+      EXPECT_TRUE(ComputeDerivativeBounds(b).Within(o.limits, 1e-9)) << "segment " << i;
+    }
+  }
+  for (std::size_t i = 0; i + 1 < out.size(); ++i) {
+    if (!IsRefined(out.segment(i)) && !IsRefined(out.segment(i + 1))) continue;
+    for (int d = 0; d < 3; ++d) {
+      const Eigen::Vector3d jump =
+          out.segment(i).Evaluate(out.segment(i).duration(), d) - out.segment(i + 1).Evaluate(0.0, d);
+      EXPECT_LE(jump.norm(), kContinuityTolerance) << "junction " << i << " derivative " << d;
+    }
+  }
+  // The global start and goal position and velocity are the searched ones (Eq. 25b).
+  for (int d = 0; d < 2; ++d) {
+    EXPECT_LE((out.Evaluate(0.0, d) - in.Evaluate(0.0, d)).norm(), kContinuityTolerance);
+    EXPECT_LE((out.Evaluate(out.duration(), d) - in.Evaluate(in.duration(), d)).norm(),
+              kContinuityTolerance);
+  }
+  EXPECT_LE(r.stats.max_position_jump, kContinuityTolerance);
+  EXPECT_LE(r.stats.max_velocity_jump, kContinuityTolerance);
+  EXPECT_LE(r.stats.max_acceleration_jump, kContinuityTolerance);
+  EXPECT_EQ(r.stats.runs, r.stats.runs_refined + r.stats.runs_fallback);
+}
+
+std::vector<int> RandomAttitudeAware(std::mt19937& rng, int count) {
+  std::uniform_int_distribution<int> n(0, 3), idx(0, count - 1);
+  std::vector<int> att;
+  for (int k = n(rng); k > 0; --k) att.push_back(idx(rng));
+  return att;
+}
+
+TEST(RefineTrajectory, RoomyCorridorsAreRefinedContinuousAndSafe) {
+  std::mt19937 rng(21);
+  RefineOptions o;
+  o.limit_policy = LimitPolicy::kReport;
+  std::size_t runs = 0, refined = 0, over = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const int count = 6 + trial % 10;
+    const Case c = RandomChain(rng, count, RandomAttitudeAware(rng, count), o.d_safe_m, 0.2, 0.5);
+    const RefineResult r = RefineTrajectory(c.trajectory, c.corridor, o);
+    ExpectValidRefinement(c, r, o);
+    runs += r.stats.runs;
+    refined += r.stats.runs_refined;
+    over += r.stats.pieces_over_limits;
+    // The reported maxima are those of the returned pieces.
+    double jerk = 0.0;
+    for (const auto& s : r.trajectory.segments()) {
+      if (IsRefined(s)) jerk = std::max(jerk, ComputeDerivativeBounds(s).max_abs_jerk_mps3);
+    }
+    EXPECT_NEAR(r.stats.max_jerk_mps3, jerk, 1e-9 * (1 + jerk));
+  }
+  // With 0.2-0.5 m of slack and the limits only reported, every run is refined, so the
+  // checks above bite; the random +-5 m/s^2 inputs make some 0.2 s pieces exceed j_max.
+  EXPECT_EQ(refined, runs);
+  EXPECT_GT(over, 0u);
+}
+
+TEST(RefineTrajectory, EnforcedLimitsHoldOnGentleChains) {
+  std::mt19937 rng(29);
+  RefineOptions o;
+  std::size_t runs = 0, refined = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const int count = 6 + trial % 10;
+    const Case c = RandomChain(rng, count, RandomAttitudeAware(rng, count), o.d_safe_m, 0.2, 0.5,
+                               /*max_input=*/2.0);
+    const RefineResult r = RefineTrajectory(c.trajectory, c.corridor, o);
+    ExpectValidRefinement(c, r, o);  // includes the exact limit check of refined pieces
+    EXPECT_EQ(r.stats.pieces_over_limits, 0u);
+    runs += r.stats.runs;
+    refined += r.stats.runs_refined;
+  }
+  EXPECT_GE(refined, runs * 8 / 10);
+}
+
+TEST(RefineTrajectory, TightCorridorsStaySafeWithActiveConstraints) {
+  std::mt19937 rng(22);
+  RefineOptions o;
+  std::size_t runs = 0, refined = 0, active = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const int count = 6 + trial % 10;
+    const Case c = RandomChain(rng, count, RandomAttitudeAware(rng, count), o.d_safe_m, 0.0, 0.03);
+    const RefineResult r = RefineTrajectory(c.trajectory, c.corridor, o);
+    ExpectValidRefinement(c, r, o);
+    runs += r.stats.runs;
+    refined += r.stats.runs_refined;
+    for (const auto& s : r.trajectory.segments()) {
+      if (!IsRefined(s)) continue;
+      const auto cert = CertifyContainment(s, c.corridor.polytopes[*s.corridor_index()].polytope,
+                                           o.d_safe_m);
+      // Pressed against the tightened wall: the corridor constraint is active.
+      active += cert.max_violation_m > -o.solver_margin_m - 1e-3;
+    }
+  }
+  EXPECT_GT(refined, 0u);
+  EXPECT_GT(active, 0u);
+}
+
+TEST(RefineTrajectory, JerkCostDoesNotIncreaseFromTheSearchedJunctions) {
+  std::mt19937 rng(23);
+  RefineOptions o;
+  // Loose limits: the solver's starting point (the searched junctions joined C2) is then
+  // feasible, so the QP optimum cannot cost more.
+  o.limits.max_jerk_mps3 = 1e4;
+  o.limits.max_acceleration_mps2 = 1e3;
+  o.limits.max_velocity_mps = 1e3;
+  for (int trial = 0; trial < 40; ++trial) {
+    const int count = 6 + trial % 12;
+    const Case c = RandomChain(rng, count, RandomAttitudeAware(rng, count), o.d_safe_m, 0.3, 0.6);
+    const RefineResult r = RefineTrajectory(c.trajectory, c.corridor, o);
+    ExpectValidRefinement(c, r, o);
+    EXPECT_EQ(r.stats.runs_fallback, 0u);
+    EXPECT_LE(r.stats.jerk_cost_after, r.stats.jerk_cost_before * (1 + 1e-6) + 1e-9);
+    EXPECT_NEAR(r.stats.jerk_cost_after, r.trajectory.JerkCost(), 1e-9 * (1 + r.trajectory.JerkCost()));
+  }
+}
+
+// Reference: the same min-jerk problem over all quintic coefficients of a run, with the
+// boundary (25b-d) and C2 junction (25e) equalities, as one dense KKT system.
+std::vector<Eigen::Matrix3Xd> BruteForceMinJerk(const std::vector<double>& durations,
+                                                const Eigen::Matrix3d& start,
+                                                const Eigen::Matrix3d& goal) {
+  const int n = static_cast<int>(durations.size());
+  const int nv = 6 * n, ne = 3 * (n + 1);
+  auto row = [](double t, int d) {
+    Eigen::RowVectorXd r = Eigen::RowVectorXd::Zero(6);
+    for (int k = d; k < 6; ++k) {
+      double f = 1;
+      for (int i = 0; i < d; ++i) f *= k - i;
+      r(k) = f * std::pow(t, k - d);
+    }
+    return r;
+  };
+  std::vector<Eigen::Matrix3Xd> out(n, Eigen::Matrix3Xd::Zero(3, 6));
+  for (int ax = 0; ax < 3; ++ax) {
+    Eigen::MatrixXd kkt = Eigen::MatrixXd::Zero(nv + ne, nv + ne);
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(nv + ne);
+    for (int k = 0; k < n; ++k) {
+      const double T = durations[k];
+      for (int i = 3; i < 6; ++i) {
+        for (int j = 3; j < 6; ++j) {
+          const int p = i + j - 5;
+          kkt(6 * k + i, 6 * k + j) =
+              2.0 * (i * (i - 1) * (i - 2)) * (j * (j - 1) * (j - 2)) * std::pow(T, p) / p;
+        }
+      }
+    }
+    int e = nv;
+    for (int d = 0; d < 3; ++d, ++e) {
+      kkt.block(e, 0, 1, 6) = row(0.0, d);
+      rhs(e) = start(ax, d);
+    }
+    for (int d = 0; d < 3; ++d, ++e) {
+      kkt.block(e, 6 * (n - 1), 1, 6) = row(durations[n - 1], d);
+      rhs(e) = goal(ax, d);
+    }
+    for (int k = 0; k + 1 < n; ++k) {
+      for (int d = 0; d < 3; ++d, ++e) {
+        kkt.block(e, 6 * k, 1, 6) = row(durations[k], d);
+        kkt.block(e, 6 * (k + 1), 1, 6) = -row(0.0, d);
+      }
+    }
+    kkt.bottomLeftCorner(ne, nv) = kkt.block(nv, 0, ne, nv);
+    kkt.topRightCorner(nv, ne) = kkt.block(nv, 0, ne, nv).transpose();
+    kkt.bottomRightCorner(ne, ne).setZero();
+    const Eigen::VectorXd sol = kkt.fullPivLu().solve(rhs);
+    EXPECT_LE((kkt * sol - rhs).norm(), 1e-8 * (1 + rhs.norm()));
+    for (int k = 0; k < n; ++k) out[k].row(ax) = sol.segment(6 * k, 6).transpose();
+  }
+  return out;
+}
+
+Eigen::Matrix3d StateMatrix(const PolynomialSegment& s, double t) {
+  Eigen::Matrix3d m;
+  for (int d = 0; d < 3; ++d) m.col(d) = s.Evaluate(t, d);
+  return m;
+}
+
+TEST(RefineTrajectory, MatchesDenseKktReferenceWithoutActiveConstraints) {
+  std::mt19937 rng(24);
+  RefineOptions o;
+  o.limits.max_jerk_mps3 = 1e5;
+  o.limits.max_acceleration_mps2 = 1e4;
+  o.limits.max_velocity_mps = 1e4;
+  std::uniform_int_distribution<int> pieces(2, 5);
+  for (int trial = 0; trial < 30; ++trial) {
+    // Two runs: [0, n1) and [n1 + 1, n1 + 1 + n2) around one fixed attitude-aware segment.
+    const int n1 = pieces(rng), n2 = pieces(rng);
+    Case c = RandomChain(rng, n1 + 1 + n2, {n1}, o.d_safe_m, 0.1, 0.2);
+    // One huge polytope for every position-only piece: no corridor row can be active.
+    const std::size_t huge = c.corridor.polytopes.size();
+    c.corridor.polytopes.push_back({HPolytope::FromBox(Eigen::AlignedBox3d(
+                                        Eigen::Vector3d::Constant(-1e3), Eigen::Vector3d::Constant(1e3))),
+                                    SegmentType::kPositionOnly});
+    Trajectory t;
+    for (const auto& s : c.trajectory.segments()) {
+      t.Append(PolynomialSegment(s.coefficients(), s.duration(), s.type(),
+                                 s.type() == SegmentType::kPositionOnly ? huge : *s.corridor_index()));
+    }
+    c.trajectory = t;
+    const RefineResult r = RefineTrajectory(c.trajectory, c.corridor, o);
+    ExpectValidRefinement(c, r, o);
+    ASSERT_EQ(r.stats.runs_refined, 2u);
+
+    const PolynomialSegment& att = c.trajectory.segment(n1);
+    const std::vector<double> d1(n1, kTau), d2(n2, kTau);
+    const auto ref1 = BruteForceMinJerk(d1, StateMatrix(c.trajectory.segment(0), 0.0), StateMatrix(att, 0.0));
+    const PolynomialSegment& last = c.trajectory.segment(n1 + n2);
+    const auto ref2 = BruteForceMinJerk(d2, StateMatrix(att, att.duration()),
+                                        StateMatrix(last, last.duration()));
+    for (int k = 0; k < n1; ++k) {
+      const Eigen::Matrix3Xd& got = r.trajectory.segment(k).coefficients();
+      EXPECT_LE((got - ref1[k]).norm(), 1e-6 * (1 + ref1[k].norm())) << "trial " << trial << " piece " << k;
+    }
+    for (int k = 0; k < n2; ++k) {
+      const Eigen::Matrix3Xd& got = r.trajectory.segment(n1 + 1 + k).coefficients();
+      EXPECT_LE((got - ref2[k]).norm(), 1e-6 * (1 + ref2[k].norm())) << "trial " << trial << " piece " << k;
+    }
+  }
+}
+
+// The run after a fixed segment must start with a sideways acceleration of 5 m/s^2 at rest
+// sideways, inside a slab only 1 mm wider than d_safe: no C2 trajectory with the jerk limit
+// fits, so the run falls back to the searched segments, which are safe.
+TEST(RefineTrajectory, InfeasibleRunFallsBackToTheSearchedSegments) {
+  RefineOptions o;
+  const double slab = o.d_safe_m + 1e-3;
+  Corridor corridor;
+  corridor.polytopes.push_back({HPolytope::FromBox(Eigen::AlignedBox3d(
+                                    Eigen::Vector3d(-10, -1, -10), Eigen::Vector3d(10, 1, 10))),
+                                SegmentType::kAttitudeAware});
+  corridor.polytopes.push_back({HPolytope::FromBox(Eigen::AlignedBox3d(
+                                    Eigen::Vector3d(-10, -slab, -10), Eigen::Vector3d(10, slab, 10))),
+                                SegmentType::kPositionOnly});
+  // Attitude-aware segment: decelerating sideways to rest at y = 0 at its end.
+  State s;
+  s.position = Eigen::Vector3d(0, 0.1, 1);
+  s.velocity = Eigen::Vector3d(1, -1, 0);
+  const Eigen::Vector3d u_att(0, 5, 0);  // v_y: -1 -> 0 over 0.2 s; y: 0.1 -> 0
+  Trajectory t;
+  t.Append(PolynomialSegment::FromConstantInput(s, u_att, 2, kTau, SegmentType::kAttitudeAware, 0));
+  State s2;
+  s2.position = t.segment(0).Evaluate(kTau);
+  s2.velocity = t.segment(0).Evaluate(kTau, 1);
+  ASSERT_NEAR(s2.position.y(), 0.0, 1e-12);
+  ASSERT_NEAR(s2.velocity.y(), 0.0, 1e-12);
+  for (int i = 0; i < 4; ++i) {
+    t.Append(PolynomialSegment::FromConstantInput(s2, Eigen::Vector3d::Zero(), 2, kTau,
+                                                  SegmentType::kPositionOnly, 1));
+    s2.position = t.segment(t.size() - 1).Evaluate(kTau);
+  }
+  const Case c{t, corridor};
+  const RefineResult r = RefineTrajectory(c.trajectory, c.corridor, o);
+  ExpectValidRefinement(c, r, o);
+  EXPECT_EQ(r.stats.runs, 1u);
+  EXPECT_EQ(r.stats.runs_fallback, 1u);
+  EXPECT_EQ(r.stats.runs_refined, 0u);
+  EXPECT_NE(r.message.find("kept as searched"), std::string::npos) << r.message;
+}
+
+// Limits no C2 trajectory can meet (the run must change its acceleration by several m/s^2
+// with |j| <= 0.5 m/s^3) force the fallback too.
+TEST(RefineTrajectory, UnreachableLimitsFallBack) {
+  std::mt19937 rng(25);
+  RefineOptions o;
+  o.limits.max_jerk_mps3 = 0.5;
+  const Case c = RandomChain(rng, 8, {}, o.d_safe_m, 0.3, 0.5);
+  const RefineResult r = RefineTrajectory(c.trajectory, c.corridor, o);
+  ExpectValidRefinement(c, r, o);
+  EXPECT_EQ(r.stats.runs_fallback, 1u);
+}
+
+TEST(RefineTrajectory, ZeroBoundaryAccelerationIsImposed) {
+  std::mt19937 rng(26);
+  RefineOptions o;
+  o.start_acceleration = BoundaryAcceleration::kZero;
+  o.goal_acceleration = BoundaryAcceleration::kZero;
+  const Case c = RandomChain(rng, 10, {4}, o.d_safe_m, 0.4, 0.6);
+  const RefineResult r = RefineTrajectory(c.trajectory, c.corridor, o);
+  ExpectValidRefinement(c, r, o);
+  ASSERT_EQ(r.stats.runs_refined, 2u);
+  EXPECT_LE(r.trajectory.Evaluate(0.0, 2).norm(), 1e-9);
+  EXPECT_LE(r.trajectory.Evaluate(r.trajectory.duration(), 2).norm(), 1e-9);
+}
+
+TEST(RefineTrajectory, OnlyAttitudeAwareSegmentsIsANoOp) {
+  std::mt19937 rng(27);
+  RefineOptions o;
+  const Case c = RandomChain(rng, 4, {0, 1, 2, 3}, o.d_safe_m, 0.1, 0.2);
+  const RefineResult r = RefineTrajectory(c.trajectory, c.corridor, o);
+  ExpectValidRefinement(c, r, o);
+  EXPECT_EQ(r.stats.runs, 0u);
+}
+
+TEST(RefineTrajectory, InvalidInputIsReportedNotThrown) {
+  std::mt19937 rng(28);
+  const Case c = RandomChain(rng, 4, {}, 0.1, 0.1, 0.2);
+  RefineOptions bad;
+  bad.samples_per_piece = 1;
+  RefineResult r = RefineTrajectory(c.trajectory, c.corridor, bad);
+  EXPECT_EQ(r.status, Status::kInvalidInput);
+  EXPECT_NE(r.message.find("samples_per_piece"), std::string::npos);
+  bad = {};
+  bad.admm_alpha = 2.0;
+  EXPECT_NE(RefineTrajectory(c.trajectory, c.corridor, bad).message.find("admm_alpha"), std::string::npos);
+
+  r = RefineTrajectory(Trajectory{}, c.corridor, {});
+  EXPECT_EQ(r.status, Status::kInvalidInput);
+
+  Trajectory no_index;
+  no_index.Append(PolynomialSegment(c.trajectory.segment(0).coefficients(), kTau));
+  r = RefineTrajectory(no_index, c.corridor, {});
+  EXPECT_EQ(r.status, Status::kInvalidInput);
+  EXPECT_NE(r.message.find("corridor_index"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace needle

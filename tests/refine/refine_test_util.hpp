@@ -1,0 +1,74 @@
+#pragma once
+// Synthetic searched trajectories for the refine tests and bench: chains of constant-
+// acceleration primitives (paper Eq. 15-16, s = 2, tau = 0.2 s) as the search produces them,
+// with per-piece box corridors.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <random>
+#include <vector>
+
+#include "needle/core/trajectory.hpp"
+#include "needle/corridor/corridor.hpp"
+#include "needle/refine/polynomial_bounds.hpp"
+
+namespace needle::refine_test {
+
+inline constexpr double kTau = 0.2;
+
+// Exact axis-aligned bounding box of a segment (per-axis extrema from polynomial roots).
+inline Eigen::AlignedBox3d ExactBounds(const PolynomialSegment& seg) {
+  Eigen::AlignedBox3d box;
+  for (int ax = 0; ax < 3; ++ax) {
+    std::vector<double> c(seg.degree() + 1), neg(seg.degree() + 1);
+    for (int k = 0; k <= seg.degree(); ++k) {
+      c[k] = seg.coefficients()(ax, k);
+      neg[k] = -c[k];
+    }
+    box.max()(ax) = MaximizePolynomial(c, 0.0, seg.duration()).value;
+    box.min()(ax) = -MaximizePolynomial(neg, 0.0, seg.duration()).value;
+  }
+  return box;
+}
+
+struct Case {
+  Trajectory trajectory;
+  Corridor corridor;
+};
+
+// A random chain of `count` constant-acceleration primitives from rest; the segments whose
+// index is in `attitude_aware` are typed attitude-aware. Every segment gets its own box
+// polytope: its exact bounding box grown by d_safe + a slack drawn from [slack_min, slack_max]
+// (small slack: tight corridors and active constraints).
+inline Case RandomChain(std::mt19937& rng, int count, const std::vector<int>& attitude_aware,
+                        double d_safe, double slack_min, double slack_max,
+                        double max_input = 5.0) {
+  std::uniform_real_distribution<double> u(-max_input, max_input);
+  std::uniform_real_distribution<double> slack(slack_min, slack_max);
+  Case c;
+  State s;
+  s.position = Eigen::Vector3d(0, 0, 1);
+  for (int i = 0; i < count; ++i) {
+    // A damped random input keeps the velocity moderate (well inside 10 m/s).
+    Eigen::Vector3d input(u(rng), u(rng), u(rng));
+    input -= 1.5 * s.velocity;
+    input = input.cwiseMax(-max_input).cwiseMin(max_input);
+    const bool att = std::find(attitude_aware.begin(), attitude_aware.end(), i) != attitude_aware.end();
+    const PolynomialSegment probe = PolynomialSegment::FromConstantInput(s, input, 2, kTau);
+    Eigen::AlignedBox3d box = ExactBounds(probe);
+    const double grow = d_safe + slack(rng);
+    box.min().array() -= grow;
+    box.max().array() += grow;
+    CorridorPolytope poly{HPolytope::FromBox(box),
+                          att ? SegmentType::kAttitudeAware : SegmentType::kPositionOnly};
+    c.corridor.polytopes.push_back(poly);
+    c.trajectory.Append(PolynomialSegment::FromConstantInput(
+        s, input, 2, kTau, att ? SegmentType::kAttitudeAware : SegmentType::kPositionOnly,
+        c.corridor.polytopes.size() - 1));
+    s.position = probe.Evaluate(kTau, 0);
+    s.velocity = probe.Evaluate(kTau, 1);
+  }
+  return c;
+}
+
+}  // namespace needle::refine_test
