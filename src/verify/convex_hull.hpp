@@ -7,6 +7,7 @@
 // because coplanar points (the cuboid's square faces) come out as one polygon, not two
 // triangles. Private to the verify stage.
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstddef>
 #include <vector>
 

@@ -5,7 +5,8 @@
 #include <fcl/geometry/shape/convex.h>
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/narrowphase/collision_object.h>
-#include <fcl/narrowphase/detail/gjk_solver_libccd.h>
+#include <fcl/narrowphase/contact_point.h>
+#include <fcl/narrowphase/detail/gjk_solver_indep.h>
 
 #include <algorithm>
 #include <array>
@@ -148,34 +149,37 @@ struct QueryContext {
   const BodyObject* body = nullptr;
   Eigen::Vector3d body_center = Eigen::Vector3d::Zero();
   double body_radius = 0.0;
-  const fcl::detail::GJKSolver_libccd<double>* solver = nullptr;
+  const fcl::detail::GJKSolver_indep<double>* solver = nullptr;
+  std::vector<fcl::ContactPointd> contacts;  // reused between queries
   Clearance best;
 };
 
+// Separation distance and penetration depth both from FCL's own GJK/EPA
+// (GJKSolver_indep). libccd is not used: with FCL 0.7 + libccd 2.1 its GJK distance
+// overestimates between face-aligned boxes beyond about one box size (measured here:
+// 1.54 m for a true 1.15 m; FCL issue #508), which would break conservative advancement,
+// and its EPA can assert or loop forever near touching contact (FCL issues #578, #493).
+// The indep EPA has an iteration cap; it is exact for shallow penetrations and can
+// understate deep ones (measured: 0.39 m for a true 0.55 m), which never hides a collision.
 template <typename Shape>
-double SignedDistance(const QueryContext& ctx, const fcl::CollisionObjectd& obstacle) {
+double SignedDistance(QueryContext& ctx, const fcl::CollisionObjectd& obstacle) {
   const auto& shape = static_cast<const Shape&>(*obstacle.collisionGeometry());
+  const fcl::Convexd& body = ctx.body->convex();
   double d = kInf;
   Eigen::Vector3d p1, p2;
-  try {
-    ctx.solver->shapeSignedDistance(ctx.body->convex(), ctx.body->getTransform(), shape,
-                                    obstacle.getTransform(), &d, &p1, &p2);
-  } catch (const std::exception&) {
-    // FCL's EPA can give up at a degenerate configuration; fall back to the boolean
-    // test, which still tells collision (as touching, distance 0) from clearance.
-    d = kInf;
-  }
-  if (!std::isfinite(d)) {
-    const bool hit = ctx.solver->shapeIntersect(ctx.body->convex(), ctx.body->getTransform(), shape,
-                                                obstacle.getTransform(), nullptr);
-    if (hit) {
-      d = 0.0;
-    } else {
-      ctx.solver->shapeDistance(ctx.body->convex(), ctx.body->getTransform(), shape,
-                                obstacle.getTransform(), &d, &p1, &p2);
+  const bool separated = ctx.solver->shapeDistance(body, ctx.body->getTransform(), shape,
+                                                   obstacle.getTransform(), &d, &p1, &p2);
+  if (separated && d >= 0.0) return d;
+  ctx.contacts.clear();
+  ctx.solver->shapeIntersect(body, ctx.body->getTransform(), shape, obstacle.getTransform(),
+                             &ctx.contacts);
+  double depth = 0.0;  // touching, or EPA without an answer: still a collision
+  for (const auto& contact : ctx.contacts) {
+    if (std::isfinite(contact.penetration_depth)) {
+      depth = std::max(depth, std::abs(contact.penetration_depth));
     }
   }
-  return d;
+  return -depth;
 }
 
 bool DistanceCallback(fcl::CollisionObjectd* o1, fcl::CollisionObjectd* o2, void* data, double& dist) {
@@ -208,7 +212,7 @@ class FclWorld {
       auto& shape = box_shapes[{size.x(), size.y(), size.z()}];
       if (!shape) shape = std::make_shared<fcl::Boxd>(size);
       infos_.push_back({{ObstacleRef::Kind::kBox, i}, b.rotation, b.center, b.half_extents});
-      objects_.push_back(std::make_unique<fcl::CollisionObjectd>(shape, b.rotation, b.center));
+      objects_.emplace_back(shape, b.rotation, b.center);
     }
     for (std::size_t i = 0; i < truth.cylinders.size(); ++i) {
       const GroundTruthCylinder& c = truth.cylinders[i];
@@ -219,14 +223,13 @@ class FclWorld {
                         Eigen::Matrix3d::Identity(),
                         center,
                         Eigen::Vector3d(c.radius, c.radius, 0.5 * c.height)});
-      objects_.push_back(
-          std::make_unique<fcl::CollisionObjectd>(shape, Eigen::Matrix3d::Identity(), center));
+      objects_.emplace_back(shape, Eigen::Matrix3d::Identity(), center);
     }
     std::vector<fcl::CollisionObjectd*> raw;
     raw.reserve(objects_.size());
     for (std::size_t i = 0; i < objects_.size(); ++i) {
-      objects_[i]->setUserData(&infos_[i]);
-      raw.push_back(objects_[i].get());
+      objects_[i].setUserData(&infos_[i]);
+      raw.push_back(&objects_[i]);
     }
     manager_.registerObjects(raw);
     manager_.setup();
@@ -245,9 +248,11 @@ class FclWorld {
 
  private:
   std::vector<ObstacleInfo> infos_;
-  std::vector<std::unique_ptr<fcl::CollisionObjectd>> objects_;
+  // Contiguous (one allocation for 1e5 voxels); reserved up front, so the pointers the
+  // broadphase holds stay valid.
+  std::vector<fcl::CollisionObjectd> objects_;
   fcl::DynamicAABBTreeCollisionManagerd manager_;
-  fcl::detail::GJKSolver_libccd<double> solver_;
+  fcl::detail::GJKSolver_indep<double> solver_;
 };
 
 // ---------------------------------------------------------------------------------------
@@ -294,8 +299,7 @@ class ClearanceSampler {
           const double rate_bound = std::max({pose.body_rate, mid.body_rate, next.body_rate});
           const double motion = h * (speed_bound + body_radius_ * rate_bound);
           const double jump = VertexDisplacement(pose, next);
-          const bool any_singular = pose.singular || mid.singular || next.singular;
-          if (motion <= target && jump <= target && !any_singular) {
+          if (motion <= target && jump <= target) {
             t = t1;
             pose = next;
             break;
@@ -307,7 +311,7 @@ class ClearanceSampler {
             break;
           }
           const double ratio = target / std::max({motion, jump, target});
-          h *= any_singular ? 0.5 : std::clamp(kShrinkSafety * ratio, kMinShrink, kShrinkSafety);
+          h *= std::clamp(kShrinkSafety * ratio, kMinShrink, kShrinkSafety);
         }
       }
       last_rotation = pose.rotation;
@@ -328,6 +332,7 @@ class ClearanceSampler {
   void Record(double time, const Pose& pose) {
     const Clearance c = world_.Query(body_, pose, body_radius_);
     ++result_.samples;
+    if (pose.singular) ++result_.singular_attitude_samples;
     last_distance_ = c.distance;
     smallest_ = std::min(smallest_, c.distance);
     if (c.distance < result_.min_clearance_m) {

@@ -1,1 +1,1 @@
-needle_add_test(verify LIBS needle_verify needle_scenario)
+needle_add_test(verify LIBS needle_verify needle_scenario fcl)

@@ -30,8 +30,10 @@
 // max_step_m of body motion after the true entry. Far from obstacles the steps grow with
 // the clearance, which is what makes the verifier fast.
 //
-// Clearance is FCL's signed distance between the body and the nearest primitive (GJK;
-// EPA penetration depth, negative, when they overlap). For a voxel map
+// Clearance is the signed distance between the body and the nearest primitive, from FCL's
+// own GJK (distance) and EPA (penetration depth, negative) in GJKSolver_indep; libccd is
+// avoided (its distance overestimates for face-aligned boxes, its EPA can hang). The EPA
+// depth is exact for shallow penetrations and may understate deep ones. For a voxel map
 // (GroundTruthFromCloud) a negative value is the depth into one voxel, a lower bound on
 // the depth into the union. Touching (d <= 0) counts as a collision.
 //
@@ -125,9 +127,12 @@ struct VerifyResult {
 
   std::size_t samples = 0;  // collision samples (distance queries), seed pass included
   // Steps accepted at the minimum time step because the pose jumps there (an attitude
-  // discontinuity: a yaw switch at the heading speed, a kink between segments) or the
-  // flatness attitude was singular; both sides of such a jump are checked.
+  // discontinuity, e.g. the yaw switching from its fallback to the heading at
+  // heading_min_speed_mps); both sides of such a jump are checked.
   std::size_t attitude_discontinuities = 0;
+  // Poses where flatness has no attitude (thrust ~ 0, or body z along the heading): the
+  // last attitude is held there, and a thrust_min or tilt violation is reported.
+  std::size_t singular_attitude_samples = 0;
   double time_ms = 0.0;  // wall time of VerifyTrajectory
 
   bool ok() const {
