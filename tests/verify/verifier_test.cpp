@@ -177,6 +177,22 @@ TEST(VerifierTest, CylinderAndRotatedBoxClearancesMatchGeometry) {
   }
 }
 
+// From rest along the diagonal, the heading yaw jumps from its 0 fallback to 45 deg at
+// heading_min_speed_mps: the jump is bracketed and counted, both sides checked.
+TEST(VerifierTest, YawSwitchAtHeadingSpeedIsCountedAsDiscontinuity) {
+  GroundTruth truth;
+  truth.boxes.push_back(Box({3, 0, 1}, {0.2, 0.2, 0.2}));
+  const Eigen::Vector3d a = Eigen::Vector3d(1, 1, 0).normalized();
+  const Trajectory traj({Parabola({0, 0, 1}, Eigen::Vector3d::Zero(), a, 0.0, 1.0)});
+  VerifyResult r = VerifyTrajectory(traj, kBody, truth, GeometryOnly());
+  EXPECT_GE(r.attitude_discontinuities, 1u);
+  EXPECT_TRUE(r.collision_free);
+  VerifyOptions fixed = GeometryOnly();
+  fixed.yaw_follows_heading = false;
+  r = VerifyTrajectory(traj, kBody, truth, fixed);
+  EXPECT_EQ(r.attitude_discontinuities, 0u);
+}
+
 TEST(VerifierTest, RequiredClearanceIsEnforced) {
   GroundTruth truth;
   truth.cylinders.push_back({Eigen::Vector2d(0.0, 0.6), 0.0, 0.2, 3.0});
