@@ -1,0 +1,92 @@
+#pragma once
+// The search's view of the world (OMPL style): the kinodynamic A* engine generates and
+// costs primitives, and asks a PrimitiveValidator whether a candidate segment is
+// collision-free and which region (corridor polytope) it ends in. The hierarchical
+// corridor checks and Base-A's ellipsoid-against-map checks are two implementations.
+#include <Eigen/Core>
+#include <cstddef>
+#include <vector>
+
+#include "needle/collision/ellipsoid_check.hpp"
+#include "needle/collision/hierarchical_check.hpp"
+#include "needle/collision/segment_polynomial.hpp"
+#include "needle/core/body_shape.hpp"
+#include "needle/core/segment_type.hpp"
+#include "needle/core/state.hpp"
+#include "needle/corridor/corridor.hpp"
+#include "needle/map/obstacle_map.hpp"
+
+namespace needle {
+
+enum class SegmentRole {
+  kPrimitive,  // a fixed-duration primitive: may stay in its region or move to the next
+  kShot,       // the terminal LQMT shot: may cross any later regions, must end in the last
+};
+
+struct PrimitiveVerdict {
+  bool collision_free = false;
+  std::size_t end_region = 0;  // the region the end point belongs to (0 without regions)
+  SegmentType type = SegmentType::kPositionOnly;  // the model the segment was checked with
+  double end_yaw = 0.0;
+  std::size_t samples_checked = 0;
+};
+
+class PrimitiveValidator {
+ public:
+  virtual ~PrimitiveValidator() = default;
+  // A single state (start or goal), checked with the model of its region.
+  virtual bool StartValid(const State& start) = 0;
+  virtual bool GoalValid(const State& goal) = 0;
+  // A segment starting in `region` with heading yaw `start_yaw` (t = 0 is not re-checked:
+  // it is the end of an accepted segment or the checked start).
+  virtual PrimitiveVerdict Check(const SegmentPolynomial& segment, std::size_t region,
+                                 double start_yaw, SegmentRole role) = 0;
+  // Regions are ordered 0..num_regions()-1; the goal lies in the last one.
+  virtual std::size_t num_regions() const = 0;
+  // True when regions are corridor polytopes (segments then carry a corridor_index).
+  virtual bool indexes_corridor() const = 0;
+};
+
+// needle: hierarchical checks restricted to the corridor sequence (sec. 3.2.2).
+class CorridorValidator final : public PrimitiveValidator {
+ public:
+  // Throws std::invalid_argument for an empty corridor or invalid options.
+  CorridorValidator(const Corridor& corridor, const BodyShape& body,
+                    const HierarchicalCheckOptions& options);
+  bool StartValid(const State& start) override;
+  bool GoalValid(const State& goal) override;
+  PrimitiveVerdict Check(const SegmentPolynomial& segment, std::size_t region, double start_yaw,
+                         SegmentRole role) override;
+  std::size_t num_regions() const override { return corridor_.polytopes.size(); }
+  bool indexes_corridor() const override { return true; }
+
+ private:
+  const Corridor& corridor_;
+  const BodyShape& body_;
+  HierarchicalCheckOptions options_;
+};
+
+// Base-A: the ellipsoid body against the obstacle points everywhere, one region.
+class EllipsoidMapValidator final : public PrimitiveValidator {
+ public:
+  // `buffer` is the KD-tree query scratch space (kept by the caller to be reused).
+  // Throws std::invalid_argument for non-positive semi-axes or invalid options.
+  EllipsoidMapValidator(const ObstacleMap& map, const Eigen::Vector3d& semi_axes,
+                        const EllipsoidCheckOptions& options,
+                        std::vector<Eigen::Vector3d>* buffer);
+  bool StartValid(const State& start) override;
+  bool GoalValid(const State& goal) override;
+  PrimitiveVerdict Check(const SegmentPolynomial& segment, std::size_t region, double start_yaw,
+                         SegmentRole role) override;
+  std::size_t num_regions() const override { return 1; }
+  bool indexes_corridor() const override { return false; }
+
+ private:
+  bool StateValid(const State& state);
+  const ObstacleMap& map_;
+  Eigen::Vector3d semi_axes_;
+  EllipsoidCheckOptions options_;
+  std::vector<Eigen::Vector3d>* buffer_;
+};
+
+}  // namespace needle

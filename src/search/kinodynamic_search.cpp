@@ -1,0 +1,407 @@
+#include "needle/search/kinodynamic_search.hpp"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+
+#include "needle/search/dynamic_limits.hpp"
+#include "needle/search/lqmt.hpp"
+#include "needle/search/motion_primitives.hpp"
+
+namespace needle {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr std::uint32_t kNoNode = std::numeric_limits<std::uint32_t>::max();
+constexpr std::size_t kInitialTableSize = std::size_t{1} << 14;  // power of two
+constexpr int kMaxKeyCells = 9;  // position, velocity, acceleration cells (s = 3)
+// Rehash when the table is more than half full: short probe sequences.
+constexpr std::size_t kTableLoadDenominator = 2;
+constexpr int kJerkControlOrder = 3;  // Base-A (Liu et al. 2018)
+
+double ElapsedMs(Clock::time_point since) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
+}
+
+struct NodeKey {
+  std::uint32_t region = 0;
+  std::array<std::int32_t, kMaxKeyCells> cells{};
+  bool operator==(const NodeKey& o) const { return region == o.region && cells == o.cells; }
+};
+
+std::uint64_t Hash(const NodeKey& key) {
+  // splitmix64-style mixing of every field: cells of neighbouring states differ by one.
+  std::uint64_t h = 0x9E3779B97F4A7C15ull ^ key.region;
+  for (std::int32_t c : key.cells) {
+    h ^= static_cast<std::uint64_t>(static_cast<std::uint32_t>(c)) + 0x9E3779B97F4A7C15ull +
+         (h << 6) + (h >> 2);
+    h *= 0xBF58476D1CE4E5B9ull;
+    h ^= h >> 31;
+  }
+  return h;
+}
+
+struct Node {
+  State state;  // p, v, a (s = 2: a is the input the node was reached with)
+  double yaw = 0.0;
+  double g = 0.0;
+  std::uint32_t parent = kNoNode;
+  Eigen::Vector3d input = Eigen::Vector3d::Zero();
+  std::uint32_t region = 0;
+  SegmentType type = SegmentType::kPositionOnly;
+  bool closed = false;
+  NodeKey key;
+};
+
+struct HeapEntry {
+  double f;
+  double g;  // g at push time: an entry whose node has since improved is stale
+  std::uint32_t node;
+};
+
+// Min-heap on f; ties go to the deeper node (larger g), which reaches the goal sooner.
+struct HeapAfter {
+  bool operator()(const HeapEntry& a, const HeapEntry& b) const {
+    return a.f > b.f || (a.f == b.f && a.g < b.g);
+  }
+};
+
+}  // namespace
+
+struct SearchWorkspace::Impl {
+  std::vector<Node> nodes;
+  std::vector<HeapEntry> heap;
+  std::vector<std::uint32_t> table;  // open addressing, node indices
+  std::vector<Eigen::Vector3d> inputs;
+  std::vector<Eigen::Vector3d> point_buffer;  // KD-tree query scratch (Base-A)
+  std::vector<std::uint32_t> path;
+  double inputs_max = 0.0;
+  int inputs_r = 0;
+
+  void Reset() {
+    nodes.clear();
+    heap.clear();
+    if (table.empty()) table.assign(kInitialTableSize, kNoNode);
+    std::fill(table.begin(), table.end(), kNoNode);
+  }
+
+  std::uint32_t Find(const NodeKey& key) const {
+    const std::size_t mask = table.size() - 1;
+    for (std::size_t i = Hash(key) & mask;; i = (i + 1) & mask) {
+      const std::uint32_t n = table[i];
+      if (n == kNoNode) return kNoNode;
+      if (nodes[n].key == key) return n;
+    }
+  }
+
+  // n must be the node just appended to the pool.
+  void Insert(std::uint32_t n) {
+    if (nodes.size() * kTableLoadDenominator > table.size()) {
+      Grow();  // re-places every pooled node, n included
+    } else {
+      Place(n);
+    }
+  }
+
+ private:
+  void Place(std::uint32_t n) {
+    const std::size_t mask = table.size() - 1;
+    std::size_t i = Hash(nodes[n].key) & mask;
+    while (table[i] != kNoNode) i = (i + 1) & mask;
+    table[i] = n;
+  }
+  void Grow() {
+    table.assign(table.size() * 2, kNoNode);
+    for (std::uint32_t n = 0; n < nodes.size(); ++n) Place(n);
+  }
+};
+
+SearchWorkspace::SearchWorkspace() : impl_(std::make_unique<Impl>()) {}
+SearchWorkspace::~SearchWorkspace() = default;
+SearchWorkspace::SearchWorkspace(SearchWorkspace&&) noexcept = default;
+SearchWorkspace& SearchWorkspace::operator=(SearchWorkspace&&) noexcept = default;
+
+std::string SearchOptions::Validate() const {
+  auto positive = [](double x) { return std::isfinite(x) && x > 0.0; };
+  if (integrator_order != 2 && integrator_order != 3) return "integrator_order must be 2 or 3";
+  if (max_input && !positive(*max_input)) return "max_input must be finite and > 0";
+  if (input_samples_per_side < 1) return "input_samples_per_side must be >= 1";
+  if (!positive(primitive_duration_s)) return "primitive_duration_s must be finite and > 0";
+  if (time_penalty && !(std::isfinite(*time_penalty) && *time_penalty > 0.0)) {
+    return "time_penalty must be finite and > 0";
+  }
+  if (!positive(time_resolution_s)) return "time_resolution_s must be finite and > 0";
+  if (!(std::isfinite(heuristic_weight) && heuristic_weight >= 0.0)) {
+    return "heuristic_weight must be finite and >= 0";
+  }
+  if (!positive(position_cell_m)) return "position_cell_m must be finite and > 0";
+  if (!positive(velocity_cell_mps)) return "velocity_cell_mps must be finite and > 0";
+  if (!positive(acceleration_cell_mps2)) return "acceleration_cell_mps2 must be finite and > 0";
+  if (!(time_budget_ms > 0.0)) return "time_budget_ms must be > 0";
+  if (max_nodes < 1 || max_nodes >= kNoNode) return "max_nodes must be in [1, 2^32 - 1)";
+  if (pos_safe_distance_m && !(std::isfinite(*pos_safe_distance_m) && *pos_safe_distance_m >= 0.0)) {
+    return "pos_safe_distance_m must be finite and >= 0";
+  }
+  if (obstacle_point_radius_m &&
+      !(std::isfinite(*obstacle_point_radius_m) && *obstacle_point_radius_m >= 0.0)) {
+    return "obstacle_point_radius_m must be finite and >= 0";
+  }
+  if (!(std::isfinite(min_heading_speed_mps) && min_heading_speed_mps >= 0.0)) {
+    return "min_heading_speed_mps must be finite and >= 0";
+  }
+  if (!positive(shot_duration_step)) return "shot_duration_step must be finite and > 0";
+  if (max_shot_duration_steps < 0) return "max_shot_duration_steps must be >= 0";
+  return "";
+}
+
+SearchOptions BaseAOptions() {
+  SearchOptions o;
+  o.integrator_order = kJerkControlOrder;
+  return o;  // u_max = j_max, r = 2, tau = 0.2 s and rho = 4 u_max^2 follow from the defaults
+}
+
+namespace {
+
+bool StateFinite(const State& s) {
+  return s.position.allFinite() && s.velocity.allFinite() && s.acceleration.allFinite() &&
+         std::isfinite(s.yaw);
+}
+
+NodeKey MakeKey(std::size_t region, const State& s, int order, const SearchOptions& o) {
+  NodeKey key;
+  key.region = static_cast<std::uint32_t>(region);
+  auto cell = [](double x, double size) {
+    const double c = std::floor(x / size);
+    constexpr double kLimit = 1e9;  // far beyond any map; keeps the cast defined
+    return static_cast<std::int32_t>(std::clamp(c, -kLimit, kLimit));
+  };
+  for (int i = 0; i < 3; ++i) {
+    key.cells[i] = cell(s.position(i), o.position_cell_m);
+    key.cells[3 + i] = cell(s.velocity(i), o.velocity_cell_mps);
+    key.cells[6 + i] = order == 3 ? cell(s.acceleration(i), o.acceleration_cell_mps2) : 0;
+  }
+  return key;
+}
+
+SearchResult Fail(SearchResult r, Status status, std::string message, Clock::time_point t0) {
+  r.status = status;
+  r.message = std::move(message);
+  r.stats.time_ms = ElapsedMs(t0);
+  return r;
+}
+
+}  // namespace
+
+SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start,
+                               const State& goal, const VehicleLimits& limits,
+                               const SearchOptions& options, SearchWorkspace* workspace) {
+  const Clock::time_point t0 = Clock::now();
+  SearchResult result;
+  if (std::string e = options.Validate(); !e.empty()) {
+    return Fail(std::move(result), Status::kInvalidInput, "SearchOptions: " + e, t0);
+  }
+  if (std::string e = limits.Validate(); !e.empty()) {
+    return Fail(std::move(result), Status::kInvalidInput, "VehicleLimits: " + e, t0);
+  }
+  if (!StateFinite(start) || !StateFinite(goal)) {
+    return Fail(std::move(result), Status::kInvalidInput, "start or goal is not finite", t0);
+  }
+  if (validator.num_regions() == 0) {
+    return Fail(std::move(result), Status::kInvalidInput, "no search region", t0);
+  }
+  if (!validator.StartValid(start)) {
+    return Fail(std::move(result), Status::kStartInCollision,
+                "start fails the collision check of its region", t0);
+  }
+  if (!validator.GoalValid(goal)) {
+    return Fail(std::move(result), Status::kGoalInCollision,
+                "goal fails the collision check of the last region", t0);
+  }
+
+  SearchWorkspace local;
+  SearchWorkspace::Impl& ws = (workspace != nullptr ? *workspace : local).impl();
+  const int order = options.integrator_order;
+  const double u_max = options.max_input.value_or(order == 2 ? limits.max_acceleration_mps2
+                                                             : limits.max_jerk_mps3);
+  const double rho = options.time_penalty.value_or(4.0 * u_max * u_max);  // sec. 5.2
+  const double tau = options.primitive_duration_s;
+  const double w = options.heuristic_weight;
+  // Jerk is bounded inside every segment too (zero in s = 2 primitives, constant in the
+  // s = 2 shot), so the output passes the same limits the verifier applies.
+  const bool check_jerk = true;
+  if (ws.inputs.empty() || ws.inputs_max != u_max || ws.inputs_r != options.input_samples_per_side) {
+    ws.inputs = InputLattice(u_max, options.input_samples_per_side);
+    ws.inputs_max = u_max;
+    ws.inputs_r = options.input_samples_per_side;
+  }
+  ws.Reset();
+  auto& stats = result.stats;
+
+  {
+    Node root;
+    root.state = start;
+    root.yaw = start.yaw;
+    root.key = MakeKey(0, start, order, options);
+    ws.nodes.push_back(root);
+    ws.Insert(0);
+    ws.heap.push_back({w * SolveLqmt(order, start, goal, rho).cost, 0.0, 0});
+    ++stats.nodes_generated;
+  }
+
+  std::uint32_t final_node = kNoNode;
+  SegmentPolynomial shot;
+  PrimitiveVerdict shot_verdict;
+  while (!ws.heap.empty()) {
+    if (ElapsedMs(t0) > options.time_budget_ms) {
+      return Fail(std::move(result), Status::kTimeout, "time budget exhausted", t0);
+    }
+    std::pop_heap(ws.heap.begin(), ws.heap.end(), HeapAfter{});
+    const HeapEntry entry = ws.heap.back();
+    ws.heap.pop_back();
+    // Lazy deletion: skip entries of expanded nodes or of nodes improved since the push.
+    if (ws.nodes[entry.node].closed || ws.nodes[entry.node].g != entry.g) continue;
+    ws.nodes[entry.node].closed = true;
+    const Node current = ws.nodes[entry.node];  // copy: the pool may grow below
+    ++stats.nodes_expanded;
+
+    // ComputeShotPath (Algorithm 1): the LQMT connection to the goal, accepted only if it
+    // meets the limits exactly and passes the hierarchical checks.
+    {
+      const Clock::time_point ts = Clock::now();
+      ++stats.shots_attempted;
+      const LqmtSolution lqmt = SolveLqmt(order, current.state, goal, rho);
+      bool accepted = false;
+      double shot_cost = 0.0;
+      for (int k = 0; lqmt.valid && k <= options.max_shot_duration_steps; ++k) {
+        const double T = lqmt.duration_s * (1.0 + k * options.shot_duration_step);
+        shot = LqmtSegment(order, current.state, goal, T);
+        if (CheckDynamicLimits(shot, limits, check_jerk) != DynamicLimitViolation::kNone) continue;
+        shot_verdict = validator.Check(shot, current.region, current.yaw, SegmentRole::kShot);
+        stats.samples_checked += shot_verdict.samples_checked;
+        accepted = shot_verdict.collision_free;
+        shot_cost = LqmtCost(order, current.state, goal, rho, T);
+        break;
+      }
+      stats.shot_time_ms += ElapsedMs(ts);
+      if (accepted) {
+        final_node = entry.node;
+        result.cost = current.g + shot_cost;
+        break;
+      }
+    }
+
+    for (const Eigen::Vector3d& u : ws.inputs) {
+      const SegmentPolynomial primitive = PrimitiveSegment(current.state, u, order, tau);
+      if (CheckDynamicLimits(primitive, limits, check_jerk) != DynamicLimitViolation::kNone) continue;
+      ++stats.primitives_checked;
+      const PrimitiveVerdict verdict =
+          validator.Check(primitive, current.region, current.yaw, SegmentRole::kPrimitive);
+      stats.samples_checked += verdict.samples_checked;
+      if (!verdict.collision_free) continue;
+      State end = PrimitiveEndState(current.state, u, order, tau);
+      end.yaw = verdict.end_yaw;
+      const NodeKey key = MakeKey(verdict.end_region, end, order, options);
+      const double g = current.g + PrimitiveCost(u, rho, tau);  // Eq. 19
+      std::uint32_t index = ws.Find(key);
+      if (index != kNoNode) {
+        Node& existing = ws.nodes[index];
+        if (existing.closed || g >= existing.g) continue;
+      } else {
+        if (ws.nodes.size() >= options.max_nodes) {
+          return Fail(std::move(result), Status::kTimeout, "node budget exhausted", t0);
+        }
+        index = static_cast<std::uint32_t>(ws.nodes.size());
+        ws.nodes.emplace_back();
+        ws.nodes.back().key = key;
+        ws.Insert(index);
+      }
+      Node& n = ws.nodes[index];
+      n.state = end;
+      n.yaw = verdict.end_yaw;
+      n.g = g;
+      n.parent = entry.node;
+      n.input = u;
+      n.region = static_cast<std::uint32_t>(verdict.end_region);
+      n.type = verdict.type;
+      ws.heap.push_back({g + w * SolveLqmt(order, end, goal, rho).cost, g, index});
+      std::push_heap(ws.heap.begin(), ws.heap.end(), HeapAfter{});
+      ++stats.nodes_generated;
+    }
+  }
+
+  if (final_node == kNoNode) {
+    return Fail(std::move(result), Status::kNoPath,
+                "open list exhausted: no primitive sequence reaches the goal", t0);
+  }
+
+  // Walk back to the root; primitives of duration tau, then the shot (Eq. 20-21).
+  ws.path.clear();
+  for (std::uint32_t n = final_node; n != kNoNode; n = ws.nodes[n].parent) ws.path.push_back(n);
+  std::reverse(ws.path.begin(), ws.path.end());
+  const bool indexed = validator.indexes_corridor();
+  std::vector<PolynomialSegment> segments;
+  segments.reserve(ws.path.size());
+  for (std::size_t i = 1; i < ws.path.size(); ++i) {
+    const Node& parent = ws.nodes[ws.path[i - 1]];
+    const Node& node = ws.nodes[ws.path[i]];
+    segments.push_back(PolynomialSegment::FromConstantInput(
+        parent.state, node.input, order, tau, node.type,
+        indexed ? std::optional<std::size_t>(node.region) : std::nullopt));
+  }
+  segments.push_back(indexed ? shot.ToSegment(shot_verdict.type, shot_verdict.end_region)
+                             : shot.ToSegment(shot_verdict.type));
+  result.trajectory = Trajectory(std::move(segments));
+  result.status = Status::kSuccess;
+  result.message = "";
+  stats.time_ms = ElapsedMs(t0);
+  return result;
+}
+
+SearchResult SearchHierarchical(const Corridor& corridor, const State& start, const State& goal,
+                                const BodyShape& body, const VehicleLimits& limits,
+                                const SearchOptions& options, SearchWorkspace* workspace) {
+  if (corridor.polytopes.empty()) {
+    SearchResult r;
+    r.status = Status::kInvalidInput;
+    r.message = "empty corridor";
+    return r;
+  }
+  if (std::string e = options.Validate(); !e.empty()) {
+    SearchResult r;
+    r.message = "SearchOptions: " + e;
+    return r;
+  }
+  HierarchicalCheckOptions check;
+  check.time_resolution_s = options.time_resolution_s;
+  check.pos_safe_distance_m = options.pos_safe_distance_m.value_or(body.bounding_radius());
+  check.min_heading_speed_mps = options.min_heading_speed_mps;
+  CorridorValidator validator(corridor, body, check);
+  return KinodynamicSearch(validator, start, goal, limits, options, workspace);
+}
+
+SearchResult SearchBaseA(const ObstacleMap& map, const State& start, const State& goal,
+                         const BodyShape& body, const VehicleLimits& limits,
+                         const SearchOptions& options, SearchWorkspace* workspace) {
+  if (std::string e = options.Validate(); !e.empty()) {
+    SearchResult r;
+    r.message = "SearchOptions: " + e;
+    return r;
+  }
+  // Half-diagonal of a voxel: the ball that holds the voxel a point stands for.
+  const double voxel_half_diagonal = 0.5 * std::sqrt(3.0) * map.resolution();
+  EllipsoidCheckOptions check;
+  check.time_resolution_s = options.time_resolution_s;
+  check.obstacle_point_radius_m = options.obstacle_point_radius_m.value_or(voxel_half_diagonal);
+  check.min_heading_speed_mps = options.min_heading_speed_mps;
+  SearchWorkspace local;
+  SearchWorkspace& ws = workspace != nullptr ? *workspace : local;
+  EllipsoidMapValidator validator(map, body.half_extents(), check, &ws.impl().point_buffer);
+  return KinodynamicSearch(validator, start, goal, limits, options, &ws);
+}
+
+}  // namespace needle

@@ -1,0 +1,135 @@
+#include "needle/search/lqmt.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace needle {
+namespace {
+
+constexpr int kMaxCostTerms = 5;  // 1/T .. 1/T^(2s-1), s <= 3
+
+// C_k of J(T) = rho T + sum_k C_k / T^k, summed over the axes (header comment).
+std::array<double, kMaxCostTerms + 1> CostTerms(int order, const State& from, const State& to) {
+  std::array<double, kMaxCostTerms + 1> c{};
+  for (int axis = 0; axis < 3; ++axis) {
+    const double dp = to.position(axis) - from.position(axis);
+    const double v0 = from.velocity(axis);
+    const double v1 = to.velocity(axis);
+    if (order == 2) {
+      c[1] += 4.0 * (v0 * v0 + v0 * v1 + v1 * v1);
+      c[2] += -12.0 * dp * (v0 + v1);
+      c[3] += 12.0 * dp * dp;
+    } else {
+      const double a0 = from.acceleration(axis);
+      const double a1 = to.acceleration(axis);
+      c[1] += 3.0 * (3.0 * a0 * a0 - 2.0 * a0 * a1 + 3.0 * a1 * a1);
+      c[2] += 24.0 * (3.0 * a0 * v0 + 2.0 * a0 * v1 - 2.0 * a1 * v0 - 3.0 * a1 * v1);
+      c[3] += 24.0 * (8.0 * v0 * v0 + 14.0 * v0 * v1 + 8.0 * v1 * v1 - 5.0 * dp * (a0 - a1));
+      c[4] += -720.0 * dp * (v0 + v1);
+      c[5] += 720.0 * dp * dp;
+    }
+  }
+  return c;
+}
+
+void CheckOrder(int order) {
+  if (order != 2 && order != 3) throw std::invalid_argument("LQMT: order must be 2 or 3");
+}
+
+double Evaluate(const std::array<double, kMaxCostTerms + 1>& c, int terms, double rho,
+                double T) {
+  double inv = 1.0 / T;
+  double value = rho * T;
+  double power = inv;
+  for (int k = 1; k <= terms; ++k) {
+    value += c[k] * power;
+    power *= inv;
+  }
+  return value;
+}
+
+}  // namespace
+
+double LqmtCost(int order, const State& from, const State& to, double rho, double duration_s) {
+  CheckOrder(order);
+  return Evaluate(CostTerms(order, from, to), 2 * order - 1, rho, duration_s);
+}
+
+LqmtSolution SolveLqmt(int order, const State& from, const State& to, double rho) {
+  CheckOrder(order);
+  const auto c = CostTerms(order, from, to);
+  const int terms = 2 * order - 1;  // m
+  // dJ/dT = rho - sum k C_k / T^(k+1) = 0  <=>  T^(m+1) - sum (k C_k / rho) T^(m-k) = 0.
+  // Companion matrix of the monic polynomial q(T) = T^n + sum_{i<n} q_i T^i, n = m + 1.
+  constexpr int kMaxDegree = 2 * 3;
+  using Companion = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor,
+                                  kMaxDegree, kMaxDegree>;
+  const int n = terms + 1;
+  Companion m = Companion::Zero(n, n);
+  for (int i = 1; i < n; ++i) m(i, i - 1) = 1.0;
+  for (int k = 1; k <= terms; ++k) {
+    // coefficient of T^(m-k) is -k C_k / rho; the last column holds -q_i.
+    m(terms - k, n - 1) = static_cast<double>(k) * c[k] / rho;
+  }
+  LqmtSolution best;
+  best.cost = std::numeric_limits<double>::infinity();
+  Eigen::EigenSolver<Companion> solver(m, /*computeEigenvectors=*/false);
+  if (solver.info() == Eigen::Success) {
+    const auto& roots = solver.eigenvalues();
+    for (Eigen::Index i = 0; i < roots.size(); ++i) {
+      // Every candidate's J(T) is an attainable cost, so including the real parts of
+      // complex roots can never push the minimum below the true optimum.
+      const double T = roots(i).real();
+      if (!(T > 0.0) || !std::isfinite(T)) continue;
+      const double cost = Evaluate(c, terms, rho, T);
+      if (cost < best.cost) {
+        best.cost = cost;
+        best.duration_s = T;
+        best.valid = true;
+      }
+    }
+  }
+  if (!best.valid) best.cost = 0.0;  // from == to: the infimum rho T -> 0 is not attained
+  return best;
+}
+
+SegmentPolynomial LqmtSegment(int order, const State& from, const State& to, double duration_s) {
+  CheckOrder(order);
+  if (!(duration_s > 0.0) || !std::isfinite(duration_s)) {
+    throw std::invalid_argument("LqmtSegment: duration must be finite and positive");
+  }
+  const double T = duration_s;
+  SegmentPolynomial s;
+  s.duration_s = T;
+  if (order == 2) {
+    // Scaled unknowns c_k T^k: [1 1; 2 3] [c2 T^2; c3 T^3] = [D0; D1 T].
+    s.coefficients.resize(3, 4);
+    s.coefficients.col(0) = from.position;
+    s.coefficients.col(1) = from.velocity;
+    const Eigen::Vector3d d0 = to.position - from.position - from.velocity * T;
+    const Eigen::Vector3d d1 = (to.velocity - from.velocity) * T;
+    s.coefficients.col(2) = (3.0 * d0 - d1) / (T * T);
+    s.coefficients.col(3) = (d1 - 2.0 * d0) / (T * T * T);
+  } else {
+    // [1 1 1; 3 4 5; 6 12 20] [c3 T^3; c4 T^4; c5 T^5] = [D0; D1 T; D2 T^2]; the matrix's
+    // inverse is [10 -4 1/2; -15 7 -1; 6 -3 1/2].
+    s.coefficients.resize(3, 6);
+    s.coefficients.col(0) = from.position;
+    s.coefficients.col(1) = from.velocity;
+    s.coefficients.col(2) = 0.5 * from.acceleration;
+    const Eigen::Vector3d d0 =
+        to.position - from.position - from.velocity * T - 0.5 * from.acceleration * T * T;
+    const Eigen::Vector3d d1 = (to.velocity - from.velocity - from.acceleration * T) * T;
+    const Eigen::Vector3d d2 = (to.acceleration - from.acceleration) * T * T;
+    const double T3 = T * T * T;
+    s.coefficients.col(3) = (10.0 * d0 - 4.0 * d1 + 0.5 * d2) / T3;
+    s.coefficients.col(4) = (-15.0 * d0 + 7.0 * d1 - d2) / (T3 * T);
+    s.coefficients.col(5) = (6.0 * d0 - 3.0 * d1 + 0.5 * d2) / (T3 * T * T);
+  }
+  return s;
+}
+
+}  // namespace needle

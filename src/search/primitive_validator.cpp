@@ -1,0 +1,82 @@
+#include "needle/search/primitive_validator.hpp"
+
+#include <stdexcept>
+
+#include "needle/core/flatness.hpp"
+
+namespace needle {
+
+CorridorValidator::CorridorValidator(const Corridor& corridor, const BodyShape& body,
+                                     const HierarchicalCheckOptions& options)
+    : corridor_(corridor), body_(body), options_(options) {
+  if (corridor_.polytopes.empty()) throw std::invalid_argument("CorridorValidator: empty corridor");
+  const std::string error = options_.Validate();
+  if (!error.empty()) throw std::invalid_argument("CorridorValidator: " + error);
+}
+
+bool CorridorValidator::StartValid(const State& start) {
+  return SampleInPolytope(corridor_.polytopes.front(), start.position, start.acceleration,
+                          start.yaw, body_, options_);
+}
+
+bool CorridorValidator::GoalValid(const State& goal) {
+  return SampleInPolytope(corridor_.polytopes.back(), goal.position, goal.acceleration, goal.yaw,
+                          body_, options_);
+}
+
+PrimitiveVerdict CorridorValidator::Check(const SegmentPolynomial& segment, std::size_t region,
+                                          double start_yaw, SegmentRole role) {
+  const std::size_t last = corridor_.polytopes.size() - 1;
+  // A primitive stays in its polytope or moves into the next; the shot may cross any
+  // later ones but has to end in the goal's polytope.
+  const std::size_t max_region = role == SegmentRole::kShot ? last : region + 1;
+  const CorridorSegmentCheck c =
+      CheckSegmentInCorridor(corridor_, segment, region, max_region, start_yaw, body_, options_);
+  PrimitiveVerdict v;
+  v.collision_free = c.collision_free && (role != SegmentRole::kShot || c.last_polytope == last);
+  v.end_region = c.last_polytope;
+  v.type = c.attitude_aware ? SegmentType::kAttitudeAware : SegmentType::kPositionOnly;
+  v.end_yaw = c.end_yaw;
+  v.samples_checked = c.samples_checked;
+  return v;
+}
+
+EllipsoidMapValidator::EllipsoidMapValidator(const ObstacleMap& map,
+                                             const Eigen::Vector3d& semi_axes,
+                                             const EllipsoidCheckOptions& options,
+                                             std::vector<Eigen::Vector3d>* buffer)
+    : map_(map), semi_axes_(semi_axes), options_(options), buffer_(buffer) {
+  if (!(semi_axes_.array() > 0.0).all() || !semi_axes_.allFinite()) {
+    throw std::invalid_argument("EllipsoidMapValidator: semi-axes must be finite and > 0");
+  }
+  if (buffer_ == nullptr) throw std::invalid_argument("EllipsoidMapValidator: null buffer");
+  const std::string error = options_.Validate();
+  if (!error.empty()) throw std::invalid_argument("EllipsoidMapValidator: " + error);
+}
+
+bool EllipsoidMapValidator::StateValid(const State& state) {
+  if (options_.require_inside_bounds && !map_.bounds().contains(state.position)) return false;
+  const auto rotation = AttitudeFromFlatOutput(state.acceleration, state.yaw, options_.flatness);
+  if (!rotation) return false;
+  return EllipsoidCollisionCheck(map_, state.position, *rotation, semi_axes_,
+                                 options_.obstacle_point_radius_m, buffer_);
+}
+
+bool EllipsoidMapValidator::StartValid(const State& start) { return StateValid(start); }
+bool EllipsoidMapValidator::GoalValid(const State& goal) { return StateValid(goal); }
+
+PrimitiveVerdict EllipsoidMapValidator::Check(const SegmentPolynomial& segment,
+                                              std::size_t /*region*/, double start_yaw,
+                                              SegmentRole /*role*/) {
+  const EllipsoidSegmentCheck c =
+      CheckSegmentAgainstMap(map_, segment, start_yaw, semi_axes_, options_, buffer_);
+  PrimitiveVerdict v;
+  v.collision_free = c.collision_free;
+  v.end_region = 0;
+  v.type = SegmentType::kAttitudeAware;  // the whole body is checked everywhere
+  v.end_yaw = c.end_yaw;
+  v.samples_checked = c.samples_checked;
+  return v;
+}
+
+}  // namespace needle

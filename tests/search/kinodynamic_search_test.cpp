@@ -1,0 +1,183 @@
+#include "needle/search/kinodynamic_search.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "needle/core/flatness.hpp"
+#include "needle/search/lqmt.hpp"
+#include "needle/verify/verifier.hpp"
+#include "slot_scene.hpp"
+
+namespace needle {
+namespace {
+
+using test::kHalfPi;
+
+State At(const Eigen::Vector3d& p, double yaw = kHalfPi) {
+  State s;
+  s.position = p;
+  s.yaw = yaw;
+  return s;
+}
+
+VerifyResult Verify(const Trajectory& trajectory, const GroundTruth& truth, double start_yaw) {
+  VerifyOptions options;
+  options.yaw_fallback_rad = start_yaw;
+  return VerifyTrajectory(trajectory, BodyShape(), truth, options);
+}
+
+// Largest tilt while the centre is inside the wall's thickness (|y| <= 0.1).
+double MaxTiltInWall(const Trajectory& trajectory, double start_yaw) {
+  double yaw = start_yaw, tilt = 0.0;
+  for (double t = 0.0; t <= trajectory.duration(); t += 1e-3) {
+    const State s = trajectory.StateAt(t);
+    yaw = YawFollowingHeading(s.velocity, s.acceleration, yaw).yaw;
+    if (std::abs(s.position.y()) > test::kWallHalfThickness) continue;
+    const auto R = AttitudeFromFlatOutput(s.acceleration, yaw);
+    if (R) tilt = std::max(tilt, TiltAngle(*R));
+  }
+  return tilt;
+}
+
+void ExpectWellFormed(const SearchResult& r, const State& start, const State& goal,
+                      const SearchOptions& options, double rho) {
+  ASSERT_EQ(r.status, Status::kSuccess) << r.message;
+  const Trajectory& traj = r.trajectory;
+  ASSERT_GE(traj.size(), 1u);
+  EXPECT_LT(traj.MaxJunctionJump(0), 1e-9);
+  EXPECT_LT(traj.MaxJunctionJump(1), 1e-9);
+  EXPECT_LT((traj.Evaluate(0.0) - start.position).norm(), 1e-12);
+  EXPECT_LT((traj.Evaluate(traj.duration()) - goal.position).norm(), 1e-9);
+  EXPECT_LT(traj.Evaluate(traj.duration(), 1).norm(), 1e-9);
+  for (std::size_t i = 0; i + 1 < traj.size(); ++i) {
+    EXPECT_DOUBLE_EQ(traj.segment(i).duration(), options.primitive_duration_s);  // Eq. 21
+  }
+  // The LQMT heuristic at the start never exceeds the cost of the found path.
+  EXPECT_LE(SolveLqmt(options.integrator_order, start, goal, rho).cost, r.cost * (1 + 1e-12));
+  EXPECT_GT(r.stats.nodes_expanded, 0u);
+}
+
+TEST(SearchHierarchical, ThreadsA65cmSlotRolledAndVerified) {
+  const test::SlotScene scene = test::VerticalSlot(0.65);
+  const State start = At(scene.start), goal = At(scene.goal);
+  for (double res : {0.02, 0.05}) {
+    // With the paper's tau = 0.2 s the lattice positions are 0.1 m apart and the search
+    // does not find the narrow window of centre positions in which the rolled body fits
+    // within 1 s; tau = 0.1 s and w = 2 find it (see the report).
+    SearchOptions options;
+    options.time_resolution_s = res;
+    options.primitive_duration_s = 0.1;
+    options.heuristic_weight = 2.0;
+    const SearchResult r = SearchHierarchical(scene.corridor, start, goal, BodyShape(),
+                                              VehicleLimits(), options);
+    ExpectWellFormed(r, start, goal, options, 400.0);
+    if (r.status != Status::kSuccess) continue;
+    std::size_t att = 0;
+    for (const auto& s : r.trajectory.segments()) {
+      ASSERT_TRUE(s.corridor_index().has_value());
+      att += s.type() == SegmentType::kAttitudeAware;
+    }
+    EXPECT_GT(att, 0u);
+    EXPECT_EQ(*r.trajectory.segments().back().corridor_index(), 2u);
+    // 0.65 m < 0.70 m span: the body has to roll in the slot.
+    EXPECT_GT(MaxTiltInWall(r.trajectory, start.yaw), 0.5);
+    const VerifyResult v = Verify(r.trajectory, scene.truth, start.yaw);
+    EXPECT_TRUE(v.ok()) << "res " << res << " clearance " << v.min_clearance_m << " limits "
+                        << v.limits_ok << " " << v.message;
+    std::printf("[ slot 0.65 res %.2f ] expanded %zu generated %zu time %.2f ms te %.2f s\n", res,
+                r.stats.nodes_expanded, r.stats.nodes_generated, r.stats.time_ms,
+                r.trajectory.duration());
+  }
+}
+
+TEST(SearchHierarchical, SlotThinnerThanTheBodyIsNoPath) {
+  // 0.12 m < 0.15 m, the body's thinnest cross-section: no attitude fits.
+  const test::SlotScene scene = test::HorizontalSlot(0.12);
+  const SearchResult r = SearchHierarchical(scene.corridor, At(scene.start), At(scene.goal),
+                                            BodyShape(), VehicleLimits(), SearchOptions());
+  EXPECT_EQ(r.status, Status::kNoPath) << r.message;
+  EXPECT_TRUE(r.trajectory.empty());
+  EXPECT_GT(r.stats.nodes_expanded, 10u);
+  // A 0.2 m slot is passable flat.
+  const test::SlotScene open = test::HorizontalSlot(0.2);
+  const SearchResult ok = SearchHierarchical(open.corridor, At(open.start), At(open.goal),
+                                             BodyShape(), VehicleLimits(), SearchOptions());
+  ASSERT_EQ(ok.status, Status::kSuccess) << ok.message;
+  EXPECT_TRUE(Verify(ok.trajectory, open.truth, kHalfPi).ok());
+}
+
+TEST(SearchHierarchical, StartAndGoalOutsideTheirPolytopes) {
+  const test::SlotScene scene = test::VerticalSlot(0.65);
+  SearchOptions options;
+  // 0.3 m from the Pos box's side: inside the box but not with d_safe = r_s.
+  auto r = SearchHierarchical(scene.corridor, At(Eigen::Vector3d(1.2, -2.5, 1.5)), At(scene.goal),
+                              BodyShape(), VehicleLimits(), options);
+  EXPECT_EQ(r.status, Status::kStartInCollision);
+  r = SearchHierarchical(scene.corridor, At(scene.start), At(Eigen::Vector3d(0, -2.5, 1.5)),
+                         BodyShape(), VehicleLimits(), options);
+  EXPECT_EQ(r.status, Status::kGoalInCollision);  // not in the last polytope
+  options.time_resolution_s = -1.0;
+  r = SearchHierarchical(scene.corridor, At(scene.start), At(scene.goal), BodyShape(),
+                         VehicleLimits(), options);
+  EXPECT_EQ(r.status, Status::kInvalidInput);
+  EXPECT_NE(r.message.find("time_resolution_s"), std::string::npos);
+}
+
+TEST(SearchHierarchical, BudgetsEndInTimeout) {
+  const test::SlotScene scene = test::VerticalSlot(0.65);
+  SearchOptions options;
+  options.max_nodes = 50;
+  auto r = SearchHierarchical(scene.corridor, At(scene.start), At(scene.goal), BodyShape(),
+                              VehicleLimits(), options);
+  EXPECT_EQ(r.status, Status::kTimeout);
+  EXPECT_NE(r.message.find("node"), std::string::npos);
+  EXPECT_LE(r.stats.nodes_generated, 50u);
+  options = SearchOptions();
+  options.time_budget_ms = 1e-6;
+  r = SearchHierarchical(scene.corridor, At(scene.start), At(scene.goal), BodyShape(),
+                         VehicleLimits(), options);
+  EXPECT_EQ(r.status, Status::kTimeout);
+  EXPECT_NE(r.message.find("time"), std::string::npos);
+}
+
+TEST(SearchBaseA, FindsAVerifiedPathAroundAPillar) {
+  GroundTruth truth;
+  truth.boxes.push_back(test::Box(Eigen::Vector3d(-0.6, -0.2, 0), Eigen::Vector3d(0.4, 0.2, 3)));
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d(-2, -3, 0), Eigen::Vector3d(2, 3, 3));
+  const ObstacleMap map(test::VoxelCloud(truth, bounds, 0.1), bounds, 0.1);
+  const State start = At(Eigen::Vector3d(0, -2, 1.5)), goal = At(Eigen::Vector3d(0, 2, 1.5));
+  for (double res : {0.02, 0.05}) {
+    SearchOptions options = BaseAOptions();
+    options.time_resolution_s = res;
+    const SearchResult r = SearchBaseA(map, start, goal, BodyShape(), VehicleLimits(), options);
+    ExpectWellFormed(r, start, goal, options, 4.0 * 60.0 * 60.0);
+    if (r.status != Status::kSuccess) continue;
+    EXPECT_LT(r.trajectory.MaxJunctionJump(2), 1e-9);  // jerk control: acceleration continuous
+    const VerifyResult v = Verify(r.trajectory, truth, start.yaw);
+    EXPECT_TRUE(v.ok()) << "clearance " << v.min_clearance_m << " limits " << v.limits_ok;
+    std::printf("[ base-a pillar res %.2f ] expanded %zu generated %zu time %.2f ms\n", res,
+                r.stats.nodes_expanded, r.stats.nodes_generated, r.stats.time_ms);
+  }
+  // Start inside the pillar.
+  const SearchResult bad = SearchBaseA(map, At(Eigen::Vector3d(0, 0, 1.5)), goal, BodyShape(),
+                                       VehicleLimits(), BaseAOptions());
+  EXPECT_EQ(bad.status, Status::kStartInCollision);
+}
+
+TEST(SearchOptions, ValidateNamesTheField) {
+  SearchOptions o;
+  EXPECT_EQ(o.Validate(), "");
+  o.integrator_order = 4;
+  EXPECT_NE(o.Validate().find("integrator_order"), std::string::npos);
+  o = SearchOptions();
+  o.velocity_cell_mps = 0.0;
+  EXPECT_NE(o.Validate().find("velocity_cell_mps"), std::string::npos);
+  o = SearchOptions();
+  o.max_nodes = 0;
+  EXPECT_NE(o.Validate().find("max_nodes"), std::string::npos);
+  EXPECT_EQ(BaseAOptions().integrator_order, 3);
+}
+
+}  // namespace
+}  // namespace needle
