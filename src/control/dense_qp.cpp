@@ -57,6 +57,8 @@ DenseQpSolver::DenseQpSolver(const Eigen::MatrixXd& hessian, const Eigen::Matrix
   }
   rows_.resize(rows.rows(), n);  // keeps an m = 0 matrix well-shaped
   if (rows.rows() > 0) rows_ = rows;
+  rows_t_ = rows_.transpose();  // normals as contiguous columns for the inner loop
+  row_values_.setZero(rows_.rows());
   const Eigen::MatrixXd symmetric = 0.5 * (hessian + hessian.transpose());
   const Eigen::LLT<Eigen::MatrixXd> llt(symmetric);
   if (llt.info() != Eigen::Success) {
@@ -121,7 +123,7 @@ double DenseQpSolver::Bound(int c) const {
 
 double DenseQpSolver::Product(int c, const Eigen::VectorXd& y) const {
   const int n = num_variables();
-  const double raw = (c < 2 * n) ? y(c / 2) : rows_.row((c - 2 * n) / 2).dot(y);
+  const double raw = (c < 2 * n) ? y(c / 2) : rows_t_.col((c - 2 * n) / 2).dot(y);
   return Sign(c) * raw;
 }
 
@@ -133,7 +135,7 @@ void DenseQpSolver::LoadNormal(int c) {
     normal_.setZero();
     normal_(c / 2) = sign;
   } else {
-    normal_ = sign * rows_.row((c - 2 * n) / 2).transpose();
+    normal_ = sign * rows_t_.col((c - 2 * n) / 2);
   }
 }
 
@@ -236,12 +238,15 @@ const DenseQpSolution& DenseQpSolver::Solve(const Eigen::Ref<const Eigen::Vector
     // Step 1: the most violated constraint (violation per unit normal).
     int p = -1;
     double worst = -tol;
+    if (m > 0) row_values_.noalias() = rows_ * x_;
     for (int c = 0; c < num_constraints; ++c) {
       if (in_active_[static_cast<std::size_t>(c)]) continue;
       const double bound = Bound(c);
       if (!std::isfinite(bound)) continue;
-      const double norm = (c < 2 * n) ? 1.0 : row_norm_((c - 2 * n) / 2);
-      const double slack = (bound - Product(c, x_)) / norm;
+      const bool is_bound = c < 2 * n;
+      const double norm = is_bound ? 1.0 : row_norm_((c - 2 * n) / 2);
+      const double value = Sign(c) * (is_bound ? x_(c / 2) : row_values_((c - 2 * n) / 2));
+      const double slack = (bound - value) / norm;
       if (slack < worst) {
         worst = slack;
         p = c;
@@ -374,8 +379,9 @@ void DenseQpSolver::Finish(DenseQpStatus status) {
   double objective = 0.5 * x_.dot(tmp_) + gradient_.dot(x_);
   double max_violation = 0.0;
   int violated = 0;
+  if (m > 0) row_values_.noalias() = rows_ * x_;
   for (int i = 0; i < m; ++i) {
-    const double value = rows_.row(i).dot(x_);
+    const double value = row_values_(i);
     const double violation = std::max({0.0, value - row_upper_(i), row_lower_(i) - value});
     if (violation <= 0.0) continue;
     if (std::isfinite(row_penalty_(i))) objective += row_penalty_(i) * violation;

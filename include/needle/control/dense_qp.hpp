@@ -103,6 +103,7 @@ class DenseQpSolver {
   // Model.
   Eigen::MatrixXd hessian_;
   Eigen::MatrixXd rows_;
+  Eigen::MatrixXd rows_t_;  // C^T
   Eigen::VectorXd row_penalty_;
   Eigen::VectorXd row_norm_;
   Eigen::MatrixXd j0_;  // L^-T with H = L L^T
@@ -112,7 +113,7 @@ class DenseQpSolver {
   Eigen::VectorXd gradient_, x_lower_, x_upper_, row_lower_, row_upper_;
   Eigen::MatrixXd j_;  // orthogonal-ised factor: J^T N_active = [R; 0]
   Eigen::MatrixXd r_;  // upper triangular
-  Eigen::VectorXd x_, normal_, d_, z_, dual_step_, multipliers_, tmp_;
+  Eigen::VectorXd x_, normal_, d_, z_, dual_step_, multipliers_, tmp_, row_values_;
   std::vector<int> active_;          // constraint id per active position
   std::vector<std::uint8_t> in_active_;  // per constraint
   std::vector<std::uint8_t> elastic_;    // per constraint (soft rows only)
