@@ -18,7 +18,7 @@ using corridor_internal::PointCubeDistance;
 constexpr double kHalfSqrt3 = 0.8660254037844386;  // voxel circumradius / edge
 constexpr double kArcEpsilon = 1e-9;               // m, arc lengths closer than this are equal
 constexpr double kLpTolerance = 1e-9;              // m, LP feasibility slack
-constexpr int kMaxRepairRounds = 4;
+constexpr int kMaxRepairRounds = 12;
 constexpr double kRepairGrowth = 2.0;              // extension factor per repair round
 
 double MillisecondsSince(std::chrono::steady_clock::time_point t0) {
@@ -375,23 +375,48 @@ CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Ve
     }
     result.junctions = CheckJunctions(result.corridor, d_safe);
     // Repair by construction: a Pos/Att junction without body room gets a longer Att seed
-    // (more overlap with the open space on that side), then everything is rebuilt.
+    // (more overlap with the open space on that side); when the seed cannot grow (at the
+    // limit, or halfway to the next attitude-aware interval) the two intervals become one,
+    // or, with no interval beyond, the attitude-aware region runs to the guide's end, so the
+    // narrow Pos-SFC disappears (an Att-SFC is safe anywhere, only costlier to search).
+    // Then everything is rebuilt.
     bool extended = false;
     for (const JunctionCheck& j : result.junctions) {
       if (j.body_room) continue;
-      const std::size_t att = result.corridor.polytopes[j.first].type == SegmentType::kAttitudeAware
-                                  ? j.first
-                                  : j.first + 1;
+      const bool att_first =
+          result.corridor.polytopes[j.first].type == SegmentType::kAttitudeAware;
+      const std::size_t att = att_first ? j.first : j.first + 1;
       const double s_mid = 0.5 * (seeds[att].s0 + seeds[att].s1);
-      for (Core& core : cores) {
-        if (s_mid >= core.s_in - core.extension - kArcEpsilon &&
-            s_mid <= core.s_out + core.extension + kArcEpsilon &&
-            core.extension < options.max_att_seed_extension_m) {
+      for (std::size_t c = 0; c < cores.size(); ++c) {
+        Core& core = cores[c];
+        if (s_mid < core.s_in - core.extension - kArcEpsilon ||
+            s_mid > core.s_out + core.extension + kArcEpsilon) {
+          continue;
+        }
+        // The neighbouring interval on the failing side, if any.
+        constexpr double kUnlimited = std::numeric_limits<double>::infinity();
+        const bool has_next = att_first && c + 1 < cores.size();
+        const bool has_prev = !att_first && c > 0;
+        const double room = att_first ? (has_next ? 0.5 * (cores[c + 1].s_in - core.s_out) : kUnlimited)
+                                      : (has_prev ? 0.5 * (core.s_in - cores[c - 1].s_out) : kUnlimited);
+        if (core.extension < options.max_att_seed_extension_m && core.extension < room) {
           core.extension = std::min(options.max_att_seed_extension_m,
                                     std::max(kRepairGrowth * core.extension, map.resolution()));
           extended = true;
+        } else if (has_next || has_prev) {
+          const std::size_t keep = has_next ? c : c - 1;
+          cores[keep].s_out = cores[keep + 1].s_out;
+          cores[keep].extension = std::max(cores[keep].extension, cores[keep + 1].extension);
+          cores.erase(cores.begin() + static_cast<std::ptrdiff_t>(keep) + 1);
+          extended = true;
+        } else if (att_first ? core.s_out < guide.length() : core.s_in > 0.0) {
+          // No interval beyond: the attitude-aware region runs to the guide's end.
+          (att_first ? core.s_out : core.s_in) = att_first ? guide.length() : 0.0;
+          extended = true;
         }
+        break;
       }
+      if (extended) break;  // one change per round keeps the core indices consistent
     }
     if (!extended || round + 1 >= kMaxRepairRounds) break;
     ++result.stats.repair_rounds;

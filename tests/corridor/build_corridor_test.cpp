@@ -163,8 +163,11 @@ TEST(BuildCorridor, GapScenario) {
 }
 
 TEST(BuildCorridor, WindowAndForestScenarios) {
-  for (const char* name : {"window", "forest"}) {
-    for (std::uint64_t seed = 1; seed <= 2; ++seed) {
+  // Forest seeds 16 and 18 need junction repair (interval merging / extension to the end).
+  const std::vector<std::pair<const char*, std::uint64_t>> cases = {
+      {"window", 1}, {"window", 2}, {"forest", 1}, {"forest", 16}, {"forest", 18}};
+  for (const auto& [name, seed] : cases) {
+    {
       ScenarioParameters params;
       params.seed = seed;
       const Scenario s = GenerateScenario(name, params);

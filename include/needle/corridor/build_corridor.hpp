@@ -35,7 +35,10 @@
 //   * Att-SFC (Eq. 14): the body (a convex polyhedron) at position p and attitude R is
 //     inside P iff all its vertices R q_i + p are inside P, and then it is collision-free.
 // Consecutive polytopes intersect; at a Pos/Att junction their intersection contains a
-// point with d_safe clearance from the Pos-SFC's faces (checked, see CheckJunctions).
+// point with d_safe clearance from the Pos-SFC's faces (checked, see CheckJunctions). When
+// a junction lacks that room, the corridor is rebuilt with the Att seed extended, or with
+// the attitude-aware interval merged into its neighbour (or run to the guide's end); any
+// junction still failing is counted in stats.junction_failures and named in `message`.
 #include <Eigen/Core>
 #include <optional>
 #include <string>
