@@ -15,6 +15,7 @@ namespace {
 // A command issued at t acts from the first rate-loop tick at or after t + latency; this
 // tolerance keeps "at" robust to the rounding of t.
 constexpr double kTickTimeTolerance = 1e-9;
+constexpr std::size_t kInitialCommandSlots = 16;
 
 bool AllFinite(const Eigen::Vector3d& v) { return v.allFinite(); }
 
@@ -50,7 +51,7 @@ QuadrotorSim::QuadrotorSim(std::shared_ptr<const SimModel> model) : model_(std::
   const auto max_contacts = static_cast<std::size_t>(model_->mujoco()->nconmax);
   touching_ids_.reserve(max_contacts);
   current_ids_.reserve(max_contacts);
-  contacts_.reserve(std::min<std::size_t>(model_->options().max_recorded_contacts, 64));
+  contacts_.reserve(model_->options().max_recorded_contacts);
   Reset(State{});
 }
 
@@ -104,7 +105,8 @@ void QuadrotorSim::Reset(const State& initial, double yaw_rate_radps) {
   for (int i = 0; i < 4; ++i) data_->ctrl[i] = applied_thrust_(i);
 
   active_ = BodyRateCommand{thrust_acc, rates};
-  pending_.clear();
+  pending_head_ = 0;
+  pending_size_ = 0;
   ticks_ = 0;
   rng_.seed(model_->options().random_seed);
   normal_.reset();
@@ -124,7 +126,20 @@ void QuadrotorSim::Issue(const BodyRateCommand& command) {
   if (!std::isfinite(command.thrust_acc_mps2) || !AllFinite(command.body_rates_radps)) {
     throw std::invalid_argument("QuadrotorSim: command must be finite");
   }
-  pending_.push_back({time() + model_->vehicle().command_latency_s, command});
+  if (pending_size_ == pending_.size()) {
+    // Full: unroll into a larger buffer, oldest first.
+    std::vector<TimedCommand> grown;
+    grown.reserve(std::max<std::size_t>(kInitialCommandSlots, 2 * pending_.size()));
+    for (std::size_t i = 0; i < pending_size_; ++i) {
+      grown.push_back(pending_[(pending_head_ + i) % pending_.size()]);
+    }
+    grown.resize(grown.capacity());
+    pending_ = std::move(grown);
+    pending_head_ = 0;
+  }
+  pending_[(pending_head_ + pending_size_) % pending_.size()] = {
+      time() + model_->vehicle().command_latency_s, command};
+  ++pending_size_;
 }
 
 void QuadrotorSim::Step(const BodyRateCommand& command, double duration_s) {
@@ -147,9 +162,11 @@ void QuadrotorSim::RateLoopTick() {
   const VehicleParams& vehicle = model_->vehicle();
   const double tick_s = 1.0 / vehicle.rate_controller.rate_hz;
   const double now = static_cast<double>(ticks_) * tick_s;
-  while (!pending_.empty() && pending_.front().effective_time_s <= now + kTickTimeTolerance) {
-    active_ = pending_.front().command;
-    pending_.pop_front();
+  while (pending_size_ > 0 &&
+         pending_[pending_head_].effective_time_s <= now + kTickTimeTolerance) {
+    active_ = pending_[pending_head_].command;
+    pending_head_ = (pending_head_ + 1) % pending_.size();
+    --pending_size_;
   }
 
   // Body-rate loop: P on the rate error scaled by the inertia, plus the gyroscopic term as

@@ -14,7 +14,6 @@
 #include <Eigen/Geometry>
 #include <cstddef>
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <optional>
 #include <random>
@@ -112,7 +111,7 @@ class QuadrotorSim {
 
  private:
   struct TimedCommand {
-    double effective_time_s;
+    double effective_time_s = 0.0;
     BodyRateCommand command;
   };
   void RateLoopTick();
@@ -125,7 +124,11 @@ class QuadrotorSim {
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
 
-  std::deque<TimedCommand> pending_;
+  // Commands waiting for their latency: a ring buffer that only grows (no allocation once
+  // it has reached the number of commands in flight).
+  std::vector<TimedCommand> pending_;
+  std::size_t pending_head_ = 0;
+  std::size_t pending_size_ = 0;
   BodyRateCommand active_;
   Eigen::Vector4d rotor_speed_ = Eigen::Vector4d::Zero();
   Eigen::Vector4d rotor_speed_command_ = Eigen::Vector4d::Zero();

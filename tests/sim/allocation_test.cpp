@@ -1,0 +1,67 @@
+// The simulation loop allocates nothing once warmed up (style rule: hot loops do not
+// allocate). Counts every operator new in this binary while the flag is raised.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <memory>
+#include <new>
+#include <vector>
+
+#include "needle/sim/flat_input_replay.hpp"
+#include "needle/sim/quadrotor_sim.hpp"
+#include "sim/sim_test_util.hpp"
+
+namespace {
+std::atomic<bool> counting{false};
+std::atomic<long> allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace needle {
+namespace {
+
+TEST(QuadrotorSimAllocation, StepAllocatesNothingAfterWarmUp) {
+  VehicleParams vehicle;
+  vehicle.command_latency_s = 0.03;  // commands wait in the queue
+  vehicle.estimate_noise.position_std_m = 0.01;
+  vehicle.estimate_noise.body_rate_std_radps = 0.01;
+  vehicle.wind.gust_std_mps = 0.5;
+  SimObstacles obstacles;
+  GroundTruthBox wall;  // touched during the run: contact bookkeeping is exercised too
+  wall.center = Eigen::Vector3d(0, 2.6, 1);  // face at y = 2.1: the hull (2 + 0.35) hits it
+  wall.half_extents = Eigen::Vector3d(5, 0.5, 5);
+  obstacles.ground_truth.boxes.push_back(wall);
+  SimModelResult built = BuildSimModel(vehicle, obstacles, {});
+  ASSERT_EQ(built.status, Status::kSuccess) << built.message;
+  QuadrotorSim sim(built.model);
+  const FlatInputReplay replay(test::Circle(2.0, 1.5, 1.0, 6.0),
+                               FlatInputReplayOptions::FromVehicle(vehicle));
+  std::vector<BodyRateCommand> commands;
+  for (int k = 0; k < 600; ++k) commands.push_back(replay.CommandAt(0.01 * k));
+  sim.Reset(replay.TrimStateAt(0.0), replay.YawRateAt(0.0));
+  for (int k = 0; k < 100; ++k) sim.Step(commands[k], 0.01);
+  // The counter works: one allocation is seen.
+  allocations = 0;
+  counting = true;
+  auto probe = std::make_unique<std::vector<int>>(10);
+  counting = false;
+  EXPECT_GE(allocations.load(), 1);
+  allocations = 0;
+  counting = true;
+  for (int k = 100; k < 600; ++k) sim.Step(commands[k], 0.01);
+  counting = false;
+  EXPECT_EQ(allocations.load(), 0);
+  EXPECT_GT(sim.result().rate_loop_ticks, 5000);
+  EXPECT_GT(sim.result().contact_count, 0u);
+}
+
+}  // namespace
+}  // namespace needle
