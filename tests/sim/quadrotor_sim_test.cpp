@@ -97,6 +97,19 @@ TEST(QuadrotorSim, RotorStepReaches63PercentAtTheTimeConstant) {
   }
 }
 
+TEST(QuadrotorSim, FullThrottleGivesTheThrustToWeight) {
+  // A command beyond the rotors' range saturates them at max speed: the vertical
+  // acceleration is then (T/W - 1) g, about 2 g for the default vehicle.
+  const VehicleParams p = NoDrag();
+  QuadrotorSim sim(Model(p));
+  sim.Reset(Hovering({0, 0, 0}));
+  sim.Step(BodyRateCommand{50.0, Eigen::Vector3d::Zero()}, 0.5);
+  EXPECT_NEAR(sim.state().acceleration_mps2.z(), (p.ThrustToWeight() - 1.0) * kGravity, 1e-3);
+  EXPECT_NEAR(sim.state().rotor_speeds_radps.minCoeff(), p.rotor.max_speed_radps, 1e-3);
+  EXPECT_GT(sim.result().collective_shifted_ticks, 400);
+  EXPECT_EQ(sim.result().roll_pitch_reduced_ticks, 0);
+}
+
 TEST(QuadrotorSim, FreeFallMatchesGravity) {
   QuadrotorSim sim(Model(NoDrag()));
   State falling = Hovering({0, 0, 10});

@@ -22,11 +22,13 @@ struct mjModel_;  // MuJoCo's model type, kept out of the public interface
 namespace needle {
 
 enum class SimIntegrator {
-  // Classic 4th-order Runge-Kutta (MuJoCo "RK4"): the free-flight dynamics are smooth and
-  // the applied forces are held over a step, so RK4's error is negligible at 1 ms; it keeps
-  // a 5 s flight within a micrometre when the step is halved. Costs 4 force evaluations/step.
+  // Classic 4th-order Runge-Kutta (MuJoCo "RK4"), the default: free flight is smooth, so
+  // RK4's own error is negligible at 1 ms (free fall is exact, hover drifts 1e-11 m in 5 s).
+  // What remains when the step is halved comes from holding the drag and rotor forces over
+  // a step (first order in h): 0.44 mm over a 5 s, 2 m/s circle, against 1.5 mm for Euler.
+  // It costs 4 force evaluations per step and still runs ~55x real time (bench/sim_bench).
   kRungeKutta4,
-  // MuJoCo's semi-implicit Euler: 4x cheaper, first order (mm-level drift over seconds).
+  // MuJoCo's semi-implicit Euler: ~3x faster, first order.
   kSemiImplicitEuler,
 };
 
