@@ -67,28 +67,108 @@ void MinJerkRunSolver::AddRowTranspose(const Row& row, double weight, Eigen::Vec
   if (row.piece + 1 < pieces_) out.segment<kJunctionDim>(kJunctionDim * row.piece) += weight * row.right;
 }
 
+template <class F>
+void MinJerkRunSolver::ForEachCandidate(const Eigen::VectorXd& x, F&& f) const {
+  for (std::size_t k = 0; k < pieces_; ++k) {
+    const BlockVector left = k >= 1 ? BlockVector(x.segment<kJunctionDim>(kJunctionDim * (k - 1)))
+                                    : start_scaled_;
+    const BlockVector right = k + 1 < pieces_ ? BlockVector(x.segment<kJunctionDim>(kJunctionDim * k))
+                                              : goal_scaled_;
+    const HPolytope& poly = *problem_->polytopes[k];
+    const PieceRows& pr = piece_rows_[k];
+    const Eigen::Index faces = poly.num_faces();
+    for (int i = 0; i < pr.samples; ++i) {
+      const Eigen::Matrix<double, 4, 6>& B = basis_[pr.first_sample + i];
+      Eigen::Matrix<double, 4, 3> values;  // derivative order x axis
+      for (int ax = 0; ax < kAxes; ++ax) {
+        values.col(ax) = B.leftCols<3>() * left.segment<3>(kOrders * ax) +
+                         B.rightCols<3>() * right.segment<3>(kOrders * ax);
+      }
+      const std::size_t id = pr.first_row + static_cast<std::size_t>(i) * pr.rows_per_sample;
+      const Eigen::Vector3d p = values.row(0).transpose();
+      for (Eigen::Index face = 0; face < faces; ++face) {
+        f(id + face, poly.A().row(face).dot(p), -kInfinity, poly.b()(face) - clearance_m_);
+      }
+      if (!limit_rows_) continue;
+      for (int order = 1; order <= kOrders; ++order) {
+        for (int ax = 0; ax < kAxes; ++ax) {
+          f(id + faces + kAxes * (order - 1) + ax, values(order, ax), -limit_[order], limit_[order]);
+        }
+      }
+    }
+  }
+}
+
+MinJerkRunSolver::Row MinJerkRunSolver::MakeRow(std::size_t id) const {
+  std::size_t k = 0;
+  while (k + 1 < pieces_ && piece_rows_[k + 1].first_row <= id) ++k;
+  const PieceRows& pr = piece_rows_[k];
+  const std::size_t local = id - pr.first_row;
+  const int sample = static_cast<int>(local / pr.rows_per_sample);
+  const int kind = static_cast<int>(local % pr.rows_per_sample);
+  const Eigen::Matrix<double, 4, 6>& B = basis_[pr.first_sample + sample];
+  const HPolytope& poly = *problem_->polytopes[k];
+  Row row;
+  row.piece = k;
+  if (kind < poly.num_faces()) {  // Eq. 25f at the sample: a^T p(t) <= b - d_safe - margin
+    for (int ax = 0; ax < kAxes; ++ax) {
+      for (int d = 0; d < kOrders; ++d) {
+        row.left(kOrders * ax + d) = poly.A()(kind, ax) * B(0, d);
+        row.right(kOrders * ax + d) = poly.A()(kind, ax) * B(0, kOrders + d);
+      }
+    }
+    row.lower = -kInfinity;
+    row.upper = poly.b()(kind) - clearance_m_;
+  } else {  // per-axis |d^order p / dt^order| <= limit
+    const int order = 1 + (kind - static_cast<int>(poly.num_faces())) / kAxes;
+    const int ax = (kind - static_cast<int>(poly.num_faces())) % kAxes;
+    row.left.segment<3>(kOrders * ax) = B.row(order).head<3>().transpose();
+    row.right.segment<3>(kOrders * ax) = B.row(order).tail<3>().transpose();
+    row.lower = -limit_[order];
+    row.upper = limit_[order];
+  }
+  // Fold the fixed end states (Eq. 25b-d) into the bounds.
+  double offset = 0.0;
+  if (k == 0) {
+    offset += row.left.dot(start_scaled_);
+    row.left.setZero();
+  }
+  if (k + 1 == pieces_) {
+    offset += row.right.dot(goal_scaled_);
+    row.right.setZero();
+  }
+  row.lower -= offset;
+  row.upper -= offset;
+  return row;
+}
+
 void MinJerkRunSolver::Setup(const RunProblem& problem, const RunSettings& settings) {
+  problem_ = &problem;
   pieces_ = problem.durations_s.size();
   blocks_ = pieces_ - 1;
   time_scale_s_ = *std::min_element(problem.durations_s.begin(), problem.durations_s.end());
+  clearance_m_ = settings.clearance_m;
+  limit_rows_ = settings.limit_rows;
+  const double limits[kOrders + 1] = {0.0, settings.limits.max_velocity_mps,
+                                      settings.limits.max_acceleration_mps2,
+                                      settings.limits.max_jerk_mps3};
+  for (int d = 1; d <= kOrders; ++d) limit_[d] = limits[d] * std::pow(time_scale_s_, d);
 
   std::vector<JunctionState> fixed{problem.start, problem.goal};
   const Eigen::VectorXd fixed_scaled = ScaledFromStates(fixed);
-  const BlockVector start_scaled = fixed_scaled.head<kJunctionDim>();
-  const BlockVector goal_scaled = fixed_scaled.tail<kJunctionDim>();
+  start_scaled_ = fixed_scaled.head<kJunctionDim>();
+  goal_scaled_ = fixed_scaled.tail<kJunctionDim>();
 
   hessian_.Resize(blocks_);
   linear_ = Eigen::VectorXd::Zero(kJunctionDim * blocks_);
-  rows_.clear();
+  piece_rows_.resize(pieces_);
+  basis_.clear();
 
   Vector6d unscale;
   for (int side = 0; side < 2; ++side) {
     for (int d = 0; d < kOrders; ++d) unscale(kOrders * side + d) = 1.0 / std::pow(time_scale_s_, d);
   }
-  const double limit[kOrders + 1] = {0.0, settings.limits.max_velocity_mps,
-                                     settings.limits.max_acceleration_mps2,
-                                     settings.limits.max_jerk_mps3};
-
+  std::size_t next_row = 0;
   for (std::size_t k = 0; k < pieces_; ++k) {
     const double T = problem.durations_s[k];
     // Coefficients of the piece from its scaled end states, per axis.
@@ -105,63 +185,28 @@ void MinJerkRunSolver::Setup(const RunProblem& problem, const RunSettings& setti
         hessian_.upper[k - 1].block<3, 3>(o, o) += K.topRightCorner<3, 3>();
       } else if (left_free) {
         linear_.segment<3>(kJunctionDim * (k - 1) + o) +=
-            K.topRightCorner<3, 3>() * goal_scaled.segment<3>(o);
+            K.topRightCorner<3, 3>() * goal_scaled_.segment<3>(o);
       } else if (right_free) {
         linear_.segment<3>(kJunctionDim * k + o) +=
-            K.bottomLeftCorner<3, 3>() * start_scaled.segment<3>(o);
+            K.bottomLeftCorner<3, 3>() * start_scaled_.segment<3>(o);
       }
     }
-
-    // Sampled rows: Eq. 25f per face, and the per-axis derivative limits.
-    const HPolytope& poly = *problem.polytopes[k];
+    // Samples t = 0..T (t = 0 too: a junction must lie in both adjacent pieces' polytopes).
     const int n = SampleCount(T, settings);
-    auto push = [&](Row row) {
-      double offset = 0.0;
-      if (!left_free) {
-        offset += row.left.dot(start_scaled);
-        row.left.setZero();
-      }
-      if (!right_free) {
-        offset += row.right.dot(goal_scaled);
-        row.right.setZero();
-      }
-      if (row.left.norm() + row.right.norm() < kNegligibleRowNorm) return;
-      row.lower -= offset;
-      row.upper -= offset;
-      rows_.push_back(row);
-    };
+    PieceRows& pr = piece_rows_[k];
+    pr.first_sample = basis_.size();
+    pr.samples = n + 1;
+    pr.first_row = next_row;
+    pr.rows_per_sample = static_cast<int>(problem.polytopes[k]->num_faces()) +
+                         (limit_rows_ ? kAxes * kOrders : 0);
+    next_row += static_cast<std::size_t>(pr.samples) * pr.rows_per_sample;
     for (int i = 0; i <= n; ++i) {
       const double t = T * i / n;
-      {  // t = 0 too: a junction must lie in both adjacent pieces' polytopes
-        const Eigen::Matrix<double, 1, 6> w = MonomialDerivativeRow(t, 0).transpose() * H;
-        for (Eigen::Index f = 0; f < poly.num_faces(); ++f) {
-          Row row;
-          row.piece = k;
-          for (int ax = 0; ax < kAxes; ++ax) {
-            for (int d = 0; d < kOrders; ++d) {
-              row.left(kOrders * ax + d) = poly.A()(f, ax) * w(d);
-              row.right(kOrders * ax + d) = poly.A()(f, ax) * w(kOrders + d);
-            }
-          }
-          row.lower = -kInfinity;
-          row.upper = poly.b()(f) - settings.clearance_m;
-          push(row);
-        }
+      Eigen::Matrix<double, 4, 6> B;
+      for (int d = 0; d <= kOrders; ++d) {
+        B.row(d) = std::pow(time_scale_s_, d) * MonomialDerivativeRow(t, d).transpose() * H;
       }
-      for (int order = 1; order <= kOrders && settings.limit_rows; ++order) {
-        const double scale = std::pow(time_scale_s_, order);
-        const Eigen::Matrix<double, 1, 6> w =
-            scale * MonomialDerivativeRow(t, order).transpose() * H;
-        for (int ax = 0; ax < kAxes; ++ax) {
-          Row row;
-          row.piece = k;
-          row.left.segment<3>(kOrders * ax) = w.head<3>().transpose();
-          row.right.segment<3>(kOrders * ax) = w.tail<3>().transpose();
-          row.lower = -limit[order] * scale;
-          row.upper = limit[order] * scale;
-          push(row);
-        }
-      }
+      basis_.push_back(B);
     }
   }
 
@@ -182,8 +227,20 @@ void MinJerkRunSolver::Setup(const RunProblem& problem, const RunSettings& setti
   aty_.resize(nv);
   row_gram_.Resize(blocks_);
   kkt_.Resize(blocks_);
-  working_.clear();
-  in_working_.assign(rows_.size(), 0);
+  rows_.clear();
+  in_working_.assign(next_row, 0);
+}
+
+bool MinJerkRunSolver::AddWorkingRow(std::size_t id) {
+  in_working_[id] = 1;
+  const Row row = MakeRow(id);
+  if (row.left.norm() + row.right.norm() < kNegligibleRowNorm) return false;
+  const std::size_t k = row.piece;
+  if (k >= 1) row_gram_.diagonal[k - 1].noalias() += row.left * row.left.transpose();
+  if (k + 1 < pieces_) row_gram_.diagonal[k].noalias() += row.right * row.right.transpose();
+  if (k >= 1 && k + 1 < pieces_) row_gram_.upper[k - 1].noalias() += row.left * row.right.transpose();
+  rows_.push_back(row);
+  return true;
 }
 
 bool MinJerkRunSolver::FactorKkt(double rho) {
@@ -198,7 +255,7 @@ bool MinJerkRunSolver::FactorKkt(double rho) {
 std::size_t MinJerkRunSolver::Admm(const RunSettings& s) {
   // OSQP iteration (Stellato et al. 2020, Alg. 1) for min 1/2 x^T P x + q^T x, l <= A x <= u,
   // with A the working rows. x-update: (P + sigma I + rho A^T A) x~ = sigma x - q + A^T (rho z - y).
-  const std::size_t m = working_.size();
+  const std::size_t m = rows_.size();
   converged_ = false;
   infeasible_ = false;
   if (!FactorKkt(rho_)) return 0;
@@ -206,11 +263,11 @@ std::size_t MinJerkRunSolver::Admm(const RunSettings& s) {
   std::size_t it = 0;
   for (it = 1; it <= static_cast<std::size_t>(s.admm_max_iterations); ++it) {
     rhs_ = sigma_ * x_ - linear_;
-    for (std::size_t r = 0; r < m; ++r) AddRowTranspose(rows_[working_[r]], rho_ * z_(r) - y_(r), rhs_);
+    for (std::size_t r = 0; r < m; ++r) AddRowTranspose(rows_[r], rho_ * z_(r) - y_(r), rhs_);
     factor_.Solve(rhs_);
     x_tilde_ = rhs_;
     for (std::size_t r = 0; r < m; ++r) {
-      const Row& row = rows_[working_[r]];
+      const Row& row = rows_[r];
       const double zt = s.admm_alpha * RowValue(row, x_tilde_) + (1.0 - s.admm_alpha) * z_(r);
       const double z_new = std::clamp(zt + y_(r) / rho_, row.lower, row.upper);
       y_(r) += rho_ * (zt - z_new);
@@ -223,7 +280,7 @@ std::size_t MinJerkRunSolver::Admm(const RunSettings& s) {
     double prim = 0.0, ax_norm = 0.0, z_norm = 0.0;
     aty_.setZero();
     for (std::size_t r = 0; r < m; ++r) {
-      const Row& row = rows_[working_[r]];
+      const Row& row = rows_[r];
       const double v = RowValue(row, x_);
       prim = std::max(prim, std::abs(v - z_(r)));
       ax_norm = std::max(ax_norm, std::abs(v));
@@ -252,7 +309,7 @@ std::size_t MinJerkRunSolver::Admm(const RunSettings& s) {
         double support = 0.0;
         bool bounded = true;
         for (std::size_t r = 0; r < m && bounded; ++r) {
-          const Row& row = rows_[working_[r]];
+          const Row& row = rows_[r];
           const double dy = y_(r) - y_prev_(r);
           AddRowTranspose(row, dy, aty_);
           if (dy > 0.0) {
@@ -304,19 +361,17 @@ RunSolution MinJerkRunSolver::Solve(const RunProblem& problem, const RunSettings
     for (std::size_t j = 0; j < blocks_; ++j) out.junctions.push_back(StateFromScaled(x, j));
     out.junctions.push_back(problem.goal);
   };
-  auto satisfied = [&](const Row& row, double v) { return v >= row.lower && v <= row.upper; };
-
   // Unconstrained optimum: one banded solve, P x = -q.
   if (!factor_.Factor(hessian_)) return out;
   Eigen::VectorXd x_free = -linear_;
   factor_.Solve(x_free);
   bool all_ok = true;
-  for (const Row& row : rows_) {
-    if (!satisfied(row, RowValue(row, x_free))) {
-      all_ok = false;
-      break;
+  ForEachCandidate(x_free, [&](std::size_t id, double v, double lo, double hi) {
+    if (all_ok && (v < lo || v > hi)) {
+      const Row row = MakeRow(id);
+      all_ok = row.left.norm() + row.right.norm() < kNegligibleRowNorm;  // fixed: not ours
     }
-  }
+  });
   if (all_ok) {
     out.solved = true;
     out.unconstrained = true;
@@ -324,31 +379,21 @@ RunSolution MinJerkRunSolver::Solve(const RunProblem& problem, const RunSettings
     return out;
   }
 
-  // Constraint generation from the searched junction states.
+  // Constraint generation from the searched junction states. A row that touches no free
+  // variable (at the fixed start or goal) is left out: nothing can change it, and the exact
+  // check after the solve judges the fixed end points with d_safe alone.
   x_ = ScaledFromStates(problem.initial_junctions);
   row_gram_.SetZero();
-  auto add_row = [&](std::size_t index) {
-    in_working_[index] = 1;
-    working_.push_back(index);
-    const Row& row = rows_[index];
-    const std::size_t k = row.piece;
-    if (k >= 1) row_gram_.diagonal[k - 1].noalias() += row.left * row.left.transpose();
-    if (k + 1 < pieces_) row_gram_.diagonal[k].noalias() += row.right * row.right.transpose();
-    if (k >= 1 && k + 1 < pieces_) row_gram_.upper[k - 1].noalias() += row.left * row.right.transpose();
-  };
-  for (std::size_t i = 0; i < rows_.size(); ++i) {
-    const double v = RowValue(rows_[i], x_);
-    if (v > rows_[i].upper - settings.activation_distance_m ||
-        v < rows_[i].lower + settings.activation_distance_m) {
-      add_row(i);
+  ForEachCandidate(x_, [&](std::size_t id, double v, double lo, double hi) {
+    if (v > hi - settings.activation_distance_m || v < lo + settings.activation_distance_m) {
+      AddWorkingRow(id);
     }
-  }
+  });
   auto resize_duals = [&](std::size_t old_size) {
-    z_.conservativeResize(working_.size());
-    y_.conservativeResize(working_.size());
-    for (std::size_t r = old_size; r < working_.size(); ++r) {
-      const Row& row = rows_[working_[r]];
-      z_(r) = std::clamp(RowValue(row, x_), row.lower, row.upper);
+    z_.conservativeResize(rows_.size());
+    y_.conservativeResize(rows_.size());
+    for (std::size_t r = old_size; r < rows_.size(); ++r) {
+      z_(r) = std::clamp(RowValue(rows_[r], x_), rows_[r].lower, rows_[r].upper);
       y_(r) = 0.0;
     }
   };
@@ -363,17 +408,17 @@ RunSolution MinJerkRunSolver::Solve(const RunProblem& problem, const RunSettings
       out.infeasible = true;
       break;
     }
-    const std::size_t before = working_.size();
-    for (std::size_t i = 0; i < rows_.size(); ++i) {
-      if (!in_working_[i] && !satisfied(rows_[i], RowValue(rows_[i], x_))) add_row(i);
-    }
-    if (working_.size() == before) {
+    const std::size_t before = rows_.size();
+    ForEachCandidate(x_, [&](std::size_t id, double v, double lo, double hi) {
+      if (!in_working_[id] && (v > hi || v < lo)) AddWorkingRow(id);
+    });
+    if (rows_.size() == before) {
       out.solved = converged_;
       break;
     }
     resize_duals(before);
   }
-  out.working_rows = working_.size();
+  out.working_rows = rows_.size();
   finish(x_);
   return out;
 }

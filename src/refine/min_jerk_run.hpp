@@ -54,6 +54,8 @@ class MinJerkRunSolver {
   RunSolution Solve(const RunProblem& problem, const RunSettings& settings);
 
  private:
+  // A sampled constraint lower <= row . (free junction states) <= upper of one piece, with the
+  // fixed end states folded into the bounds. Only working rows are materialised.
   struct Row {
     std::size_t piece = 0;
     BlockVector left = BlockVector::Zero();   // coefficients on the piece's start junction
@@ -61,10 +63,24 @@ class MinJerkRunSolver {
     double lower = 0.0;
     double upper = 0.0;
   };
+  // Candidate rows are numbered piece by piece: for each sample, one row per face, then one
+  // per (derivative order, axis) when the limits are imposed.
+  struct PieceRows {
+    std::size_t first_sample = 0;  // into basis_
+    int samples = 0;
+    std::size_t first_row = 0;     // global candidate id of its first row
+    int rows_per_sample = 0;
+  };
 
   void Setup(const RunProblem& problem, const RunSettings& settings);
+  // Calls f(id, value, lower, upper) for every candidate row at the point x (all junctions'
+  // states, the fixed ones included).
+  template <class F>
+  void ForEachCandidate(const Eigen::VectorXd& x, F&& f) const;
+  Row MakeRow(std::size_t id) const;
   double RowValue(const Row& row, const Eigen::VectorXd& x) const;
   void AddRowTranspose(const Row& row, double weight, Eigen::VectorXd& out) const;
+  bool AddWorkingRow(std::size_t id);  // false if the row touches no free variable
   bool FactorKkt(double rho);
   // ADMM on the current working set from (x_, z_, y_); returns iterations used; sets
   // converged_ and infeasible_.
@@ -72,18 +88,27 @@ class MinJerkRunSolver {
   Eigen::VectorXd ScaledFromStates(const std::vector<JunctionState>& states) const;
   JunctionState StateFromScaled(const Eigen::VectorXd& x, std::size_t block) const;
 
+  const RunProblem* problem_ = nullptr;
+  double clearance_m_ = 0.0;
+  double limit_[4] = {0.0, 0.0, 0.0, 0.0};  // scaled v, a, j limits by derivative order
+  bool limit_rows_ = true;
   std::size_t pieces_ = 0;
   std::size_t blocks_ = 0;
   double time_scale_s_ = 1.0;
+  BlockVector start_scaled_ = BlockVector::Zero();
+  BlockVector goal_scaled_ = BlockVector::Zero();
   BlockTridiagonal hessian_;  // P (cost scaled)
   Eigen::VectorXd linear_;    // q
-  std::vector<Row> rows_;     // every sampled row
+  std::vector<PieceRows> piece_rows_;
+  // Per sample, the rows b_d with d^d p/dt^d (scaled by T_ref^d) = b_d . [s_left; s_right]
+  // per axis, d = 0..3.
+  std::vector<Eigen::Matrix<double, 4, 6>> basis_;
+  std::vector<Row> rows_;             // the working set
+  std::vector<char> in_working_;      // by candidate id
   BlockTridiagonal row_gram_;  // A_W^T A_W of the working set
   BlockTridiagonal kkt_;
   BlockTridiagonalCholesky factor_;
-  std::vector<std::size_t> working_;  // indices into rows_
-  std::vector<char> in_working_;
-  Eigen::VectorXd x_, x_tilde_, rhs_, px_, aty_;
+  Eigen::VectorXd x_, x_tilde_, rhs_, px_, aty_, full_;
   Eigen::VectorXd z_, y_, y_prev_;
   bool converged_ = false;
   bool infeasible_ = false;

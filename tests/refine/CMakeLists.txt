@@ -1,1 +1,1 @@
-needle_add_test(refine LIBS needle_refine)
+needle_add_test(refine LIBS needle_refine needle_verify)
