@@ -6,7 +6,7 @@ packages=(
   libeigen3-dev libnanoflann-dev libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev
   nlohmann-json3-dev libfcl-dev libccd-dev libmujoco-dev liblbfgs-dev liblzf-dev
   libqhull-dev libalglib-dev libjs-three
-  libgtest-dev libgmock-dev googletest libbenchmark-dev
+  libgtest-dev libgmock-dev googletest libbenchmark-dev zlib1g-dev
 )
 missing=()
 for p in "${packages[@]}"; do

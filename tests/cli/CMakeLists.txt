@@ -1,1 +1,1 @@
-needle_add_test(cli LIBS needle_core)
+needle_add_test(cli LIBS nlohmann_json::nlohmann_json)

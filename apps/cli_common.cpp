@@ -1,0 +1,242 @@
+#include "cli_common.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include "needle/core/flatness.hpp"
+#include "needle/io/point_cloud_io.hpp"
+#include "needle/io/scenario_file.hpp"
+
+namespace needle::cli {
+namespace {
+
+bool EndsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+Eigen::Vector3d ParseVector3(const std::string& text, const std::string& what) {
+  const auto v = ParseNumbers(text, 3, what);
+  return {v[0], v[1], v[2]};
+}
+
+Scenario ScenarioFromCloudFile(const ProblemArgs& args) {
+  if (args.start.empty() || args.goal.empty()) {
+    throw CliError(Status::kInvalidInput, "--map needs --start and --goal");
+  }
+  Scenario s;
+  s.name = args.map_path;
+  s.resolution_m = args.resolution_m;
+  s.cloud = ReadPointCloud(args.map_path);
+  s.start = ParseVector3(args.start, "--start");
+  s.goal = ParseVector3(args.goal, "--goal");
+  if (!args.bounds.empty()) {
+    const auto b = ParseNumbers(args.bounds, 6, "--bounds");
+    s.bounds = Eigen::AlignedBox3d(Eigen::Vector3d(b[0], b[1], b[2]), Eigen::Vector3d(b[3], b[4], b[5]));
+    if (!(s.bounds.min().array() < s.bounds.max().array()).all()) {
+      throw CliError(Status::kInvalidInput, "--bounds: each min must be below its max");
+    }
+  } else {
+    if (s.cloud.empty()) {
+      throw CliError(Status::kInvalidInput, "the point cloud '" + args.map_path +
+                                                "' is empty: give --bounds for an empty map");
+    }
+    // The cloud's bounding box (voxels included), grown to hold start and goal.
+    Eigen::AlignedBox3d box;
+    for (const auto& p : s.cloud) box.extend(p);
+    box.extend(s.start);
+    box.extend(s.goal);
+    const Eigen::Vector3d pad = Eigen::Vector3d::Constant(s.resolution_m);
+    s.bounds = Eigen::AlignedBox3d(box.min() - pad, box.max() + pad);
+  }
+  return s;
+}
+
+}  // namespace
+
+int ExitCodeFor(Status status) {
+  switch (status) {
+    case Status::kSuccess: return kExitOk;
+    case Status::kInvalidInput: return kExitInvalidInput;
+    default: return kExitPlanningFailed;
+  }
+}
+
+std::vector<double> ParseNumbers(const std::string& text, std::size_t n, const std::string& what) {
+  std::vector<double> values;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      std::size_t used = 0;
+      const double v = std::stod(item, &used);
+      if (used != item.size() && item.find_first_not_of(" \t", used) != std::string::npos) throw std::invalid_argument(item);
+      if (!std::isfinite(v)) {
+        throw CliError(Status::kInvalidInput, what + ": '" + item + "' is not a finite number");
+      }
+      values.push_back(v);
+    } catch (const CliError&) {
+      throw;
+    } catch (const std::exception&) {
+      throw CliError(Status::kInvalidInput, what + ": '" + item + "' is not a number");
+    }
+  }
+  if (values.size() != n) {
+    throw CliError(Status::kInvalidInput,
+                   what + ": expected " + std::to_string(n) + " comma-separated numbers, got '" + text + "'");
+  }
+  return values;
+}
+
+void AddProblemOptions(CLI::App& app, ProblemArgs& args, const std::string& default_scenario) {
+  args.scenario = default_scenario;
+  app.add_option("scenario", args.scenario,
+                 "Built-in scenario (forest, office, gap, window, aggressive) or a scenario .yaml file")
+      ->capture_default_str();
+  app.add_option("--map", args.map_path, "Point-cloud map (.pcd or .ply) instead of a scenario");
+  app.add_option("--start", args.start, "Start position x,y,z (m)");
+  app.add_option("--goal", args.goal, "Goal position x,y,z (m)");
+  app.add_option("--bounds", args.bounds, "Map bounds xmin,ymin,zmin,xmax,ymax,zmax (m); default: the cloud's box");
+  app.add_option("--resolution", args.resolution_m, "Voxel size of a --map cloud (m)")->capture_default_str();
+  app.add_option("--seed", args.parameters.seed, "Scenario seed")->capture_default_str();
+  app.add_option("--gap-width", args.parameters.gap_width_m, "gap: slot width (m)")->capture_default_str();
+  app.add_option("--window-angle", args.parameters.window_angle_deg, "window: rotation about the flight axis (deg)")
+      ->capture_default_str();
+  app.add_option("--forest-obstacles", args.parameters.forest_obstacles, "forest: number of obstacles")
+      ->capture_default_str();
+  app.add_option("--body", args.body, "Body cuboid half-lengths dx,dy,dz (m); default 0.35,0.35,0.075");
+}
+
+Problem ResolveProblem(const ProblemArgs& args) {
+  Problem problem;
+  try {
+    if (!args.map_path.empty()) {
+      problem.scenario = ScenarioFromCloudFile(args);
+      problem.ground_truth_from_cloud = true;
+    } else if (EndsWith(args.scenario, ".yaml") || EndsWith(args.scenario, ".yml")) {
+      const ScenarioSpec spec = LoadScenarioFile(args.scenario);
+      problem.scenario = MaterialiseScenario(spec);
+      problem.ground_truth_from_cloud = std::holds_alternative<CloudSource>(spec.source);
+      problem.body = spec.body;
+      problem.limits = spec.limits;
+      problem.planner_yaml = spec.planner_yaml;
+    } else {
+      if (auto m = args.parameters.Validate(); !m.empty()) throw CliError(Status::kInvalidInput, m);
+      problem.scenario = GenerateScenario(args.scenario, args.parameters);
+    }
+  } catch (const IoError& e) {
+    throw CliError(Status::kInvalidInput, e.what());
+  } catch (const std::invalid_argument& e) {
+    throw CliError(Status::kInvalidInput, e.what());
+  }
+  if (!args.start.empty()) problem.scenario.start = ParseVector3(args.start, "--start");
+  if (!args.goal.empty()) problem.scenario.goal = ParseVector3(args.goal, "--goal");
+  if (!args.body.empty()) {
+    const auto d = ParseNumbers(args.body, 3, "--body");
+    try {
+      problem.body = BodyShape::Cuboid(d[0], d[1], d[2]);
+    } catch (const std::invalid_argument& e) {
+      throw CliError(Status::kInvalidInput, std::string("--body: ") + e.what());
+    }
+  }
+  if (auto m = problem.limits.Validate(); !m.empty()) throw CliError(Status::kInvalidInput, "limits: " + m);
+  return problem;
+}
+
+void AddPlannerOptions(CLI::App& app, PlannerArgs& args) {
+  app.add_option("--method", args.method, "needle (the paper's planner) or base-a (Liu et al. 2018)")
+      ->check(CLI::IsMember({"needle", "base-a"}))
+      ->capture_default_str();
+  app.add_option("--res", args.time_resolution_s, "Collision-check time resolution (s); paper: 0.02 or 0.05");
+  app.add_flag("--no-refine", args.no_refine, "Return the searched trajectory without refinement");
+  app.add_option("--time-budget-ms", args.time_budget_ms, "Time budget of the whole plan (ms); 0 = stage defaults");
+}
+
+PlannerOptions ResolvePlannerOptions(const PlannerArgs& args, const Problem& problem) {
+  const auto method = ParsePlannerMethod(args.method);
+  if (!method) throw CliError(Status::kInvalidInput, "--method: unknown method '" + args.method + "'");
+  PlannerOptions options = PlannerOptions::ForMethod(*method);
+  if (!problem.planner_yaml.empty()) {
+    // The scenario file's planner section: a few well-known scalar keys.
+    const YAML::Node node = YAML::Load(problem.planner_yaml);
+    for (const auto& entry : node) {
+      const std::string key = entry.first.as<std::string>();
+      try {
+        if (key == "time_resolution_s") options.search.time_resolution_s = entry.second.as<double>();
+        else if (key == "primitive_duration_s") options.search.primitive_duration_s = entry.second.as<double>();
+        else if (key == "input_samples_per_side") options.search.input_samples_per_side = entry.second.as<int>();
+        else if (key == "time_budget_ms") options.time_budget_ms = entry.second.as<double>();
+        else if (key == "refine") options.refine_enabled = entry.second.as<bool>();
+        else throw CliError(Status::kInvalidInput, "planner: unknown key '" + key + "'");
+      } catch (const YAML::Exception& e) {
+        throw CliError(Status::kInvalidInput, "planner." + key + ": " + e.what());
+      }
+    }
+  }
+  if (args.time_resolution_s != 0.0) options.search.time_resolution_s = args.time_resolution_s;
+  if (args.no_refine) options.refine_enabled = false;
+  if (args.time_budget_ms != 0.0) options.time_budget_ms = args.time_budget_ms;
+  if (auto m = options.Validate(); !m.empty()) throw CliError(Status::kInvalidInput, m);
+  return options;
+}
+
+GroundTruth VerifierGroundTruth(const Problem& problem) {
+  if (problem.ground_truth_from_cloud) {
+    return GroundTruthFromCloud(problem.scenario.cloud, problem.scenario.resolution_m);
+  }
+  return problem.scenario.ground_truth;
+}
+
+VerifyResult VerifyPlan(const Problem& problem, const Trajectory& trajectory, double start_yaw_rad) {
+  VerifyOptions options;
+  options.limits = problem.limits;
+  options.yaw_fallback_rad = start_yaw_rad;
+  return VerifyTrajectory(trajectory, problem.body, VerifierGroundTruth(problem), options);
+}
+
+nlohmann::json PlanSummary(const PlanResult& plan, const std::optional<VerifyResult>& verify) {
+  nlohmann::json j;
+  j["status"] = std::string(ToString(plan.status));
+  j["message"] = plan.message;
+  j["method"] = std::string(ToString(plan.method));
+  j["timing_ms"] = {{"guide", plan.timing.guide_ms},   {"corridor", plan.timing.corridor_ms},
+                    {"search", plan.timing.search_ms}, {"refine", plan.timing.refine_ms},
+                    {"total", plan.timing.total_ms}};
+  j["nodes_expanded"] = plan.search.nodes_expanded;
+  const Trajectory& t = plan.trajectory;
+  j["duration_s"] = t.empty() ? 0.0 : t.duration();
+  j["jerk_cost"] = t.empty() ? 0.0 : t.JerkCost();
+  j["corridors"] = {{"pos", plan.corridor.corridor.count(SegmentType::kPositionOnly)},
+                    {"att", plan.corridor.corridor.count(SegmentType::kAttitudeAware)}};
+  std::size_t pos = 0, att = 0;
+  for (const auto& s : t.segments()) (s.type() == SegmentType::kPositionOnly ? pos : att)++;
+  j["segments"] = {{"pos", pos}, {"att", att}};
+  if (verify) {
+    j["max_tilt_deg"] = verify->max_tilt_rad * 180.0 / std::numbers::pi;
+    j["max_speed"] = verify->max_speed_mps;
+    j["max_acc"] = verify->max_acc_mps2;
+    j["max_jerk"] = verify->max_jerk_mps3;
+    j["verify"] = {{"collision_free", verify->collision_free},
+                   {"min_clearance_m", std::isfinite(verify->min_clearance_m) ? nlohmann::json(verify->min_clearance_m)
+                                                                              : nlohmann::json(nullptr)},
+                   {"limits_ok", verify->limits_ok}};
+  } else {
+    j["max_tilt_deg"] = nullptr;
+    j["max_speed"] = nullptr;
+    j["max_acc"] = nullptr;
+    j["max_jerk"] = nullptr;
+    j["verify"] = nullptr;
+  }
+  return j;
+}
+
+nlohmann::json ErrorSummary(Status status, const std::string& message) {
+  nlohmann::json j;
+  j["status"] = std::string(ToString(status));
+  j["message"] = message;
+  return j;
+}
+
+}  // namespace needle::cli

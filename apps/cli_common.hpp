@@ -1,0 +1,101 @@
+#pragma once
+// Shared pieces of the needle command line: the problem inputs (scenario, map file,
+// start/goal, vehicle), the JSON summary contract and the error channel.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <functional>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include "needle/core/body_shape.hpp"
+#include "needle/core/status.hpp"
+#include "needle/core/vehicle_limits.hpp"
+#include "needle/planner/planner.hpp"
+#include "needle/scenario/generators.hpp"
+#include "needle/scenario/scenario.hpp"
+#include "needle/verify/verifier.hpp"
+
+namespace needle::cli {
+
+// Exit codes of every subcommand.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitPlanningFailed = 1;  // no_path, timeout, start/goal in collision
+inline constexpr int kExitInvalidInput = 2;    // bad files, options, NaN, unknown names
+inline constexpr int kExitUnsafe = 3;          // a trajectory failed the independent verifier
+
+// An error the CLI reports as one line plus, with --json, a summary object.
+struct CliError : std::runtime_error {
+  CliError(Status status, const std::string& message) : std::runtime_error(message), status(status) {}
+  Status status;
+};
+
+int ExitCodeFor(Status status);
+
+// Where the problem comes from: a built-in scenario, a YAML scenario file, or a point-cloud
+// file with start and goal.
+struct ProblemArgs {
+  std::string scenario;  // built-in name or path to a .yaml file
+  std::string map_path;  // .pcd or .ply
+  std::string start;     // "x,y,z"
+  std::string goal;
+  std::string bounds;    // "xmin,ymin,zmin,xmax,ymax,zmax"
+  double resolution_m = 0.1;
+  ScenarioParameters parameters;
+  std::string body;      // "dx,dy,dz" cuboid half-lengths
+};
+
+struct Problem {
+  Scenario scenario;            // ground truth empty for a bare point-cloud map
+  bool ground_truth_from_cloud = false;  // the verifier uses the occupied voxels
+  BodyShape body;
+  VehicleLimits limits;
+  std::string planner_yaml;     // planner section of a scenario file, if any
+};
+
+void AddProblemOptions(CLI::App& app, ProblemArgs& args, const std::string& default_scenario);
+Problem ResolveProblem(const ProblemArgs& args);
+
+// Planner options from the command line on top of the paper's defaults.
+struct PlannerArgs {
+  std::string method = "needle";
+  double time_resolution_s = 0.0;  // 0 = the method's default
+  bool no_refine = false;
+  double time_budget_ms = 0.0;
+};
+void AddPlannerOptions(CLI::App& app, PlannerArgs& args);
+PlannerOptions ResolvePlannerOptions(const PlannerArgs& args, const Problem& problem);
+
+// The verifier's ground truth for a problem.
+GroundTruth VerifierGroundTruth(const Problem& problem);
+VerifyResult VerifyPlan(const Problem& problem, const Trajectory& trajectory, double start_yaw_rad);
+
+// The stable JSON contract of `needle plan --json` (field names must not change).
+nlohmann::json PlanSummary(const PlanResult& plan, const std::optional<VerifyResult>& verify);
+nlohmann::json ErrorSummary(Status status, const std::string& message);
+
+// Parses "a,b,c" into exactly n finite numbers; throws CliError naming `what`.
+std::vector<double> ParseNumbers(const std::string& text, std::size_t n, const std::string& what);
+
+// Registration of each subcommand; each returns the exit code through `exit_code`.
+void RegisterScenarioCommand(CLI::App& app, int& exit_code);
+void RegisterPlanCommands(CLI::App& app, int& exit_code);
+void RegisterVerifyCommand(CLI::App& app, int& exit_code);
+void RegisterBenchCommand(CLI::App& app, int& exit_code);
+void RegisterFlyCommand(CLI::App& app, int& exit_code);
+
+}  // namespace needle::cli
+
+namespace needle::cli {
+
+// Runs a subcommand body; an error becomes one log line (stderr), with --json an error
+// summary on stdout, and the matching exit code. Nothing escapes as a crash.
+int RunGuarded(bool json, const std::function<int()>& body);
+
+// Trajectory files (JSON): segments with coefficients, duration, type and corridor index.
+nlohmann::json TrajectoryToJson(const Trajectory& trajectory, double start_yaw_rad);
+Trajectory TrajectoryFromJson(const nlohmann::json& j, double* start_yaw_rad);
+void WriteTextFile(const std::string& path, const std::string& text);
+std::string ReadTextFile(const std::string& path);
+
+}  // namespace needle::cli

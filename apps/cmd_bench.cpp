@@ -1,0 +1,379 @@
+// `needle bench <suite>`: the paper's experiments, printed as tables and written as CSV.
+// Every trajectory goes through the independent verifier; a collision is a failed row.
+#include <fmt/core.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+
+#include "cli_common.hpp"
+#include "needle/core/flatness.hpp"
+
+namespace needle::cli {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+// A table with named columns; cells are preformatted strings.
+struct Table {
+  std::string title;
+  std::vector<std::string> columns;
+  std::vector<std::vector<std::string>> rows;
+
+  void Print() const {
+    std::vector<std::size_t> width(columns.size());
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      width[c] = columns[c].size();
+      for (const auto& r : rows) width[c] = std::max(width[c], r[c].size());
+    }
+    std::printf("\n%s\n", title.c_str());
+    for (std::size_t c = 0; c < columns.size(); ++c) std::printf("%-*s  ", static_cast<int>(width[c]), columns[c].c_str());
+    std::printf("\n");
+    for (std::size_t c = 0; c < columns.size(); ++c) std::printf("%s  ", std::string(width[c], '-').c_str());
+    std::printf("\n");
+    for (const auto& r : rows) {
+      for (std::size_t c = 0; c < columns.size(); ++c) std::printf("%-*s  ", static_cast<int>(width[c]), r[c].c_str());
+      std::printf("\n");
+    }
+  }
+
+  void WriteCsv(const std::string& path) const {
+    std::ofstream out(path);
+    for (std::size_t c = 0; c < columns.size(); ++c) out << (c ? "," : "") << columns[c];
+    out << "\n";
+    for (const auto& r : rows) {
+      for (std::size_t c = 0; c < r.size(); ++c) out << (c ? "," : "") << r[c];
+      out << "\n";
+    }
+    if (!out) throw CliError(Status::kInvalidInput, "cannot write '" + path + "'");
+  }
+};
+
+std::string F(double v, int digits = 2) { return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "-"; }
+
+// Progress on stderr when it is a terminal (never on stdout, which carries tables).
+class Progress {
+ public:
+  Progress(std::string label, std::size_t total) : label_(std::move(label)), total_(total), tty_(isatty(2)) {}
+  void Step() {
+    ++done_;
+    if (!tty_) return;
+    const int filled = static_cast<int>(30.0 * done_ / std::max<std::size_t>(1, total_));
+    std::fprintf(stderr, "\r%-12s [%s%s] %zu/%zu", label_.c_str(), std::string(filled, '#').c_str(),
+                 std::string(30 - filled, '.').c_str(), done_, total_);
+    if (done_ == total_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  std::string label_;
+  std::size_t total_;
+  std::size_t done_ = 0;
+  bool tty_;
+};
+
+struct CaseResult {
+  PlanResult plan;
+  std::optional<VerifyResult> verify;
+  double median_total_ms = 0.0;
+  bool ok() const { return plan.status == Status::kSuccess && verify && verify->ok(); }
+};
+
+Problem MakeProblem(const std::string& scenario, const ScenarioParameters& p, const BodyShape& body) {
+  Problem problem;
+  problem.scenario = GenerateScenario(scenario, p);
+  problem.body = body;
+  return problem;
+}
+
+// Plans `repeats` times (for a median time) and verifies the last trajectory.
+CaseResult RunCase(const Problem& problem, const PlannerOptions& options, int repeats) {
+  const Scenario& s = problem.scenario;
+  PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide);
+  State start, goal;
+  start.position = s.start;
+  goal.position = s.goal;
+  SearchWorkspace workspace;
+  CaseResult result;
+  std::vector<double> times;
+  for (int i = 0; i < std::max(1, repeats); ++i) {
+    result.plan = PlanTrajectory(map, start, goal, problem.body, problem.limits, options, &workspace);
+    times.push_back(result.plan.timing.total_ms);
+  }
+  std::nth_element(times.begin(), times.begin() + times.size() / 2, times.end());
+  result.median_total_ms = times[times.size() / 2];
+  if (result.plan.status == Status::kSuccess) {
+    result.verify = VerifyPlan(problem, result.plan.trajectory, result.plan.start_yaw_rad);
+  }
+  return result;
+}
+
+std::string Verdict(const CaseResult& r) {
+  if (r.plan.status != Status::kSuccess) return std::string(ToString(r.plan.status));
+  if (!r.verify->collision_free) return "COLLISION";
+  if (!r.verify->limits_ok) return "LIMITS";
+  return "safe";
+}
+
+// Roll (ZYX Euler) of the flatness attitude, rad.
+double Roll(const Eigen::Matrix3d& R) { return std::atan2(R(2, 1), R(2, 2)); }
+
+// Largest |roll| along the trajectory within `window_m` of the wall plane y = wall_y.
+double MaxRollNear(const Trajectory& t, double start_yaw, double wall_y, double window_m) {
+  double best = 0.0;
+  double yaw = start_yaw;
+  constexpr double kStep = 0.005;
+  for (double time = 0.0; time <= t.duration(); time += kStep) {
+    const State s = t.StateAt(time);
+    yaw = YawFollowingHeading(s.velocity, s.acceleration, yaw).yaw;
+    if (std::abs(s.position.y() - wall_y) > window_m) continue;
+    if (const auto R = AttitudeFromFlatOutput(s.acceleration, yaw)) best = std::max(best, std::abs(Roll(*R)));
+  }
+  return best;
+}
+
+// Largest attitude jump (deg) and acceleration jump over the junctions of a trajectory.
+struct JunctionJumps {
+  double attitude_deg = 0.0;
+  double acceleration = 0.0;
+};
+JunctionJumps MeasureJunctions(const Trajectory& t, double start_yaw) {
+  JunctionJumps j;
+  double yaw = start_yaw;
+  for (std::size_t i = 0; i + 1 < t.size(); ++i) {
+    const State a = t.segment(i).StateAt(t.segment(i).duration());
+    const State b = t.segment(i + 1).StateAt(0.0);
+    yaw = YawFollowingHeading(a.velocity, a.acceleration, yaw).yaw;
+    j.acceleration = std::max(j.acceleration, (a.acceleration - b.acceleration).norm());
+    const auto Ra = AttitudeFromFlatOutput(a.acceleration, yaw);
+    const auto Rb = AttitudeFromFlatOutput(b.acceleration, yaw);
+    if (Ra && Rb) {
+      const double c = std::clamp(((Ra->transpose() * *Rb).trace() - 1.0) / 2.0, -1.0, 1.0);
+      j.attitude_deg = std::max(j.attitude_deg, std::acos(c) * kRadToDeg);
+    }
+  }
+  return j;
+}
+
+std::size_t CountSegments(const Trajectory& t, SegmentType type) {
+  std::size_t n = 0;
+  for (const auto& s : t.segments()) n += s.type() == type;
+  return n;
+}
+
+struct BenchArgs {
+  std::string suite;
+  std::string csv_dir = "out/bench";
+  int repeats = 5;
+  int forest_seeds = 20;
+};
+
+std::vector<Table> SuiteGap(const BenchArgs& args) {
+  // Two readings of the paper's vehicle: the 0.70 m x 0.70 m x 0.15 m cuboid (r_s ~ 0.50 m),
+  // and a cuboid inscribed in the 0.35 m radius disc (r_s ~ 0.36 m).
+  const double inscribed = 0.35 / std::numbers::sqrt2;
+  const std::vector<std::pair<std::string, BodyShape>> bodies = {
+      {"cuboid 0.70 (r_s 0.50)", BodyShape()}, {"inscribed in r=0.35 (r_s 0.36)", BodyShape::Cuboid(inscribed, inscribed, 0.075)}};
+  Table t{"Gap widths (paper Fig. 6)", {"body", "gap_m", "status", "att_sfc", "att_segments", "max_roll_at_gap_deg",
+                                        "max_tilt_deg", "min_clearance_m", "verdict", "tc_ms"}, {}};
+  Progress progress("gap", bodies.size() * 3);
+  for (const auto& [label, body] : bodies) {
+    for (double width : {0.80, 0.65, 0.50}) {
+      ScenarioParameters p;
+      p.gap_width_m = width;
+      const CaseResult r = RunCase(MakeProblem("gap", p, body), PlannerOptions::ForMethod(PlannerMethod::kNeedle), args.repeats);
+      const bool planned = r.plan.status == Status::kSuccess;
+      t.rows.push_back({label, F(width), std::string(ToString(r.plan.status)),
+                        std::to_string(r.plan.corridor.corridor.count(SegmentType::kAttitudeAware)),
+                        planned ? std::to_string(CountSegments(r.plan.trajectory, SegmentType::kAttitudeAware)) : "-",
+                        planned ? F(MaxRollNear(r.plan.trajectory, r.plan.start_yaw_rad, 4.0, 0.3) * kRadToDeg, 1) : "-",
+                        planned ? F(r.verify->max_tilt_rad * kRadToDeg, 1) : "-",
+                        planned ? F(r.verify->min_clearance_m, 3) : "-", Verdict(r), F(r.median_total_ms)});
+      progress.Step();
+    }
+  }
+  return {t};
+}
+
+std::vector<Table> SuiteWindow(const BenchArgs& args) {
+  Table t{"Window orientations (paper Fig. 7)", {"window_deg", "status", "att_sfc", "roll_at_window_deg", "max_tilt_deg",
+                                                 "min_clearance_m", "verdict", "tc_ms"}, {}};
+  Progress progress("window", 3);
+  for (double angle : {35.0, 45.0, 55.0}) {
+    ScenarioParameters p;
+    p.window_angle_deg = angle;
+    const CaseResult r = RunCase(MakeProblem("window", p, BodyShape()), PlannerOptions::ForMethod(PlannerMethod::kNeedle), args.repeats);
+    const bool planned = r.plan.status == Status::kSuccess;
+    t.rows.push_back({F(angle, 0), std::string(ToString(r.plan.status)),
+                      std::to_string(r.plan.corridor.corridor.count(SegmentType::kAttitudeAware)),
+                      planned ? F(MaxRollNear(r.plan.trajectory, r.plan.start_yaw_rad, 4.0, 0.15) * kRadToDeg, 1) : "-",
+                      planned ? F(r.verify->max_tilt_rad * kRadToDeg, 1) : "-",
+                      planned ? F(r.verify->min_clearance_m, 3) : "-", Verdict(r), F(r.median_total_ms)});
+    progress.Step();
+  }
+  return {t};
+}
+
+std::vector<std::string> MethodRow(const std::string& label, const CaseResult& r) {
+  const bool planned = r.plan.status == Status::kSuccess;
+  return {label, std::string(ToString(r.plan.status)), F(r.median_total_ms / 1000.0, 4),
+          planned ? F(r.plan.trajectory.duration()) : "-", planned ? F(r.plan.trajectory.JerkCost() / 1000.0) : "-",
+          std::to_string(r.plan.search.nodes_expanded), Verdict(r)};
+}
+
+std::vector<Table> SuiteTable1(const BenchArgs& args) {
+  Table t{"Search-based methods on a narrow passage (paper Table 1; gap 0.65 m)",
+          {"method", "status", "tc_s", "te_s", "f_1e3", "nodes", "verdict"}, {}};
+  ScenarioParameters p;
+  p.gap_width_m = 0.65;
+  const Problem problem = MakeProblem("gap", p, BodyShape());
+  Progress progress("table1", 4);
+  std::vector<double> ratio;
+  for (double res : {0.02, 0.05}) {
+    PlannerOptions base_a = PlannerOptions::ForMethod(PlannerMethod::kBaseA);
+    base_a.search.time_resolution_s = res;
+    PlannerOptions ours = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+    ours.search.time_resolution_s = res;
+    const CaseResult a = RunCase(problem, base_a, args.repeats);
+    progress.Step();
+    const CaseResult n = RunCase(problem, ours, args.repeats);
+    progress.Step();
+    t.rows.push_back(MethodRow(fmt::format("Base-A (res = {:.2f} s)", res), a));
+    t.rows.push_back(MethodRow(fmt::format("Ours (res = {:.2f} s)", res), n));
+    ratio.push_back(a.median_total_ms / n.median_total_ms);
+  }
+  t.title += fmt::format("; tc ratio Base-A / ours: {:.1f}x (res 0.02), {:.1f}x (res 0.05)", ratio[0], ratio[1]);
+  return {t};
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+double Mean(const std::vector<double>& v) {
+  if (v.empty()) return NAN;
+  double s = 0;
+  for (double x : v) s += x;
+  return s / v.size();
+}
+
+std::vector<Table> SuiteMaps(const BenchArgs& args, const std::string& scenario, int seeds) {
+  Table per_seed{scenario + ": every run", {"method", "seed", "status", "tc_ms", "te_s", "f_1e3", "nodes", "verdict"}, {}};
+  Table t{scenario + " (paper Table 2)", {"method", "success", "unsafe", "tc_median_s", "te_mean_s", "f_mean_1e3", "nodes_median"}, {}};
+  Progress progress(scenario, 2 * seeds);
+  std::vector<double> medians;
+  for (PlannerMethod method : {PlannerMethod::kBaseA, PlannerMethod::kNeedle}) {
+    std::vector<double> tc, te, f, nodes;
+    int success = 0, unsafe = 0;
+    for (int seed = 1; seed <= seeds; ++seed) {
+      ScenarioParameters p;
+      p.seed = seed;
+      const CaseResult r = RunCase(MakeProblem(scenario, p, BodyShape()), PlannerOptions::ForMethod(method), 1);
+      per_seed.rows.push_back({std::string(ToString(method)), std::to_string(seed), std::string(ToString(r.plan.status)),
+                               F(r.median_total_ms), r.ok() ? F(r.plan.trajectory.duration()) : "-",
+                               r.ok() ? F(r.plan.trajectory.JerkCost() / 1000.0) : "-",
+                               std::to_string(r.plan.search.nodes_expanded), Verdict(r)});
+      if (r.plan.status == Status::kSuccess && !r.ok()) ++unsafe;
+      if (r.ok()) {
+        ++success;
+        tc.push_back(r.median_total_ms / 1000.0);
+        te.push_back(r.plan.trajectory.duration());
+        f.push_back(r.plan.trajectory.JerkCost() / 1000.0);
+        nodes.push_back(static_cast<double>(r.plan.search.nodes_expanded));
+      }
+      progress.Step();
+    }
+    medians.push_back(Median(tc));
+    t.rows.push_back({std::string(ToString(method)), fmt::format("{}/{}", success, seeds), std::to_string(unsafe),
+                      F(Median(tc), 4), F(Mean(te)), F(Mean(f)), F(Median(nodes), 0)});
+  }
+  t.title += fmt::format("; tc median ratio Base-A / needle: {:.1f}x", medians[0] / medians[1]);
+  return {t, per_seed};
+}
+
+std::vector<Table> SuiteAblation(const BenchArgs& args) {
+  Table t{"Search only vs search + refinement (paper sec. 5.1.1, Fig. 5)",
+          {"scenario", "variant", "status", "max_att_jump_deg", "max_acc_jump", "f_1e3", "te_s", "refine_ms",
+           "runs_refined/runs", "verdict"}, {}};
+  struct Case {
+    std::string label, scenario;
+    ScenarioParameters p;
+  };
+  std::vector<Case> cases;
+  for (double w : {0.65, 0.50}) {
+    ScenarioParameters p;
+    p.gap_width_m = w;
+    cases.push_back({fmt::format("gap {:.2f}", w), "gap", p});
+  }
+  for (double a : {35.0, 55.0}) {
+    ScenarioParameters p;
+    p.window_angle_deg = a;
+    cases.push_back({fmt::format("window {:.0f}", a), "window", p});
+  }
+  for (int seed = 1; seed <= 3; ++seed) {
+    ScenarioParameters p;
+    p.seed = seed;
+    cases.push_back({fmt::format("forest {}", seed), "forest", p});
+  }
+  Progress progress("ablation", cases.size());
+  for (const auto& c : cases) {
+    const Problem problem = MakeProblem(c.scenario, c.p, BodyShape());
+    PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+    const CaseResult r = RunCase(problem, options, args.repeats);
+    progress.Step();
+    if (r.plan.status != Status::kSuccess) {
+      t.rows.push_back({c.label, "both", std::string(ToString(r.plan.status)), "-", "-", "-", "-", "-", "-", "-"});
+      continue;
+    }
+    const VerifyResult searched_verify = VerifyPlan(problem, r.plan.searched, r.plan.start_yaw_rad);
+    const JunctionJumps js = MeasureJunctions(r.plan.searched, r.plan.start_yaw_rad);
+    const JunctionJumps jr = MeasureJunctions(r.plan.trajectory, r.plan.start_yaw_rad);
+    t.rows.push_back({c.label, "search only", "success", F(js.attitude_deg, 1), F(js.acceleration), F(r.plan.searched.JerkCost() / 1000.0),
+                      F(r.plan.searched.duration()), "-", "-", searched_verify.ok() ? "safe" : (searched_verify.collision_free ? "LIMITS" : "COLLISION")});
+    const std::string runs = r.plan.refine ? fmt::format("{}/{}", r.plan.refine->runs_refined, r.plan.refine->runs) : "-";
+    t.rows.push_back({c.label, "search + refine", "success", F(jr.attitude_deg, 1), F(jr.acceleration),
+                      F(r.plan.trajectory.JerkCost() / 1000.0), F(r.plan.trajectory.duration()), F(r.plan.timing.refine_ms, 3),
+                      runs, Verdict(r)});
+  }
+  return {t};
+}
+
+int RunBench(const BenchArgs& args) {
+  std::vector<Table> tables;
+  if (args.suite == "gap") tables = SuiteGap(args);
+  else if (args.suite == "window") tables = SuiteWindow(args);
+  else if (args.suite == "table1") tables = SuiteTable1(args);
+  else if (args.suite == "forest") tables = SuiteMaps(args, "forest", args.forest_seeds);
+  else if (args.suite == "office") tables = SuiteMaps(args, "office", 1);
+  else if (args.suite == "ablation") tables = SuiteAblation(args);
+  else throw CliError(Status::kInvalidInput, "unknown bench suite '" + args.suite + "'");
+  std::filesystem::create_directories(args.csv_dir);
+  for (std::size_t i = 0; i < tables.size(); ++i) {
+    tables[i].Print();
+    const std::string path = fmt::format("{}/{}{}.csv", args.csv_dir, args.suite, i == 0 ? "" : fmt::format("_{}", i));
+    tables[i].WriteCsv(path);
+    spdlog::info("wrote {}", path);
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void RegisterBenchCommand(CLI::App& app, int& exit_code) {
+  auto args = std::make_shared<BenchArgs>();
+  CLI::App* bench = app.add_subcommand("bench", "Reproduce the paper's experiments (tables on stdout, CSV files)");
+  bench->add_option("suite", args->suite, "gap, window, table1, forest, office or ablation")
+      ->required()
+      ->check(CLI::IsMember({"gap", "window", "table1", "forest", "office", "ablation"}));
+  bench->add_option("--csv-dir", args->csv_dir, "Folder for the CSV files")->capture_default_str();
+  bench->add_option("--repeats", args->repeats, "Plans per case for the median time")->capture_default_str()->check(CLI::PositiveNumber);
+  bench->add_option("--seeds", args->forest_seeds, "Forest seeds 1..N")->capture_default_str()->check(CLI::PositiveNumber);
+  bench->callback([args, &exit_code] { exit_code = RunGuarded(false, [&] { return RunBench(*args); }); });
+}
+
+}  // namespace needle::cli

@@ -1,0 +1,93 @@
+#pragma once
+// The thin facade that composes the pipeline (paper Fig. 1, sec. 3):
+//   map -> guide (JPS) -> corridor (spatial-scale SFCs) -> search (hierarchical
+//   kinodynamic A*) -> refine (min-jerk over position-only runs),
+// and, for comparison on identical inputs, Base-A (jerk-controlled whole-body search
+// over the raw obstacle points, Liu et al. 2018). The stages know nothing of each other;
+// this file is the only place that wires them together.
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "needle/core/body_shape.hpp"
+#include "needle/core/state.hpp"
+#include "needle/core/status.hpp"
+#include "needle/core/trajectory.hpp"
+#include "needle/core/vehicle_limits.hpp"
+#include "needle/corridor/build_corridor.hpp"
+#include "needle/guide/guide_path.hpp"
+#include "needle/map/obstacle_map.hpp"
+#include "needle/refine/refine.hpp"
+#include "needle/search/kinodynamic_search.hpp"
+
+namespace needle {
+
+enum class PlannerMethod {
+  kNeedle,  // the paper's hierarchical planner
+  kBaseA,   // Liu et al. 2018, as configured in the paper's sec. 5.2
+};
+std::string_view ToString(PlannerMethod method);
+// "needle" or "base-a"; nullopt otherwise.
+std::optional<PlannerMethod> ParsePlannerMethod(std::string_view name);
+
+struct PlannerOptions {
+  PlannerMethod method = PlannerMethod::kNeedle;
+  GuideOptions guide;
+  CorridorOptions corridor;
+  SearchOptions search;  // for kBaseA, start from BaseAOptions()
+  RefineOptions refine;
+  bool refine_enabled = true;  // needle only: false returns the searched trajectory
+  // Time for the whole plan; each stage gets what is left of it (0 = stages' own budgets).
+  double time_budget_ms = 0.0;
+
+  // Defaults of the paper for the method (Base-A: jerk control, u_max = 60 m/s^3).
+  static PlannerOptions ForMethod(PlannerMethod method);
+  std::string Validate() const;
+};
+
+// The map as the planner uses it: the obstacle map plus what is derived from it once
+// (the guide's inflated grid), so that replanning on the same map repeats no work.
+class PlanningMap {
+ public:
+  PlanningMap(ObstacleMap map, const GuideOptions& guide_options);
+  const ObstacleMap& map() const { return map_; }
+  const VoxelGrid& guide_grid() const { return guide_grid_; }
+  double guide_inflation_radius_m() const { return guide_inflation_radius_m_; }
+  double build_ms() const { return build_ms_; }
+
+ private:
+  ObstacleMap map_;
+  VoxelGrid guide_grid_;
+  double guide_inflation_radius_m_ = 0.0;
+  double build_ms_ = 0.0;
+};
+
+struct PlanResult {
+  Status status = Status::kInvalidInput;
+  std::string message;
+  PlannerMethod method = PlannerMethod::kNeedle;
+  Trajectory trajectory;  // the final trajectory (refined when enabled)
+  Trajectory searched;    // the search's output, before refinement
+  double start_yaw_rad = 0.0;  // yaw the trajectory starts with (heading fallback)
+
+  GuideResult guide;                       // needle only
+  CorridorResult corridor;                 // needle only
+  SearchResult::Stats search;
+  std::optional<RefineResult::Stats> refine;  // when refinement ran
+
+  struct Timing {
+    double guide_ms = 0.0;
+    double corridor_ms = 0.0;
+    double search_ms = 0.0;
+    double refine_ms = 0.0;
+    double total_ms = 0.0;
+  } timing;
+};
+
+// Plans from start to goal (both at rest unless their velocity is set). Invalid options
+// or states outside the map give kInvalidInput; other failures the stage's own status.
+PlanResult PlanTrajectory(const PlanningMap& map, const State& start, const State& goal,
+                          const BodyShape& body, const VehicleLimits& limits,
+                          const PlannerOptions& options, SearchWorkspace* workspace = nullptr);
+
+}  // namespace needle

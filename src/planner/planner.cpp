@@ -1,0 +1,190 @@
+#include "needle/planner/planner.hpp"
+
+#include <chrono>
+#include <cmath>
+
+namespace needle {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MillisecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// What is left of the plan's budget for the next stage; a stage budget of 0 would time
+// out at once, so an exhausted plan budget reports the timeout itself.
+double RemainingBudgetMs(double total_budget_ms, Clock::time_point start, double stage_default_ms) {
+  if (total_budget_ms <= 0.0) return stage_default_ms;
+  return std::max(0.0, total_budget_ms - MillisecondsSince(start));
+}
+
+bool InsideMap(const ObstacleMap& map, const Eigen::Vector3d& p) {
+  return p.allFinite() && map.bounds().contains(p);
+}
+
+bool StateFinite(const State& s) {
+  return s.position.allFinite() && s.velocity.allFinite() && s.acceleration.allFinite() &&
+         s.jerk.allFinite() && std::isfinite(s.yaw);
+}
+
+// The yaw the vehicle starts with: it follows the heading once it moves (sec. 3.1), so it
+// starts facing the first leg of the guide path (or the goal) to avoid a yaw flip at take-off.
+double InitialYaw(const Eigen::Vector3d& start, const std::vector<Eigen::Vector3d>& guide,
+                  const Eigen::Vector3d& goal) {
+  constexpr double kMinHorizontalLegM = 0.05;
+  for (const auto& p : guide) {
+    const Eigen::Vector2d d = (p - start).head<2>();
+    if (d.norm() > kMinHorizontalLegM) return std::atan2(d.y(), d.x());
+  }
+  const Eigen::Vector2d d = (goal - start).head<2>();
+  return d.norm() > kMinHorizontalLegM ? std::atan2(d.y(), d.x()) : 0.0;
+}
+
+PlanResult Fail(PlanResult result, Status status, std::string message) {
+  result.status = status;
+  result.message = std::move(message);
+  return result;
+}
+
+}  // namespace
+
+std::string_view ToString(PlannerMethod method) {
+  return method == PlannerMethod::kNeedle ? "needle" : "base-a";
+}
+
+std::optional<PlannerMethod> ParsePlannerMethod(std::string_view name) {
+  if (name == "needle") return PlannerMethod::kNeedle;
+  if (name == "base-a") return PlannerMethod::kBaseA;
+  return std::nullopt;
+}
+
+PlannerOptions PlannerOptions::ForMethod(PlannerMethod method) {
+  PlannerOptions options;
+  options.method = method;
+  if (method == PlannerMethod::kBaseA) {
+    options.search = BaseAOptions();
+    options.refine_enabled = false;
+  }
+  return options;
+}
+
+std::string PlannerOptions::Validate() const {
+  if (!(std::isfinite(time_budget_ms) && time_budget_ms >= 0.0)) {
+    return "time_budget_ms must be finite and >= 0";
+  }
+  if (auto m = guide.Validate(); !m.empty()) return "guide." + m;
+  if (auto m = corridor.Validate(); !m.empty()) return "corridor." + m;
+  if (auto m = search.Validate(); !m.empty()) return "search." + m;
+  if (refine_enabled) {
+    if (auto m = refine.Validate(); !m.empty()) return "refine." + m;
+  }
+  return {};
+}
+
+PlanningMap::PlanningMap(ObstacleMap map, const GuideOptions& guide_options) : map_(std::move(map)) {
+  const auto start = Clock::now();
+  guide_inflation_radius_m_ = GuideInflationRadius(guide_options, map_.resolution());
+  guide_grid_ = map_.occupancy().Inflated(guide_inflation_radius_m_);
+  build_ms_ = MillisecondsSince(start);
+}
+
+PlanResult PlanTrajectory(const PlanningMap& planning_map, const State& start, const State& goal,
+                          const BodyShape& body, const VehicleLimits& limits,
+                          const PlannerOptions& options, SearchWorkspace* workspace) {
+  const auto t0 = Clock::now();
+  PlanResult result;
+  result.method = options.method;
+  const ObstacleMap& map = planning_map.map();
+
+  if (auto m = options.Validate(); !m.empty()) return Fail(result, Status::kInvalidInput, m);
+  if (auto m = limits.Validate(); !m.empty()) return Fail(result, Status::kInvalidInput, "limits." + m);
+  if (!StateFinite(start)) return Fail(result, Status::kInvalidInput, "start state is not finite");
+  if (!StateFinite(goal)) return Fail(result, Status::kInvalidInput, "goal state is not finite");
+  if (!InsideMap(map, start.position)) {
+    return Fail(result, Status::kInvalidInput, "start is outside the map bounds");
+  }
+  if (!InsideMap(map, goal.position)) {
+    return Fail(result, Status::kInvalidInput, "goal is outside the map bounds");
+  }
+
+  State start_state = start;
+  State goal_state = goal;
+
+  if (options.method == PlannerMethod::kBaseA) {
+    start_state.yaw = InitialYaw(start.position, {}, goal.position);
+    result.start_yaw_rad = start_state.yaw;
+    SearchOptions search_options = options.search;
+    search_options.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, search_options.time_budget_ms);
+    const auto ts = Clock::now();
+    SearchResult search = SearchBaseA(map, start_state, goal_state, body, limits, search_options, workspace);
+    result.timing.search_ms = MillisecondsSince(ts);
+    result.search = search.stats;
+    result.timing.total_ms = MillisecondsSince(t0);
+    if (search.status != Status::kSuccess) return Fail(result, search.status, "search: " + search.message);
+    result.searched = search.trajectory;
+    result.trajectory = std::move(search.trajectory);
+    result.status = Status::kSuccess;
+    return result;
+  }
+
+  // 1. Guide path for the vehicle centre (sec. 3.2.1).
+  GuideOptions guide_options = options.guide;
+  guide_options.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, guide_options.time_budget_ms);
+  const auto tg = Clock::now();
+  result.guide = PlanGuidePathOnGrid(planning_map.guide_grid(), start.position, goal.position, guide_options);
+  result.timing.guide_ms = MillisecondsSince(tg);
+  if (result.guide.status != Status::kSuccess) {
+    result.timing.total_ms = MillisecondsSince(t0);
+    return Fail(result, result.guide.status, "guide: " + result.guide.message);
+  }
+
+  // 2. Spatial-scale corridors (sec. 3.2.1, Eq. 23).
+  const auto tc = Clock::now();
+  result.corridor = BuildCorridor(map, result.guide.path, body, options.corridor);
+  result.timing.corridor_ms = MillisecondsSince(tc);
+  if (result.corridor.status != Status::kSuccess) {
+    result.timing.total_ms = MillisecondsSince(t0);
+    return Fail(result, result.corridor.status, "corridor: " + result.corridor.message);
+  }
+
+  // 3. Hierarchical kinodynamic search (sec. 3.2.2, Algorithm 1).
+  start_state.yaw = InitialYaw(start.position, result.guide.path, goal.position);
+  result.start_yaw_rad = start_state.yaw;
+  SearchOptions search_options = options.search;
+  search_options.pos_safe_distance_m = result.corridor.d_safe_m;
+  search_options.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, search_options.time_budget_ms);
+  const auto ts = Clock::now();
+  SearchResult search = SearchHierarchical(result.corridor.corridor, start_state, goal_state, body,
+                                           limits, search_options, workspace);
+  result.timing.search_ms = MillisecondsSince(ts);
+  result.search = search.stats;
+  if (search.status != Status::kSuccess) {
+    result.timing.total_ms = MillisecondsSince(t0);
+    return Fail(result, search.status, "search: " + search.message);
+  }
+  result.searched = search.trajectory;
+
+  // 4. Refinement of the position-only runs (sec. 3.2.3).
+  if (!options.refine_enabled) {
+    result.trajectory = std::move(search.trajectory);
+    result.timing.total_ms = MillisecondsSince(t0);
+    result.status = Status::kSuccess;
+    return result;
+  }
+  RefineOptions refine_options = options.refine;
+  refine_options.d_safe_m = result.corridor.d_safe_m;
+  refine_options.limits = limits;
+  const auto tr = Clock::now();
+  RefineResult refined = RefineTrajectory(result.searched, result.corridor.corridor, refine_options);
+  result.timing.refine_ms = MillisecondsSince(tr);
+  result.refine = refined.stats;
+  result.timing.total_ms = MillisecondsSince(t0);
+  if (refined.status != Status::kSuccess) return Fail(result, refined.status, "refine: " + refined.message);
+  result.trajectory = std::move(refined.trajectory);
+  result.status = Status::kSuccess;
+  if (!refined.message.empty()) result.message = "refine: " + refined.message;
+  return result;
+}
+
+}  // namespace needle

@@ -1,0 +1,168 @@
+// End-to-end tests of the needle executable: bad input gives one clear error and a
+// non-zero exit, never a crash; the JSON contract holds its field names.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace {
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+RunResult RunNeedle(const std::string& args) {
+  const auto dir = std::filesystem::temp_directory_path();
+  const std::string out_path = (dir / "needle_cli_test_out.txt").string();
+  const std::string err_path = (dir / "needle_cli_test_err.txt").string();
+  const std::string cmd = std::string(NEEDLE_BINARY_DIR) + "/needle " + args + " >" + out_path + " 2>" + err_path +
+                          " </dev/null";
+  const int status = std::system(cmd.c_str());
+  RunResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  r.out = Slurp(out_path);
+  r.err = Slurp(err_path);
+  return r;
+}
+
+std::string TempFile(const std::string& name, const std::string& content) {
+  const auto path = std::filesystem::temp_directory_path() / name;
+  std::ofstream(path) << content;
+  return path.string();
+}
+
+constexpr int kExitPlanningFailed = 1;
+constexpr int kExitInvalidInput = 2;
+
+TEST(Cli, HelpAndVersion) {
+  EXPECT_EQ(RunNeedle("--help").exit_code, 0);
+  const RunResult v = RunNeedle("--version");
+  EXPECT_EQ(v.exit_code, 0);
+  EXPECT_NE(v.out.find("needle"), std::string::npos);
+}
+
+TEST(Cli, ScenarioListNamesEveryGenerator) {
+  const RunResult r = RunNeedle("scenario list");
+  ASSERT_EQ(r.exit_code, 0);
+  for (const char* name : {"forest", "office", "gap", "window", "aggressive"}) {
+    EXPECT_NE(r.out.find(name), std::string::npos) << name;
+  }
+}
+
+TEST(Cli, ScenarioExportWritesAReadablePcd) {
+  const std::string path = (std::filesystem::temp_directory_path() / "needle_cli_gap.pcd").string();
+  const RunResult r = RunNeedle("scenario export gap --gap-width 0.5 -o " + path + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_GT(j["points"].get<int>(), 1000);
+  EXPECT_TRUE(std::filesystem::exists(path));
+}
+
+TEST(Cli, UnknownScenarioIsInvalidInput) {
+  const RunResult r = RunNeedle("plan no-such-scenario --json");
+  EXPECT_EQ(r.exit_code, kExitInvalidInput);
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "invalid_input");
+  EXPECT_NE(j["message"].get<std::string>().find("no-such-scenario"), std::string::npos) << j["message"];
+}
+
+TEST(Cli, NaNAndMalformedCoordinatesAreRejected) {
+  for (const char* bad : {"nan,1,1", "1,2", "1,2,x", "inf,0,0"}) {
+    const RunResult r = RunNeedle(std::string("plan gap --start ") + bad + " --json");
+    EXPECT_EQ(r.exit_code, kExitInvalidInput) << bad;
+    EXPECT_NE(r.out.find("--start"), std::string::npos) << bad << ": " << r.out;
+  }
+}
+
+TEST(Cli, MalformedAndEmptyCloudFiles) {
+  const std::string garbage = TempFile("needle_cli_garbage.pcd", "this is not a point cloud\n\x01\x02");
+  RunResult r = RunNeedle("plan --map " + garbage + " --start 0,0,1 --goal 1,1,1 --json");
+  EXPECT_EQ(r.exit_code, kExitInvalidInput);
+  EXPECT_EQ(nlohmann::json::parse(r.out)["status"], "invalid_input");
+
+  const std::string empty = TempFile("needle_cli_empty.pcd",
+                                     "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+                                     "WIDTH 0\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 0\nDATA ascii\n");
+  r = RunNeedle("plan --map " + empty + " --start 0,0,1 --goal 1,1,1 --json");
+  EXPECT_EQ(r.exit_code, kExitInvalidInput);
+  EXPECT_NE(r.out.find("empty"), std::string::npos) << r.out;
+
+  r = RunNeedle("plan --map /no/such/file.pcd --start 0,0,1 --goal 1,1,1 --json");
+  EXPECT_EQ(r.exit_code, kExitInvalidInput);
+}
+
+TEST(Cli, MalformedScenarioYaml) {
+  const std::string bad = TempFile("needle_cli_bad.yaml", "generator: [unclosed\n");
+  const RunResult r = RunNeedle("plan " + bad + " --json");
+  EXPECT_EQ(r.exit_code, kExitInvalidInput);
+  EXPECT_EQ(nlohmann::json::parse(r.out)["status"], "invalid_input");
+}
+
+TEST(Cli, StartOutsideMapOrInObstacle) {
+  RunResult r = RunNeedle("plan gap --start 0,-5,1.5 --json");
+  EXPECT_EQ(r.exit_code, kExitInvalidInput);
+  EXPECT_NE(r.out.find("outside"), std::string::npos) << r.out;
+  r = RunNeedle("plan gap --start 1.5,4,1.5 --json");  // inside the wall
+  EXPECT_EQ(r.exit_code, kExitPlanningFailed);
+  EXPECT_EQ(nlohmann::json::parse(r.out)["status"], "start_in_collision");
+  r = RunNeedle("plan gap --goal 1.5,4,1.5 --json");
+  EXPECT_EQ(r.exit_code, kExitPlanningFailed);
+  EXPECT_EQ(nlohmann::json::parse(r.out)["status"], "goal_in_collision");
+}
+
+TEST(Cli, BadBodyIsInvalidInput) {
+  const RunResult r = RunNeedle("plan gap --body 0,0.3,0.1 --json");
+  EXPECT_EQ(r.exit_code, kExitInvalidInput);
+  EXPECT_NE(r.out.find("--body"), std::string::npos) << r.out;
+}
+
+TEST(Cli, PlanJsonContract) {
+  const RunResult r = RunNeedle("plan gap --gap-width 0.65 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key : {"status", "message", "method", "timing_ms", "nodes_expanded", "duration_s", "jerk_cost",
+                          "corridors", "segments", "max_tilt_deg", "max_speed", "max_acc", "max_jerk", "verify"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  for (const char* key : {"guide", "corridor", "search", "refine", "total"}) EXPECT_TRUE(j["timing_ms"].contains(key)) << key;
+  EXPECT_EQ(j["status"], "success");
+  EXPECT_EQ(j["method"], "needle");
+  EXPECT_GE(j["corridors"]["att"].get<int>(), 1);
+  EXPECT_TRUE(j["verify"]["collision_free"].get<bool>());
+  EXPECT_TRUE(j["verify"]["limits_ok"].get<bool>());
+}
+
+TEST(Cli, PlannedTrajectoryFileVerifiesAndTamperedOneFails) {
+  const std::string path = (std::filesystem::temp_directory_path() / "needle_cli_traj.json").string();
+  RunResult r = RunNeedle("plan gap --gap-width 0.5 --trajectory-out " + path);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  r = RunNeedle("verify gap --gap-width 0.5 -t " + path + " --json");
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_TRUE(nlohmann::json::parse(r.out)["verify"]["collision_free"].get<bool>());
+  // The same trajectory through a narrower slot collides: the verifier must say so.
+  r = RunNeedle("verify gap --gap-width 0.3 -t " + path + " --json");
+  EXPECT_EQ(r.exit_code, 3) << r.out;
+  EXPECT_FALSE(nlohmann::json::parse(r.out)["verify"]["collision_free"].get<bool>());
+}
+
+TEST(Cli, SlotThinnerThanTheBodyIsNoPath) {
+  // 0.12 m is below the body's 0.15 m height: no attitude gets through.
+  const RunResult r = RunNeedle("plan gap --gap-width 0.3 --body 0.35,0.35,0.2 --json --time-budget-ms 3000");
+  EXPECT_EQ(r.exit_code, kExitPlanningFailed) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["status"] == "no_path" || j["status"] == "timeout") << j["status"];
+}
+
+}  // namespace
