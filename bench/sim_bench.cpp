@@ -80,7 +80,8 @@ void Fly(benchmark::State& state, const std::shared_ptr<const SimModel>& model,
     benchmark::DoNotOptimize(sim.state().position_m);
   }
   state.counters["x_realtime"] =
-      benchmark::Counter(kFlightS * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+      benchmark::Counter(kFlightS * static_cast<double>(state.iterations()),
+                         benchmark::Counter::kIsRate);
   state.counters["obstacles"] = static_cast<double>(model->obstacle_geom_count());
   state.counters["contacts"] = static_cast<double>(sim.result().contact_count);
 }
@@ -93,13 +94,18 @@ BENCHMARK(BM_Hover50Obstacles)->Unit(benchmark::kMillisecond);
 void BM_Flight50Obstacles(benchmark::State& state) {
   SimOptions options;
   options.physics_step_s = state.range(0) == 0 ? 1e-3 : 0.5e-3;
-  options.integrator = state.range(1) == 0 ? SimIntegrator::kRungeKutta4 : SimIntegrator::kSemiImplicitEuler;
+  options.integrator =
+      state.range(1) == 0 ? SimIntegrator::kRungeKutta4 : SimIntegrator::kSemiImplicitEuler;
   const FlatInputReplay replay(Move(Eigen::Vector3d(-2, -2, 1), Eigen::Vector3d(4, 4, 1)),
                                FlatInputReplayOptions::FromVehicle(VehicleParams{}));
   Fly(state, Build(FiftyObstacles(), options), &replay, Eigen::Vector3d::Zero());
 }
 // (step: 0 = 1 ms, 1 = 0.5 ms) x (integrator: 0 = RK4, 1 = Euler)
-BENCHMARK(BM_Flight50Obstacles)->Args({0, 0})->Args({1, 0})->Args({0, 1})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Flight50Obstacles)
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Args({0, 1})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_FlightAggressiveScene(benchmark::State& state) {
   const Scenario scenario = GenerateScenario("aggressive");

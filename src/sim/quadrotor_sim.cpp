@@ -67,7 +67,8 @@ void QuadrotorSim::Reset(const State& initial, double yaw_rate_radps) {
   const mjModel* m = model_->mujoco();
   mj_resetData(m, data_);
 
-  const FlatState flat = ComputeFlatState({initial.acceleration, initial.jerk, initial.yaw, yaw_rate_radps});
+  const FlatState flat =
+      ComputeFlatState({initial.acceleration, initial.jerk, initial.yaw, yaw_rate_radps});
   Eigen::Matrix3d rotation;
   Eigen::Vector3d rates;
   double thrust_acc = (initial.acceleration + kGravity * Eigen::Vector3d::UnitZ()).norm();

@@ -20,7 +20,8 @@ RotorMixer::RotorMixer(const VehicleParams& params) {
   const double arm = params.rotor.arm_length_m;
   const double kappa = params.rotor.drag_torque_ratio_m;
   for (int i = 0; i < 4; ++i) {
-    positions_[i] = arm * Eigen::Vector3d(std::cos(kRotorAnglesRad[i]), std::sin(kRotorAnglesRad[i]), 0);
+    const double angle = kRotorAnglesRad[i];
+    positions_[i] = arm * Eigen::Vector3d(std::cos(angle), std::sin(angle), 0);
     spin_(i) = kRotorSpin[i];
     // Thrust f e_z at p_i gives the torque p_i x f e_z = f (y_i, -x_i, 0); the rotor's air drag
     // reacts on the body about -s_i e_z with magnitude kappa f.

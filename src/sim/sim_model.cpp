@@ -26,6 +26,7 @@ constexpr int kMaxConstraintRows = 600;
 // Infinite for collisions; the size only matters for rendering.
 constexpr double kGroundPlaneHalfSizeM = 1000.0;
 constexpr double kStepRatioTolerance = 1e-9;
+constexpr std::size_t kMaxRecordedContactsLimit = 1000000;
 
 std::ostream& Vec(std::ostream& out, const Eigen::Vector3d& v) {
   return out << v.x() << ' ' << v.y() << ' ' << v.z();
@@ -54,6 +55,10 @@ std::string SimOptions::Validate() const {
     return "physics_step_s must be finite and > 0";
   }
   if (ground_z_m && !std::isfinite(*ground_z_m)) return "ground_z_m must be finite";
+  if (max_recorded_contacts > kMaxRecordedContactsLimit) {
+    return "max_recorded_contacts must be <= " + std::to_string(kMaxRecordedContactsLimit) +
+           " (the buffer is reserved up front)";
+  }
   return {};
 }
 

@@ -393,7 +393,8 @@ TEST(QuadrotorSim, PreconditionsThrow) {
   bad.position.x() = std::nan("");
   EXPECT_THROW(sim.Reset(bad), std::invalid_argument);
   EXPECT_THROW(sim.Step(BodyRateCommand{}, -1.0), std::invalid_argument);
-  EXPECT_THROW(sim.Issue(BodyRateCommand{std::nan(""), Eigen::Vector3d::Zero()}), std::invalid_argument);
+  EXPECT_THROW(sim.Issue(BodyRateCommand{std::nan(""), Eigen::Vector3d::Zero()}),
+               std::invalid_argument);
 }
 
 TEST(BuildSimModel, InvalidInputsAreReportedAsValues) {
