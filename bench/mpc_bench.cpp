@@ -24,7 +24,8 @@ constexpr double kControlPeriodS = 0.01;
 constexpr int kSteps = 20000;
 constexpr std::uint64_t kSeed = 6;
 
-needle::PolynomialSegment MinimumJerk(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, double T) {
+needle::PolynomialSegment MinimumJerk(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
+                                      double T) {
   Eigen::Matrix3Xd c = Eigen::Matrix3Xd::Zero(3, 6);
   const Eigen::Vector3d d = p1 - p0;
   c.col(0) = p0;
@@ -45,10 +46,11 @@ needle::Trajectory Gentle() {
 // Aggressive: the sec. 5.3 scene's waypoints (0,0,1) .. (0,66,1) in 11 s as rest-to-rest
 // legs; the legs ask for up to ~14 m/s, so the velocity and jerk boxes bind.
 needle::Trajectory Aggressive() {
-  const std::vector<Eigen::Vector3d> points = {{0, 0, 1},  {-3, 17, 1}, {5, 30, 2},
+  const std::vector<Eigen::Vector3d> points = {{0, 0, 1},   {-3, 17, 1},  {5, 30, 2},
                                                {-5, 42, 1}, {1.5, 55, 1}, {0, 66, 1}};
   needle::Trajectory t;
-  for (std::size_t i = 0; i + 1 < points.size(); ++i) t.Append(MinimumJerk(points[i], points[i + 1], 2.2));
+  for (std::size_t i = 0; i + 1 < points.size(); ++i)
+    t.Append(MinimumJerk(points[i], points[i + 1], 2.2));
   return t;
 }
 
@@ -113,13 +115,19 @@ void RunClosedLoop(benchmark::State& bench, const needle::Trajectory& trajectory
   bench.counters["max_us"] = times_us.back();
   bench.counters["cpu_p50_us"] = at(cpu_us, 0.5);
   bench.counters["cpu_p99_us"] = at(cpu_us, 0.99);
-  bench.counters["qp_iters_per_solve"] = static_cast<double>(iterations) / static_cast<double>(times_us.size());
-  bench.counters["slack_fraction"] = static_cast<double>(slack_steps) / static_cast<double>(times_us.size());
+  bench.counters["qp_iters_per_solve"] =
+      static_cast<double>(iterations) / static_cast<double>(times_us.size());
+  bench.counters["slack_fraction"] =
+      static_cast<double>(slack_steps) / static_cast<double>(times_us.size());
 }
 
 void BM_MpcGentleTracking(benchmark::State& bench) { RunClosedLoop(bench, Gentle(), false); }
-void BM_MpcAggressiveTracking(benchmark::State& bench) { RunClosedLoop(bench, Aggressive(), false); }
-void BM_MpcAggressiveWithGusts(benchmark::State& bench) { RunClosedLoop(bench, Aggressive(), true); }
+void BM_MpcAggressiveTracking(benchmark::State& bench) {
+  RunClosedLoop(bench, Aggressive(), false);
+}
+void BM_MpcAggressiveWithGusts(benchmark::State& bench) {
+  RunClosedLoop(bench, Aggressive(), true);
+}
 
 BENCHMARK(BM_MpcGentleTracking)->Iterations(kSteps)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MpcAggressiveTracking)->Iterations(kSteps)->Unit(benchmark::kMicrosecond);

@@ -19,7 +19,9 @@ struct Givens {
   double h = 0.0;
 };
 Givens MakeGivens(double a, double b) {
-  const double h = std::hypot(a, b);
+  // Plain sqrt, not hypot (a tenth of the solve time): the entries here are far from
+  // overflow or underflow.
+  const double h = std::sqrt(a * a + b * b);
   if (h == 0.0) return {1.0, 0.0, 0.0};
   return {a / h, b / h, h};
 }
@@ -44,8 +46,10 @@ DenseQpSolver::DenseQpSolver(const Eigen::MatrixXd& hessian, const Eigen::Matrix
     throw std::invalid_argument("DenseQpOptions: " + error);
   }
   const Eigen::Index n = hessian.rows();
-  if (n < 1 || hessian.cols() != n) throw std::invalid_argument("DenseQpSolver: hessian must be n x n, n >= 1");
-  if (rows.cols() != n && rows.rows() > 0) throw std::invalid_argument("DenseQpSolver: rows must have n columns");
+  if (n < 1 || hessian.cols() != n)
+    throw std::invalid_argument("DenseQpSolver: hessian must be n x n, n >= 1");
+  if (rows.cols() != n && rows.rows() > 0)
+    throw std::invalid_argument("DenseQpSolver: rows must have n columns");
   if (row_penalty.size() != rows.rows()) {
     throw std::invalid_argument("DenseQpSolver: row_penalty must have one entry per row");
   }
@@ -53,12 +57,15 @@ DenseQpSolver::DenseQpSolver(const Eigen::MatrixXd& hessian, const Eigen::Matrix
     throw std::invalid_argument("DenseQpSolver: hessian and rows must be finite");
   }
   for (Eigen::Index i = 0; i < row_penalty.size(); ++i) {
-    if (!(row_penalty(i) > 0.0)) throw std::invalid_argument("DenseQpSolver: row_penalty must be > 0");
+    if (!(row_penalty(i) > 0.0))
+      throw std::invalid_argument("DenseQpSolver: row_penalty must be > 0");
   }
   rows_.resize(rows.rows(), n);  // keeps an m = 0 matrix well-shaped
   if (rows.rows() > 0) rows_ = rows;
   rows_t_ = rows_.transpose();  // normals as contiguous columns for the inner loop
   row_values_.setZero(rows_.rows());
+  values_.setZero(n + rows_.rows());
+  raw_bound_.setZero(2 * (n + rows_.rows()));
   const Eigen::MatrixXd symmetric = 0.5 * (hessian + hessian.transpose());
   const Eigen::LLT<Eigen::MatrixXd> llt(symmetric);
   if (llt.info() != Eigen::Success) {
@@ -73,6 +80,8 @@ DenseQpSolver::DenseQpSolver(const Eigen::MatrixXd& hessian, const Eigen::Matrix
   for (Eigen::Index i = 0; i < row_norm_.size(); ++i) {
     if (!(row_norm_(i) > 0.0)) throw std::invalid_argument("DenseQpSolver: a row is zero");
   }
+  inverse_norm_.setOnes(n + rows_.rows());  // per variable (1), then per row
+  inverse_norm_.tail(rows_.rows()) = row_norm_.cwiseInverse();
 
   const Eigen::Index m = rows_.rows();
   gradient_.setZero(n);
@@ -109,15 +118,7 @@ double DenseQpSolver::Sign(int c) const {
 }
 
 double DenseQpSolver::Bound(int c) const {
-  const int n = num_variables();
-  const bool upper = (c % 2 == 0);
-  double value;
-  if (c < 2 * n) {
-    value = upper ? x_upper_(c / 2) : -x_lower_(c / 2);
-  } else {
-    const int row = (c - 2 * n) / 2;
-    value = upper ? row_upper_(row) : -row_lower_(row);
-  }
+  const double value = raw_bound_(c);
   return elastic_[static_cast<std::size_t>(c)] ? -value : value;
 }
 
@@ -202,12 +203,13 @@ const DenseQpSolution& DenseQpSolver::Solve(const Eigen::Ref<const Eigen::Vector
                                             const Eigen::Ref<const Eigen::VectorXd>& row_upper) {
   const int n = num_variables();
   const int m = num_rows();
-  if (gradient.size() != n || x_lower.size() != n || x_upper.size() != n ||
-      row_lower.size() != m || row_upper.size() != m) {
+  if (gradient.size() != n || x_lower.size() != n || x_upper.size() != n || row_lower.size() != m ||
+      row_upper.size() != m) {
     throw std::invalid_argument("DenseQpSolver::Solve: vector sizes do not match the model");
   }
   for (int i = 0; i < n; ++i) {
-    if (!(x_lower(i) <= x_upper(i))) throw std::invalid_argument("DenseQpSolver::Solve: x_lower > x_upper");
+    if (!(x_lower(i) <= x_upper(i)))
+      throw std::invalid_argument("DenseQpSolver::Solve: x_lower > x_upper");
   }
   for (int i = 0; i < m; ++i) {
     if (!(row_lower(i) <= row_upper(i))) {
@@ -219,6 +221,15 @@ const DenseQpSolution& DenseQpSolver::Solve(const Eigen::Ref<const Eigen::Vector
   x_upper_ = x_upper;
   row_lower_ = row_lower;
   row_upper_ = row_upper;
+  // Right-hand sides of the one-sided constraints (numbering in the header).
+  for (int i = 0; i < n; ++i) {
+    raw_bound_(2 * i) = x_upper(i);
+    raw_bound_(2 * i + 1) = -x_lower(i);
+  }
+  for (int i = 0; i < m; ++i) {
+    raw_bound_(2 * n + 2 * i) = row_upper(i);
+    raw_bound_(2 * n + 2 * i + 1) = -row_lower(i);
+  }
 
   // Unconstrained minimum x = -H^-1 g = -J0 J0^T g; no constraint active, none elastic.
   j_ = j0_;
@@ -238,15 +249,18 @@ const DenseQpSolution& DenseQpSolver::Solve(const Eigen::Ref<const Eigen::Vector
     // Step 1: the most violated constraint (violation per unit normal).
     int p = -1;
     double worst = -tol;
-    if (m > 0) row_values_.noalias() = rows_ * x_;
+    values_.head(n) = x_;
+    if (m > 0) values_.tail(m).noalias() = rows_ * x_;
     for (int c = 0; c < num_constraints; ++c) {
       if (in_active_[static_cast<std::size_t>(c)]) continue;
-      const double bound = Bound(c);
+      double bound = raw_bound_(c);
       if (!std::isfinite(bound)) continue;
-      const bool is_bound = c < 2 * n;
-      const double norm = is_bound ? 1.0 : row_norm_((c - 2 * n) / 2);
-      const double value = Sign(c) * (is_bound ? x_(c / 2) : row_values_((c - 2 * n) / 2));
-      const double slack = (bound - value) / norm;
+      double value = (c % 2 == 0) ? values_(c / 2) : -values_(c / 2);
+      if (elastic_[static_cast<std::size_t>(c)]) {
+        bound = -bound;
+        value = -value;
+      }
+      const double slack = (bound - value) * inverse_norm_(c / 2);
       if (slack < worst) {
         worst = slack;
         p = c;

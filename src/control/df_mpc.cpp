@@ -14,7 +14,9 @@ constexpr int kPos = 0;
 constexpr int kVel = 1;
 constexpr int kAcc = 2;
 
-bool FiniteNonNegative(const Eigen::Vector3d& v) { return v.allFinite() && (v.array() >= 0.0).all(); }
+bool FiniteNonNegative(const Eigen::Vector3d& v) {
+  return v.allFinite() && (v.array() >= 0.0).all();
+}
 bool FinitePositive(const Eigen::Vector3d& v) { return v.allFinite() && (v.array() > 0.0).all(); }
 
 bool StateFinite(const State& s) {
@@ -45,13 +47,17 @@ std::string MpcOptions::Validate() const {
   if (!FiniteNonNegative(weight_position)) return "weight_position must be finite and >= 0";
   if (!FiniteNonNegative(weight_velocity)) return "weight_velocity must be finite and >= 0";
   if (!FiniteNonNegative(weight_acceleration)) return "weight_acceleration must be finite and >= 0";
-  if (!FinitePositive(weight_jerk)) return "weight_jerk must be finite and > 0 (keeps the QP strictly convex)";
-  if (!FiniteNonNegative(terminal_weight_position)) return "terminal_weight_position must be finite and >= 0";
-  if (!FiniteNonNegative(terminal_weight_velocity)) return "terminal_weight_velocity must be finite and >= 0";
+  if (!FinitePositive(weight_jerk))
+    return "weight_jerk must be finite and > 0 (keeps the QP strictly convex)";
+  if (!FiniteNonNegative(terminal_weight_position))
+    return "terminal_weight_position must be finite and >= 0";
+  if (!FiniteNonNegative(terminal_weight_velocity))
+    return "terminal_weight_velocity must be finite and >= 0";
   if (!FiniteNonNegative(terminal_weight_acceleration)) {
     return "terminal_weight_acceleration must be finite and >= 0";
   }
-  if (!FinitePositive(boxes.max_velocity_mps)) return "boxes.max_velocity_mps must be finite and > 0";
+  if (!FinitePositive(boxes.max_velocity_mps))
+    return "boxes.max_velocity_mps must be finite and > 0";
   if (!FinitePositive(boxes.max_jerk_mps3)) return "boxes.max_jerk_mps3 must be finite and > 0";
   if (!boxes.min_acceleration_mps2.allFinite() || !boxes.max_acceleration_mps2.allFinite() ||
       !(boxes.min_acceleration_mps2.array() < boxes.max_acceleration_mps2.array()).all()) {
@@ -61,15 +67,17 @@ std::string MpcOptions::Validate() const {
                        !position_box->max().allFinite())) {
     return "position_box must be finite and non-empty";
   }
-  if (!(slack_penalty > 0.0) || !std::isfinite(slack_penalty)) return "slack_penalty must be finite and > 0";
-  if (!(command_lead_s >= 0.0) || !std::isfinite(command_lead_s)) return "command_lead_s must be finite and >= 0";
+  if (!(slack_penalty > 0.0) || !std::isfinite(slack_penalty))
+    return "slack_penalty must be finite and > 0";
+  if (!(command_lead_s >= 0.0) || !std::isfinite(command_lead_s))
+    return "command_lead_s must be finite and >= 0";
   if (const std::string qp_error = qp.Validate(); !qp_error.empty()) return "qp." + qp_error;
   return "";
 }
 
-VehicleCommand ComputeVehicleCommand(const Eigen::Vector3d& acceleration, const Eigen::Vector3d& jerk,
-                                     double yaw_rad, double yaw_rate_radps,
-                                     const FlatnessOptions& options) {
+VehicleCommand ComputeVehicleCommand(const Eigen::Vector3d& acceleration,
+                                     const Eigen::Vector3d& jerk, double yaw_rad,
+                                     double yaw_rate_radps, const FlatnessOptions& options) {
   FlatOutput flat;
   flat.acceleration = acceleration;
   flat.jerk = jerk;
@@ -109,7 +117,8 @@ DfMpc::DfMpc(const MpcOptions& options) : options_(options) {
   }
   for (int k = 1; k <= n; ++k) {
     for (int i = 0; i < k; ++i) {
-      gamma_.block<kStateDim, 1>(kStateDim * (k - 1), i) = a_power_b[static_cast<std::size_t>(k - 1 - i)];
+      gamma_.block<kStateDim, 1>(kStateDim * (k - 1), i) =
+          a_power_b[static_cast<std::size_t>(k - 1 - i)];
     }
   }
 
@@ -121,7 +130,8 @@ DfMpc::DfMpc(const MpcOptions& options) : options_(options) {
   }
   const int m = static_cast<int>(constrained_rows_.size());
   Eigen::MatrixXd rows(m, n);
-  for (int i = 0; i < m; ++i) rows.row(i) = gamma_.row(constrained_rows_[static_cast<std::size_t>(i)]);
+  for (int i = 0; i < m; ++i)
+    rows.row(i) = gamma_.row(constrained_rows_[static_cast<std::size_t>(i)]);
   const Eigen::VectorXd penalty = Eigen::VectorXd::Constant(m, options_.slack_penalty);
 
   solvers_.reserve(kStateDim);
@@ -195,8 +205,10 @@ MpcResult DfMpc::Solve(const State& current, std::span<const ReferenceSample> re
     free_response_.noalias() = phi_ * x0;
     for (int k = 1; k <= n; ++k) {
       const State& r = reference[static_cast<std::size_t>(k)].state;
-      error_(kStateDim * (k - 1) + kPos) = free_response_(kStateDim * (k - 1) + kPos) - r.position(axis);
-      error_(kStateDim * (k - 1) + kVel) = free_response_(kStateDim * (k - 1) + kVel) - r.velocity(axis);
+      error_(kStateDim * (k - 1) + kPos) =
+          free_response_(kStateDim * (k - 1) + kPos) - r.position(axis);
+      error_(kStateDim * (k - 1) + kVel) =
+          free_response_(kStateDim * (k - 1) + kVel) - r.velocity(axis);
       error_(kStateDim * (k - 1) + kAcc) =
           free_response_(kStateDim * (k - 1) + kAcc) - r.acceleration(axis);
     }
@@ -251,7 +263,8 @@ MpcResult DfMpc::Solve(const State& current, std::span<const ReferenceSample> re
     result.predicted_state.jerk(axis) = solution.x(n > 1 ? 1 : 0);
   }
   result.predicted_state.yaw = reference[1].state.yaw;
-  result.command_acceleration = current.acceleration + options_.command_lead_s * result.jerk_command;
+  result.command_acceleration =
+      current.acceleration + options_.command_lead_s * result.jerk_command;
   result.command = ComputeVehicleCommand(result.command_acceleration, result.jerk_command,
                                          reference.front().state.yaw,
                                          reference.front().yaw_rate_radps, options_.flatness);

@@ -45,9 +45,8 @@ std::span<const ReferenceSample> ReferenceSampler::Sample(double time_s, double 
     } else {
       sample.state = trajectory_.StateAt(t);
     }
-    const HeadingYaw heading =
-        YawFollowingHeading(sample.state.velocity, sample.state.acceleration, previous_yaw,
-                            options_.min_heading_speed_mps);
+    const HeadingYaw heading = YawFollowingHeading(sample.state.velocity, sample.state.acceleration,
+                                                   previous_yaw, options_.min_heading_speed_mps);
     sample.state.yaw = UnwrapNear(heading.yaw, previous_yaw);
     sample.yaw_rate_radps = heading.yaw_rate;
     previous_yaw = sample.state.yaw;

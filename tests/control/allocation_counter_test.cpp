@@ -1,6 +1,8 @@
 // Replacement of the malloc family (glibc manual, "Replacing malloc": malloc, free, calloc
 // and realloc, plus the aligned variants), counting every allocation. The counter is a
 // process-wide atomic: test-only state, never used by the library.
+#include "control/allocation_counter.hpp"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
@@ -8,8 +10,6 @@
 #include <cerrno>
 #include <cstddef>
 #include <vector>
-
-#include "control/allocation_counter.hpp"
 
 extern "C" {
 void* __libc_malloc(std::size_t size);

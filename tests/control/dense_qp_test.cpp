@@ -87,9 +87,8 @@ std::string CheckKkt(const Instance& p, const DenseQpSolution& s) {
                        s.bound_multipliers.lpNorm<Eigen::Infinity>();
   const double tol = 1e-7 * scale;
   const double feas = 1e-7 * (1.0 + s.x.lpNorm<Eigen::Infinity>());
-  const Eigen::VectorXd stationarity = p.hessian * s.x + p.gradient +
-                                       p.rows.transpose() * s.row_multipliers +
-                                       s.bound_multipliers;
+  const Eigen::VectorXd stationarity =
+      p.hessian * s.x + p.gradient + p.rows.transpose() * s.row_multipliers + s.bound_multipliers;
   if (stationarity.lpNorm<Eigen::Infinity>() > tol) return "stationarity";
   for (Eigen::Index j = 0; j < s.x.size(); ++j) {
     if (s.x(j) < p.x_lower(j) - feas || s.x(j) > p.x_upper(j) + feas) return "bound feasibility";
@@ -103,11 +102,14 @@ std::string CheckKkt(const Instance& p, const DenseQpSolution& s) {
     const double rho = p.penalty(i);
     const double row_feas = feas * (1.0 + p.rows.row(i).norm());
     if (std::isinf(rho)) {
-      if (value < p.row_lower(i) - row_feas || value > p.row_upper(i) + row_feas) return "hard row feasibility";
+      if (value < p.row_lower(i) - row_feas || value > p.row_upper(i) + row_feas)
+        return "hard row feasibility";
     } else {
       if (std::abs(y) > rho + tol) return "soft multiplier above its penalty";
-      if (value > p.row_upper(i) + row_feas && std::abs(y - rho) > tol) return "violated row without rho";
-      if (value < p.row_lower(i) - row_feas && std::abs(y + rho) > tol) return "violated row without -rho";
+      if (value > p.row_upper(i) + row_feas && std::abs(y - rho) > tol)
+        return "violated row without rho";
+      if (value < p.row_lower(i) - row_feas && std::abs(y + rho) > tol)
+        return "violated row without -rho";
     }
     if (y > tol && value < p.row_upper(i) - row_feas) return "row complementarity (upper)";
     if (y < -tol && value > p.row_lower(i) + row_feas) return "row complementarity (lower)";
@@ -252,13 +254,13 @@ TEST(DenseQpTest, DetectsInfeasibleHardRows) {
   // x1 + x2 >= 3 and x1 - x2 >= 0 but both variables boxed in [0, 1].
   const Eigen::VectorXd lower = Eigen::Vector2d(3.0, 0.0);
   const Eigen::VectorXd upper = Eigen::VectorXd::Constant(2, kInf);
-  const DenseQpSolution& s =
-      solver.Solve(Eigen::VectorXd::Zero(2), Eigen::VectorXd::Zero(2), Eigen::VectorXd::Ones(2), lower, upper);
+  const DenseQpSolution& s = solver.Solve(Eigen::VectorXd::Zero(2), Eigen::VectorXd::Zero(2),
+                                          Eigen::VectorXd::Ones(2), lower, upper);
   EXPECT_EQ(s.status, DenseQpStatus::kInfeasible);
   // The same rows made soft are always solvable.
   DenseQpSolver soft(h, rows, Eigen::VectorXd::Constant(2, 100.0));
-  const DenseQpSolution& t =
-      soft.Solve(Eigen::VectorXd::Zero(2), Eigen::VectorXd::Zero(2), Eigen::VectorXd::Ones(2), lower, upper);
+  const DenseQpSolution& t = soft.Solve(Eigen::VectorXd::Zero(2), Eigen::VectorXd::Zero(2),
+                                        Eigen::VectorXd::Ones(2), lower, upper);
   EXPECT_EQ(t.status, DenseQpStatus::kSolved);
   EXPECT_NEAR(t.x(0), 1.0, 1e-12);
   EXPECT_NEAR(t.x(1), 1.0, 1e-12);
@@ -267,13 +269,14 @@ TEST(DenseQpTest, DetectsInfeasibleHardRows) {
 
 TEST(DenseQpTest, RejectsBrokenPreconditions) {
   const Eigen::MatrixXd not_pd = -Eigen::MatrixXd::Identity(2, 2);
-  EXPECT_THROW(DenseQpSolver(not_pd, Eigen::MatrixXd(0, 2), Eigen::VectorXd(0)), std::invalid_argument);
-  DenseQpSolver solver(Eigen::MatrixXd::Identity(2, 2), Eigen::MatrixXd(0, 2), Eigen::VectorXd(0));
-  EXPECT_THROW(solver.Solve(Eigen::VectorXd::Zero(2), Eigen::VectorXd::Ones(2), Eigen::VectorXd::Zero(2),
-                            Eigen::VectorXd(0), Eigen::VectorXd(0)),
+  EXPECT_THROW(DenseQpSolver(not_pd, Eigen::MatrixXd(0, 2), Eigen::VectorXd(0)),
                std::invalid_argument);
-  EXPECT_THROW(solver.Solve(Eigen::VectorXd::Zero(3), Eigen::VectorXd::Zero(3), Eigen::VectorXd::Zero(3),
-                            Eigen::VectorXd(0), Eigen::VectorXd(0)),
+  DenseQpSolver solver(Eigen::MatrixXd::Identity(2, 2), Eigen::MatrixXd(0, 2), Eigen::VectorXd(0));
+  EXPECT_THROW(solver.Solve(Eigen::VectorXd::Zero(2), Eigen::VectorXd::Ones(2),
+                            Eigen::VectorXd::Zero(2), Eigen::VectorXd(0), Eigen::VectorXd(0)),
+               std::invalid_argument);
+  EXPECT_THROW(solver.Solve(Eigen::VectorXd::Zero(3), Eigen::VectorXd::Zero(3),
+                            Eigen::VectorXd::Zero(3), Eigen::VectorXd(0), Eigen::VectorXd(0)),
                std::invalid_argument);
 }
 
@@ -290,7 +293,8 @@ TEST(DenseQpTest, KktHoldsOnThousandsOfRandomInstances) {
     const double tightness = (trial % 3 == 0) ? 0.05 : (trial % 3 == 1 ? 0.5 : 3.0);
     const Instance p = RandomInstance(rng, n, m, tightness);
     DenseQpSolver solver = MakeSolver(p);
-    const DenseQpSolution& s = solver.Solve(p.gradient, p.x_lower, p.x_upper, p.row_lower, p.row_upper);
+    const DenseQpSolution& s =
+        solver.Solve(p.gradient, p.x_lower, p.x_upper, p.row_lower, p.row_upper);
     ASSERT_EQ(s.status, DenseQpStatus::kSolved) << "trial " << trial;
     const std::string failure = CheckKkt(p, s);
     ASSERT_EQ(failure, "") << "trial " << trial << " n " << n << " m " << m;
@@ -314,7 +318,8 @@ TEST(DenseQpTest, MatchesAlglibOnRandomInstances) {
     const double tightness = (trial % 2 == 0) ? 0.1 : 1.0;
     const Instance p = RandomInstance(rng, n, m, tightness);
     DenseQpSolver solver = MakeSolver(p);
-    const DenseQpSolution& s = solver.Solve(p.gradient, p.x_lower, p.x_upper, p.row_lower, p.row_upper);
+    const DenseQpSolution& s =
+        solver.Solve(p.gradient, p.x_lower, p.x_upper, p.row_lower, p.row_upper);
     ASSERT_EQ(s.status, DenseQpStatus::kSolved);
     Eigen::VectorXd x_ref;
     const double reference = SolveWithAlglib(p, &x_ref);
@@ -340,7 +345,8 @@ TEST(DenseQpTest, ReusesItsWorkspaceWithoutAllocating) {
   int total_active = 0;
   const std::uint64_t before = test::AllocationCount();
   for (const Instance& p : problems) {
-    total_active += solver.Solve(p.gradient, p.x_lower, p.x_upper, p.row_lower, p.row_upper).num_active;
+    total_active +=
+        solver.Solve(p.gradient, p.x_lower, p.x_upper, p.row_lower, p.row_upper).num_active;
   }
   const std::uint64_t after = test::AllocationCount();
   EXPECT_EQ(after - before, 0u);

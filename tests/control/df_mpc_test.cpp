@@ -55,14 +55,16 @@ double EvaluateCost(const MpcOptions& o, const State& x0, std::span<const Refere
     const Eigen::Vector3d wp = terminal ? o.terminal_weight_position : o.weight_position;
     const Eigen::Vector3d wv = terminal ? o.terminal_weight_velocity : o.weight_velocity;
     const Eigen::Vector3d wa = terminal ? o.terminal_weight_acceleration : o.weight_acceleration;
-    cost += wp.dot((x.position - r.position).cwiseAbs2()) + wv.dot((x.velocity - r.velocity).cwiseAbs2()) +
+    cost += wp.dot((x.position - r.position).cwiseAbs2()) +
+            wv.dot((x.velocity - r.velocity).cwiseAbs2()) +
             wa.dot((x.acceleration - r.acceleration).cwiseAbs2());
     if (k > 0) {
       for (int i = 0; i < 3; ++i) {
         const double vmax = o.boxes.max_velocity_mps(i);
         cost += o.slack_penalty * std::max(0.0, std::abs(x.velocity(i)) - vmax);
-        cost += o.slack_penalty * std::max({0.0, x.acceleration(i) - o.boxes.max_acceleration_mps2(i),
-                                            o.boxes.min_acceleration_mps2(i) - x.acceleration(i)});
+        cost +=
+            o.slack_penalty * std::max({0.0, x.acceleration(i) - o.boxes.max_acceleration_mps2(i),
+                                        o.boxes.min_acceleration_mps2(i) - x.acceleration(i)});
       }
     }
     if (terminal) break;
@@ -151,8 +153,8 @@ TEST(DfMpcTest, NoFeasiblePerturbationImprovesTheCost) {
       const double size = (p % 2 == 0) ? 1e-3 : 1.0;
       for (int i = 0; i < perturbed.rows(); ++i)
         for (int a = 0; a < 3; ++a)
-          perturbed(i, a) = std::clamp(perturbed(i, a) + size * normal(rng), -o.boxes.max_jerk_mps3(a),
-                                       o.boxes.max_jerk_mps3(a));
+          perturbed(i, a) = std::clamp(perturbed(i, a) + size * normal(rng),
+                                       -o.boxes.max_jerk_mps3(a), o.boxes.max_jerk_mps3(a));
       EXPECT_GE(EvaluateCost(o, x, reference, perturbed), best - 1e-9 * (1.0 + best));
     }
   }
@@ -173,11 +175,12 @@ TEST(DfMpcTest, InputsStayInTheJerkBoxWhenTheReferenceViolatesIt) {
     const Eigen::MatrixXd& u = mpc.predicted_inputs();
     for (int a = 0; a < 3; ++a) {
       EXPECT_LE(u.col(a).cwiseAbs().maxCoeff(), options.boxes.max_jerk_mps3(a) * (1.0 + 1e-12));
-      if (std::abs(result.jerk_command(a)) >= options.boxes.max_jerk_mps3(a) * (1.0 - 1e-9)) at_bound[a] = true;
+      if (std::abs(result.jerk_command(a)) >= options.boxes.max_jerk_mps3(a) * (1.0 - 1e-9))
+        at_bound[a] = true;
     }
     x = Integrate(x, result.jerk_command, kControlPeriodS);
   }
-  EXPECT_TRUE(at_bound[0] && at_bound[1] && at_bound[2]);  // the box did bind
+  EXPECT_TRUE(at_bound[0] && at_bound[1] && at_bound[2]);              // the box did bind
   EXPECT_LT((x.position - reference[0].state.position).norm(), 0.05);  // and it still got there
 }
 
@@ -187,7 +190,8 @@ TEST(DfMpcTest, StateOutsideTheVelocityBoxIsSoftenedAndReported) {
   std::vector<ReferenceSample> reference(static_cast<std::size_t>(o.horizon_steps) + 1);
   for (std::size_t k = 0; k < reference.size(); ++k) {
     reference[k].state.velocity = Eigen::Vector3d(8.0, 0.0, 0.0);
-    reference[k].state.position = Eigen::Vector3d(8.0 * o.step_s * static_cast<double>(k), 0.0, 0.0);
+    reference[k].state.position =
+        Eigen::Vector3d(8.0 * o.step_s * static_cast<double>(k), 0.0, 0.0);
   }
   // A gust pushed the vehicle to 14 m/s (box: 10 m/s): x_1 cannot be back inside.
   State x;
@@ -255,7 +259,8 @@ TEST(DfMpcTest, HoverCommandIsGravityAndZeroRates) {
   EXPECT_EQ(result.command.status, FlatnessStatus::kOk);
   EXPECT_NEAR(result.command.thrust_acc, kGravity, 1e-12);
   EXPECT_LT(result.command.body_rates.norm(), 1e-12);
-  const Eigen::Matrix3d expected = Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d expected =
+      Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   EXPECT_LT((result.command.attitude - expected).norm(), 1e-12);
 }
 
@@ -301,7 +306,8 @@ TEST(DfMpcTest, CommandUsesThePredictedAcceleration) {
   const MpcResult result = mpc.Solve(x, reference);
   const Eigen::Vector3d expected_acc = x.acceleration + 0.05 * result.jerk_command;
   EXPECT_LT((result.command_acceleration - expected_acc).norm(), 1e-12);
-  const VehicleCommand expected = ComputeVehicleCommand(expected_acc, result.jerk_command, 0.0, 0.0);
+  const VehicleCommand expected =
+      ComputeVehicleCommand(expected_acc, result.jerk_command, 0.0, 0.0);
   EXPECT_NEAR(result.command.thrust_acc, expected.thrust_acc, 1e-12);
   EXPECT_LT((result.command.body_rates - expected.body_rates).norm(), 1e-12);
   EXPECT_GT(result.command.body_rates.norm(), 0.1);  // the reference does ask for motion

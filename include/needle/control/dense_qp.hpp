@@ -93,10 +93,10 @@ class DenseQpSolver {
   int NumConstraints() const { return 2 * num_variables() + 2 * num_rows(); }
   double Penalty(int c) const;
   double Sign(int c) const;
-  double Bound(int c) const;             // effective right-hand side (inf when absent)
+  double Bound(int c) const;  // effective right-hand side (inf when absent)
   double Product(int c, const Eigen::VectorXd& y) const;  // effective normal^T y
-  void LoadNormal(int c);                // minus the effective normal into normal_
-  void AddToActiveSet(int c);            // uses d_ = J^T normal
+  void LoadNormal(int c);                                 // minus the effective normal into normal_
+  void AddToActiveSet(int c);                             // uses d_ = J^T normal
   void DropFromActiveSet(int position);
   void Finish(DenseQpStatus status);
 
@@ -106,7 +106,8 @@ class DenseQpSolver {
   Eigen::MatrixXd rows_t_;  // C^T
   Eigen::VectorXd row_penalty_;
   Eigen::VectorXd row_norm_;
-  Eigen::MatrixXd j0_;  // L^-T with H = L L^T
+  Eigen::VectorXd inverse_norm_;  // 1 per variable, then 1 / |C_r| per row
+  Eigen::MatrixXd j0_;            // L^-T with H = L L^T
   DenseQpOptions options_;
 
   // Data (per-solve workspace, sized at construction).
@@ -114,7 +115,9 @@ class DenseQpSolver {
   Eigen::MatrixXd j_;  // orthogonal-ised factor: J^T N_active = [R; 0]
   Eigen::MatrixXd r_;  // upper triangular
   Eigen::VectorXd x_, normal_, d_, z_, dual_step_, multipliers_, tmp_, row_values_;
-  std::vector<int> active_;          // constraint id per active position
+  Eigen::VectorXd values_;               // (x, C x): the raw left-hand sides
+  Eigen::VectorXd raw_bound_;            // right-hand side per one-sided constraint, not elastic
+  std::vector<int> active_;              // constraint id per active position
   std::vector<std::uint8_t> in_active_;  // per constraint
   std::vector<std::uint8_t> elastic_;    // per constraint (soft rows only)
   int num_active_ = 0;

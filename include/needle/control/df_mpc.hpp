@@ -37,7 +37,7 @@ struct MpcBoxes {
   Eigen::Vector3d max_velocity_mps;       // |v_i| <= max (soft)
   Eigen::Vector3d min_acceleration_mps2;  // min_i <= a_i <= max_i (soft), gravity excluded
   Eigen::Vector3d max_acceleration_mps2;
-  Eigen::Vector3d max_jerk_mps3;          // |j_i| <= max (hard: the input box)
+  Eigen::Vector3d max_jerk_mps3;  // |j_i| <= max (hard: the input box)
 
   // Per-axis v, a, j from the limits; the z acceleration is further limited to
   // [min_thrust - g, max_thrust - g] so that the commanded thrust stays in range (and up).
@@ -62,7 +62,7 @@ struct MpcOptions {
   Eigen::Vector3d terminal_weight_acceleration = Eigen::Vector3d::Constant(1.0);
 
   MpcBoxes boxes = MpcBoxes::FromLimits(VehicleLimits{});  // Eq. 31 (v, a soft; j hard)
-  std::optional<Eigen::AlignedBox3d> position_box;  // soft position box, off by default
+  std::optional<Eigen::AlignedBox3d> position_box;         // soft position box, off by default
 
   // L1 penalty per unit of state-box violation (the slack's price). Exactness: whenever
   // the boxes can be met, the slack is zero provided this exceeds the constraint
@@ -80,10 +80,10 @@ struct MpcOptions {
 
 // Mass-normalised collective thrust (Eq. 32), body rates (Eq. 33 corrected) and attitude.
 struct VehicleCommand {
-  FlatnessStatus status = FlatnessStatus::kOk;  // at a singularity: zero rates, identity
-  double thrust_acc = 0.0;                      // c_d = z_b^T (a + g z_w), m/s^2
-  Eigen::Vector3d body_rates = Eigen::Vector3d::Zero();     // rad/s, body frame
-  Eigen::Matrix3d attitude = Eigen::Matrix3d::Identity();   // [x_b y_b z_b], world from body
+  FlatnessStatus status = FlatnessStatus::kOk;             // at a singularity: zero rates, identity
+  double thrust_acc = 0.0;                                 // c_d = z_b^T (a + g z_w), m/s^2
+  Eigen::Vector3d body_rates = Eigen::Vector3d::Zero();    // rad/s, body frame
+  Eigen::Matrix3d attitude = Eigen::Matrix3d::Identity();  // [x_b y_b z_b], world from body
 };
 
 // Eq. 32-33 from the commanded acceleration (gravity excluded), jerk and yaw / yaw rate.
@@ -97,13 +97,13 @@ struct MpcResult {
                                      // iteration limit (the command is still usable)
   std::string_view message;          // static text, so the result never allocates
   Eigen::Vector3d jerk_command = Eigen::Vector3d::Zero();  // u_0
-  State predicted_state;  // x_1 (p, v, a at t + dt; jerk = u_1)
+  State predicted_state;                                   // x_1 (p, v, a at t + dt; jerk = u_1)
   Eigen::Vector3d command_acceleration = Eigen::Vector3d::Zero();  // a_0 + u_0 * lead
   VehicleCommand command;
-  int iterations = 0;           // active-set changes, summed over the three axes
-  bool slack_active = false;    // some state box is violated in the optimal prediction
-  double max_slack = 0.0;       // largest violation, in the box's unit
-  double cost = 0.0;            // Eq. 30 plus slack penalty, summed over the axes
+  int iterations = 0;         // active-set changes, summed over the three axes
+  bool slack_active = false;  // some state box is violated in the optimal prediction
+  double max_slack = 0.0;     // largest violation, in the box's unit
+  double cost = 0.0;          // Eq. 30 plus slack penalty, summed over the axes
 };
 
 class DfMpc {
@@ -126,17 +126,16 @@ class DfMpc {
   MpcOptions options_;
   // Model: condensed prediction X = Phi x0 + Gamma u, with X stacking (p, v, a) for
   // k = 1..N (3N rows).
-  Eigen::MatrixXd phi_;    // 3N x 3
-  Eigen::MatrixXd gamma_;  // 3N x N
-  std::array<Eigen::VectorXd, 3> weights_;              // 3N per axis (stage, then terminal)
-  std::array<Eigen::MatrixXd, 3> gradient_map_;         // 2 Gamma^T W per axis, N x 3N
-  std::vector<int> constrained_rows_;                   // rows of Gamma that are boxed
-  std::vector<DenseQpSolver> solvers_;                  // one per axis
+  Eigen::MatrixXd phi_;                          // 3N x 3
+  Eigen::MatrixXd gamma_;                        // 3N x N
+  std::array<Eigen::VectorXd, 3> weights_;       // 3N per axis (stage, then terminal)
+  std::array<Eigen::MatrixXd, 3> gradient_map_;  // 2 Gamma^T W per axis, N x 3N
+  std::vector<int> constrained_rows_;            // rows of Gamma that are boxed
+  std::vector<DenseQpSolver> solvers_;           // one per axis
   // Data.
-  Eigen::VectorXd free_response_, error_, gradient_, u_lower_, u_upper_, row_lower_,
-      row_upper_;
-  Eigen::MatrixXd predictions_;  // 3N x 3 (per axis)
-  Eigen::MatrixXd inputs_;       // N x 3
+  Eigen::VectorXd free_response_, error_, gradient_, u_lower_, u_upper_, row_lower_, row_upper_;
+  Eigen::MatrixXd predictions_;          // 3N x 3 (per axis)
+  Eigen::MatrixXd inputs_;               // N x 3
   std::array<Eigen::Vector3d, 3> x0_{};  // measured (p, v, a) per axis at the last Solve
 };
 
