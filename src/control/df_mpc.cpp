@@ -239,6 +239,8 @@ MpcResult DfMpc::Solve(const State& current, std::span<const ReferenceSample> re
     }
     const DenseQpSolution& solution =
         solvers_[ax].Solve(gradient_, u_lower_, u_upper_, row_lower_, row_upper_);
+    // Only the jerk box is hard and it is never empty, so kInfeasible cannot occur: the one
+    // failure left is the iteration limit.
     iteration_limit = iteration_limit || solution.status != DenseQpStatus::kSolved;
     inputs_.col(axis) = solution.x;
     predictions_.col(axis) = free_response_;

@@ -17,8 +17,13 @@
 // constraint to [0, rho_i]; when a multiplier reaches rho_i the constraint becomes
 // "elastic": its term rho_i C_i x moves into the gradient and the constraint is replaced by
 // its reverse (C_i x >= bound) with a fresh multiplier rho_i - lambda_i, again in [0, rho_i].
-// Each step raises the dual objective, so the method ends at the exact optimum (a finite
-// active-set sequence) rather than at an ADMM-style approximate one.
+// Like the original method it stops at an exact optimum after finitely many active-set
+// changes (not at an ADMM-style approximation); the bounded-multiplier extension is checked
+// empirically (KKT and ALGLIB tests), and max_iterations guards against degenerate cycling.
+// Why dual active set: H is fixed, so J0 is computed once and a solve with no active
+// constraint costs two matrix-vector products; each active constraint costs O(n^2). There
+// is no warm start: a cold start from -H^-1 g already needs only the few active-set changes
+// of the current problem (about 4 per axis on an aggressive reference, bench/mpc_bench.cpp).
 //
 // Model vs data: H and C (and the penalties) are fixed at construction, where H is factored
 // once (H = L L^T, J0 = L^-T); Solve() takes the per-problem gradient and bounds, starts
