@@ -1,0 +1,1 @@
+needle_add_stage(flight DEPENDS needle_core needle_control needle_sim needle_scenario)
