@@ -1,12 +1,15 @@
-// Guide (JPS) and corridor timings on the forest (seeds 1..20) and the office.
+// Guide (JPS / A*) and corridor timings on the forest (seeds 1..20) and the office.
 //   cmake --build build --target corridor_bench && ./build/bench/corridor_bench
 // Each benchmark iterates over its scenarios; the reported time is per scenario (the
-// median over repetitions with --benchmark_repetitions). Stages are timed separately:
-// grid inflation, JPS on the inflated grid, classification (Eq. 23), polytope generation.
+// mean; median_* counters are the medians over the per-scenario runs, CPU time of this
+// thread and wall time, so that a loaded machine can be told apart from slow code). Stages
+// are timed separately: grid inflation, the padded GuideGrid, the guide search on it (with a
+// reused workspace, as the planner does), classification (Eq. 23), polytope generation.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <memory>
 #include <string>
 #include <vector>
@@ -23,6 +26,7 @@ constexpr int kForestSeeds = 20;
 struct Case {
   std::unique_ptr<ObstacleMap> map;
   VoxelGrid inflated;
+  std::unique_ptr<GuideGrid> guide_grid;
   Eigen::Vector3d start, goal;
   std::vector<Eigen::Vector3d> guide;
 };
@@ -38,6 +42,7 @@ std::vector<Case> MakeCases(const std::string& name, int count) {
     c.inflated = c.map->occupancy().Inflated(GuideInflationRadius(GuideOptions{}, s.resolution_m));
     c.start = s.start;
     c.goal = s.goal;
+    c.guide_grid = std::make_unique<GuideGrid>(c.inflated);
     c.guide = PlanGuidePathOnGrid(c.inflated, c.start, c.goal).path;
     cases.push_back(std::move(c));
   }
@@ -61,19 +66,79 @@ void Inflate(benchmark::State& state, const std::string& name) {
   }
 }
 
-void Jps(benchmark::State& state, const std::string& name, GuideAlgorithm algorithm) {
+double ThreadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// Per-scenario CPU and wall times of the timed part of each iteration.
+struct PerCase {
+  std::vector<double> cpu_ms, wall_ms;
+  void Report(benchmark::State& state) const {
+    state.counters["median_cpu_ms"] = Median(cpu_ms);
+    state.counters["median_wall_ms"] = Median(wall_ms);
+    state.counters["max_cpu_ms"] = cpu_ms.empty() ? 0.0 : *std::max_element(cpu_ms.begin(), cpu_ms.end());
+  }
+};
+
+void BuildGuideGrid(benchmark::State& state, const std::string& name) {
+  const auto& cases = Cases(name);
+  std::size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(GuideGrid(cases[i++ % cases.size()].inflated));
+}
+
+// The guide search on the prepared grid with one reused workspace.
+void Guide(benchmark::State& state, const std::string& name, GuideAlgorithm algorithm,
+           GuideHeuristic heuristic) {
   const auto& cases = Cases(name);
   GuideOptions options;
   options.algorithm = algorithm;
-  std::size_t i = 0, expansions = 0, failures = 0;
+  options.heuristic = heuristic;
+  GuideWorkspace workspace;
+  for (const Case& c : cases) {  // first touch of the workspace's pages, outside the timing
+    PlanGuidePathOnGrid(*c.guide_grid, c.start, c.goal, options, &workspace);
+  }
+  std::size_t i = 0, failures = 0;
+  double expansions = 0, cells = 0, heuristic_ms = 0, cost = 0;
+  PerCase per_case;
   for (auto _ : state) {
     const Case& c = cases[i++ % cases.size()];
-    const GuideResult r = PlanGuidePathOnGrid(c.inflated, c.start, c.goal, options);
-    expansions += r.expansions;
+    const double cpu0 = ThreadCpuMs();
+    const auto t0 = std::chrono::steady_clock::now();
+    const GuideResult r = PlanGuidePathOnGrid(*c.guide_grid, c.start, c.goal, options, &workspace);
+    per_case.wall_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    per_case.cpu_ms.push_back(ThreadCpuMs() - cpu0);
+    expansions += static_cast<double>(r.expansions);
+    cells += static_cast<double>(r.cells_visited);
+    heuristic_ms += r.heuristic_ms;
+    cost += r.cost_m;
     failures += r.status != Status::kSuccess;
   }
-  state.counters["expansions"] = benchmark::Counter(static_cast<double>(expansions),
-                                                    benchmark::Counter::kAvgIterations);
+  using benchmark::Counter;
+  state.counters["expansions"] = Counter(expansions, Counter::kAvgIterations);
+  state.counters["cells"] = Counter(cells, Counter::kAvgIterations);
+  state.counters["heuristic_ms"] = Counter(heuristic_ms, Counter::kAvgIterations);
+  state.counters["cost_m"] = Counter(cost, Counter::kAvgIterations);
+  state.counters["failures"] = static_cast<double>(failures);
+  per_case.Report(state);
+}
+
+// The old entry point on the VoxelGrid (padded copy and workspace built per call).
+void GuideOnVoxelGrid(benchmark::State& state, const std::string& name) {
+  const auto& cases = Cases(name);
+  std::size_t i = 0, failures = 0;
+  for (auto _ : state) {
+    const Case& c = cases[i++ % cases.size()];
+    failures += PlanGuidePathOnGrid(c.inflated, c.start, c.goal).status != Status::kSuccess;
+  }
   state.counters["failures"] = static_cast<double>(failures);
 }
 
@@ -102,35 +167,53 @@ void Corridor(benchmark::State& state, const std::string& name) {
   state.counters["failures"] = junction_failures;
 }
 
-// JPS + corridor per scenario, the figure the targets refer to.
+// Guide (default options, prepared grid, reused workspace) + corridor per scenario, the
+// figure the targets refer to.
 void GuideAndCorridor(benchmark::State& state, const std::string& name) {
   const auto& cases = Cases(name);
   const BodyShape body;
-  std::size_t i = 0;
-  std::vector<double> per_case_ms;
+  const GuideOptions options;
+  GuideWorkspace workspace;
+  for (const Case& c : cases) PlanGuidePathOnGrid(*c.guide_grid, c.start, c.goal, options, &workspace);
+  std::size_t i = 0, failures = 0;
+  PerCase per_case;
   for (auto _ : state) {
     const Case& c = cases[i++ % cases.size()];
+    const double cpu0 = ThreadCpuMs();
     const auto t0 = std::chrono::steady_clock::now();
-    const GuideResult g = PlanGuidePathOnGrid(c.inflated, c.start, c.goal);
-    benchmark::DoNotOptimize(BuildCorridor(*c.map, g.path, body));
-    per_case_ms.push_back(
+    const GuideResult g = PlanGuidePathOnGrid(*c.guide_grid, c.start, c.goal, options, &workspace);
+    const CorridorResult r = BuildCorridor(*c.map, g.path, body);
+    per_case.wall_ms.push_back(
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    per_case.cpu_ms.push_back(ThreadCpuMs() - cpu0);
+    failures += g.status != Status::kSuccess || r.status != Status::kSuccess;
   }
-  std::sort(per_case_ms.begin(), per_case_ms.end());
-  if (!per_case_ms.empty()) {
-    state.counters["median_ms"] = per_case_ms[per_case_ms.size() / 2];
-    state.counters["max_ms"] = per_case_ms.back();
-  }
+  state.counters["failures"] = static_cast<double>(failures);
+  per_case.Report(state);
 }
 
 BENCHMARK_CAPTURE(Inflate, forest, "forest")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(Inflate, office, "office")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(Jps, forest_jps, "forest", GuideAlgorithm::kJumpPointSearch)
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(Jps, forest_astar, "forest", GuideAlgorithm::kAStar)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(Jps, office_jps, "office", GuideAlgorithm::kJumpPointSearch)
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(Jps, office_astar, "office", GuideAlgorithm::kAStar)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BuildGuideGrid, forest, "forest")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BuildGuideGrid, office, "office")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(Guide, forest_jps_octile, "forest", GuideAlgorithm::kJumpPointSearch,
+                  GuideHeuristic::kOctile)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(Guide, forest_astar_octile, "forest", GuideAlgorithm::kAStar,
+                  GuideHeuristic::kOctile)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(Guide, forest_jps_column, "forest", GuideAlgorithm::kJumpPointSearch,
+                  GuideHeuristic::kColumnProjection)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(Guide, forest_astar_column, "forest", GuideAlgorithm::kAStar,
+                  GuideHeuristic::kColumnProjection)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(Guide, office_jps_octile, "office", GuideAlgorithm::kJumpPointSearch,
+                  GuideHeuristic::kOctile)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(Guide, office_astar_octile, "office", GuideAlgorithm::kAStar,
+                  GuideHeuristic::kOctile)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(Guide, office_jps_column, "office", GuideAlgorithm::kJumpPointSearch,
+                  GuideHeuristic::kColumnProjection)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(Guide, office_astar_column, "office", GuideAlgorithm::kAStar,
+                  GuideHeuristic::kColumnProjection)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(GuideOnVoxelGrid, forest, "forest")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(GuideOnVoxelGrid, office, "office")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(Corridor, forest, "forest")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(Corridor, office, "office")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(GuideAndCorridor, forest, "forest")->Unit(benchmark::kMillisecond);

@@ -1,16 +1,19 @@
 #include "guide/grid_search.hpp"
 
 #include <algorithm>
-#include <limits>
+#include <new>
 
 namespace needle::guide_internal {
 namespace {
 
-constexpr double kSqrt2 = 1.4142135623730951;
-constexpr double kSqrt3 = 1.7320508075688772;
-constexpr std::size_t kMinTableCapacity = 64;
+constexpr std::size_t kMemoCapacity = 1u << 12;  // initial slots of the forced-neighbour memo
+constexpr std::size_t kInitialRecords = 4096;
 // How many expansions pass between two reads of the clock.
 constexpr std::size_t kClockPeriod = 64;
+// Bucket width of the column Dijkstra, voxels: not above the shortest move (1), so that the
+// nodes of one bucket cannot improve each other and each is final when its bucket is read.
+constexpr double kBucketWidth = 1.0;
+constexpr int kBucketCount = 3;  // > longest 2-D move (sqrt 2) / width + 1: a circular queue
 
 // Bits over cube cells of from + d' for every non-zero sub-direction d' of `step`.
 std::uint32_t RequiredCells(const Eigen::Vector3i& from, const Eigen::Vector3i& step) {
@@ -28,6 +31,8 @@ std::uint32_t RequiredCells(const Eigen::Vector3i& from, const Eigen::Vector3i& 
   }
   return bits;
 }
+
+bool InBlock(const Eigen::Vector3i& offset) { return offset.cwiseAbs().maxCoeff() <= 1; }
 
 }  // namespace
 
@@ -57,7 +62,7 @@ MoveTable::MoveTable() {
   for (int u = 0; u < kCubeCells; ++u) {
     for (int v = 0; v < kCubeCells; ++v) {
       const Eigen::Vector3i step = CubeOffset(v) - CubeOffset(u);
-      length_between[u][v] = std::numeric_limits<double>::infinity();
+      length_between[u][v] = kInfinity;
       if (u == v || step.cwiseAbs().maxCoeff() > 1) continue;
       required_between[u][v] = RequiredCells(CubeOffset(u), step);
       length_between[u][v] = std::sqrt(static_cast<double>(step.cwiseAbs().sum()));
@@ -65,69 +70,91 @@ MoveTable::MoveTable() {
   }
 }
 
-std::uint32_t NeighbourPattern(const VoxelGrid& grid, const Eigen::Vector3i& cell) {
-  std::uint32_t bits = 0;
+void LinearMoves::Build(std::int64_t sy, std::int64_t sz) {
+  stride_y = sy;
+  stride_z = sz;
   for (int c = 0; c < kCubeCells; ++c) {
-    if (c != kCubeCentre && grid.Occupied(cell + CubeOffset(c))) bits |= 1u << c;
+    const Eigen::Vector3i o = CubeOffset(c);
+    cube_offset[c] = o.x() + sy * o.y() + sz * o.z();
   }
-  return bits;
-}
-
-double OctileDistance(const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
-  std::array<int, 3> d = {std::abs(a.x() - b.x()), std::abs(a.y() - b.y()),
-                          std::abs(a.z() - b.z())};
-  std::sort(d.begin(), d.end());  // d[0] <= d[1] <= d[2]
-  // sqrt3 * d0 + sqrt2 * (d1 - d0) + (d2 - d1)
-  return (kSqrt3 - kSqrt2) * d[0] + (kSqrt2 - 1.0) * d[1] + d[2];
-}
-
-NodeTable::NodeTable(const VoxelGrid& grid, std::size_t initial_capacity) : dims_(grid.dims()) {
-  std::size_t capacity = kMinTableCapacity;
-  while (capacity < 2 * initial_capacity) capacity *= 2;
-  keys_.assign(capacity, 0);
-  slots_.assign(capacity, 0);
-  records_.reserve(initial_capacity);
-  mask_ = capacity - 1;
-}
-
-std::uint64_t NodeTable::Key(const Eigen::Vector3i& cell) const {
-  return 1 + static_cast<std::uint64_t>(cell.x()) +
-         static_cast<std::uint64_t>(dims_.x()) *
-             (static_cast<std::uint64_t>(cell.y()) +
-              static_cast<std::uint64_t>(dims_.y()) * static_cast<std::uint64_t>(cell.z()));
-}
-
-std::uint32_t NodeTable::FindOrInsert(const Eigen::Vector3i& cell) {
-  const std::uint64_t key = Key(cell);
-  // Fibonacci hashing spreads the consecutive linear indices of neighbouring cells.
-  std::size_t slot = (key * 0x9E3779B97F4A7C15ull) >> 20 & mask_;
-  while (keys_[slot] != 0) {
-    if (keys_[slot] == key) return slots_[slot];
-    slot = (slot + 1) & mask_;
+  int n = 0;
+  for (int c = 0; c < kCubeCells; ++c) {
+    if (c == kCubeCentre) continue;
+    const Eigen::Vector3i d = CubeOffset(c);
+    step[n] = cube_offset[c];
+    shift[n] = c - kCubeCentre;
+    keep[n] = 0;
+    fresh_count[n] = 0;
+    for (int u = 0; u < kCubeCells; ++u) {
+      if (u == kCubeCentre) continue;
+      const Eigen::Vector3i o = CubeOffset(u);
+      if (InBlock(o + d)) {
+        keep[n] |= 1u << u;
+      } else {
+        fresh_bits[n][fresh_count[n]] = static_cast<std::uint8_t>(u);
+        fresh_offsets[n][fresh_count[n]] = cube_offset[u];
+        ++fresh_count[n];
+      }
+    }
+    ++n;
   }
+}
+
+void ForcedMemo::Insert(std::uint64_t key, std::uint32_t value) {
+  if (2 * (count_ + 1) > keys_.size()) Grow();
+  std::size_t slot = Hash(key);
+  while (keys_[slot] != 0) slot = (slot + 1) & mask_;
   keys_[slot] = key;
-  const auto index = static_cast<std::uint32_t>(records_.size());
-  slots_[slot] = index;
-  Record record;
-  record.cell = cell;
-  record.g = std::numeric_limits<double>::infinity();
-  records_.push_back(record);
-  if (2 * records_.size() > keys_.size()) Grow();
-  return index;
+  values_[slot] = value;
+  ++count_;
 }
 
-void NodeTable::Grow() {
-  const std::size_t capacity = 2 * keys_.size();
-  keys_.assign(capacity, 0);
-  slots_.assign(capacity, 0);
-  mask_ = capacity - 1;
-  for (std::uint32_t i = 0; i < records_.size(); ++i) {
-    const std::uint64_t key = Key(records_[i].cell);
-    std::size_t slot = (key * 0x9E3779B97F4A7C15ull) >> 20 & mask_;
-    while (keys_[slot] != 0) slot = (slot + 1) & mask_;
-    keys_[slot] = key;
-    slots_[slot] = i;
+void ForcedMemo::Grow() {
+  std::vector<std::uint64_t> keys = std::move(keys_);
+  std::vector<std::uint32_t> values = std::move(values_);
+  keys_.assign(2 * keys.size(), 0);
+  values_.assign(2 * keys.size(), 0);
+  mask_ = keys_.size() - 1;
+  count_ = 0;
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    if (keys[i] != 0) Insert(keys[i], values[i]);
   }
+}
+
+ZeroedArray::ZeroedArray(std::size_t size) : size_(size) {
+  data_ = static_cast<std::uint64_t*>(std::calloc(size, sizeof(std::uint64_t)));
+  if (data_ == nullptr && size != 0) throw std::bad_alloc();
+}
+ZeroedArray::ZeroedArray(ZeroedArray&& other) noexcept : data_(other.data_), size_(other.size_) {
+  other.data_ = nullptr;
+  other.size_ = 0;
+}
+ZeroedArray& ZeroedArray::operator=(ZeroedArray&& other) noexcept {
+  std::swap(data_, other.data_);
+  std::swap(size_, other.size_);
+  return *this;
+}
+
+Workspace::Workspace() : memo(kMemoCapacity) {
+  records.reserve(kInitialRecords);
+  open.reserve(kInitialRecords);
+}
+
+void Workspace::Begin(const GuideGrid& grid) {
+  if (linear.stride_y != grid.stride_y() || linear.stride_z != grid.stride_z()) {
+    linear.Build(grid.stride_y(), grid.stride_z());
+  }
+  if (slots.size() < grid.padded_size()) {
+    slots = ZeroedArray(grid.padded_size());
+    generation = 0;
+  }
+  if (generation == std::numeric_limits<std::uint32_t>::max()) {
+    slots = ZeroedArray(slots.size());  // every stamp would be reused: start over
+    generation = 0;
+  }
+  ++generation;  // generation 0 never matches: fresh slots are empty
+  records.clear();
+  open.clear();
 }
 
 namespace {
@@ -137,53 +164,123 @@ bool Later(const OpenEntry& a, const OpenEntry& b) {
 }
 }  // namespace
 
-void OpenList::Push(const OpenEntry& entry) {
-  heap_.push_back(entry);
-  std::push_heap(heap_.begin(), heap_.end(), Later);
+void Workspace::Push(const OpenEntry& entry) {
+  open.push_back(entry);
+  std::push_heap(open.begin(), open.end(), Later);
 }
 
-OpenEntry OpenList::Pop() {
-  std::pop_heap(heap_.begin(), heap_.end(), Later);
-  const OpenEntry top = heap_.back();
-  heap_.pop_back();
+OpenEntry Workspace::Pop() {
+  std::pop_heap(open.begin(), open.end(), Later);
+  const OpenEntry top = open.back();
+  open.pop_back();
   return top;
 }
 
-SearchOutput RunAStar(const SearchProblem& problem, const MoveTable& moves, NodeTable* table) {
+Heuristic::Heuristic(const SearchProblem& problem, Workspace* ws) : goal_(problem.goal) {
+  if (problem.heuristic != GuideHeuristic::kColumnProjection) return;
+  // Dijkstra from the goal column over the free columns, 8-connected; a diagonal move needs
+  // both side columns free (the projection of "no corner cutting"). Dial's bucket queue.
+  const GuideGrid& grid = *problem.grid;
+  const std::int64_t sy = grid.stride_y();
+  const std::size_t columns = static_cast<std::size_t>(grid.stride_z());
+  const std::uint8_t* blocked = grid.column_blocked();
+  ws->column_distance.assign(columns, kInfinity);
+  ws->column_done.assign(columns, 0);
+  for (auto& bucket : ws->buckets) bucket.clear();
+  double* dist = ws->column_distance.data();
+  std::uint8_t* done = ws->column_done.data();
+  const std::array<std::int64_t, 4> straight = {1, -1, sy, -sy};
+  struct Diagonal {
+    std::int64_t step, side_a, side_b;
+  };
+  const std::array<Diagonal, 4> diagonal = {Diagonal{1 + sy, 1, sy}, Diagonal{1 - sy, 1, -sy},
+                                            Diagonal{-1 + sy, -1, sy},
+                                            Diagonal{-1 - sy, -1, -sy}};
+  const auto goal_column = static_cast<std::uint32_t>((goal_.x() + 1) + sy * (goal_.y() + 1));
+  dist[goal_column] = 0.0;
+  ws->buckets[0].push_back(goal_column);
+  std::size_t pending = 1;
+  for (std::size_t b = 0; pending != 0; ++b) {
+    std::vector<std::uint32_t>& bucket = ws->buckets[b % kBucketCount];
+    // Entries are appended to later buckets only, so this one is stable while read.
+    for (std::size_t e = 0; e < bucket.size(); ++e) {
+      const std::uint32_t c = bucket[e];
+      --pending;
+      if (done[c]) continue;
+      done[c] = 1;
+      const double dc = dist[c];
+      const auto relax = [&](std::int64_t next, double length) {
+        const double dn = dc + length;
+        if (done[next] || dn >= dist[next]) return;
+        dist[next] = dn;
+        ws->buckets[static_cast<std::size_t>(dn / kBucketWidth) % kBucketCount].push_back(
+            static_cast<std::uint32_t>(next));
+        ++pending;
+      };
+      for (const std::int64_t s : straight) {
+        if (!blocked[c + s]) relax(c + s, 1.0);
+      }
+      for (const Diagonal& d : diagonal) {
+        if (!blocked[c + d.step] && !blocked[c + d.side_a] && !blocked[c + d.side_b]) {
+          relax(c + d.step, kSqrt2);
+        }
+      }
+    }
+    bucket.clear();
+  }
+  column_ = dist;
+  stride_y_ = sy;
+}
+
+SearchOutput RunAStar(const SearchProblem& problem, Workspace* ws) {
   SearchOutput out;
-  NodeTable& nodes = *table;
-  OpenList open(kMinTableCapacity);
-  const std::uint32_t start = nodes.FindOrInsert(problem.start);
-  nodes[start].g = 0.0;
-  nodes[start].parent = start;
-  open.Push({OctileDistance(problem.start, problem.goal), 0.0, start});
-  while (!open.empty()) {
+  const GuideGrid& grid = *problem.grid;
+  ws->Begin(grid);
+  const auto h0 = std::chrono::steady_clock::now();
+  const Heuristic heuristic(problem, ws);
+  out.heuristic_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - h0).count();
+  const std::uint8_t* blocked = grid.blocked();
+  const LinearMoves& lin = ws->linear;
+  const MoveTable& moves = ws->moves;
+  const std::uint32_t goal_index = grid.PaddedIndex(problem.goal);
+  const std::uint32_t start = ws->FindOrInsert(grid.PaddedIndex(problem.start), problem.start);
+  ws->records[start].g = 0.0;
+  ws->records[start].h = heuristic(problem.start);
+  ws->records[start].parent = start;
+  ws->Push({ws->records[start].h, 0.0, start});
+  while (!ws->open.empty()) {
     if (!problem.unlimited_time && out.expansions % kClockPeriod == 0 &&
         std::chrono::steady_clock::now() >= problem.deadline) {
       out.outcome = SearchOutcome::kTimeout;
       return out;
     }
-    const OpenEntry top = open.Pop();
-    if (nodes[top.record].closed || top.g > nodes[top.record].g) continue;  // stale entry
-    nodes[top.record].closed = true;
+    const OpenEntry top = ws->Pop();
+    Record& node = ws->records[top.record];
+    if (node.closed || top.g > node.g) continue;  // stale entry
+    node.closed = true;
     ++out.expansions;
-    const Eigen::Vector3i cell = nodes[top.record].cell;
-    if (cell == problem.goal) {
+    if (node.index == goal_index) {
       out.outcome = SearchOutcome::kFound;
       out.goal_record = top.record;
       return out;
     }
-    const std::uint32_t pattern = NeighbourPattern(*problem.grid, cell);
+    const std::uint32_t index = node.index;
+    const Eigen::Vector3i cell = node.cell;
+    const std::uint32_t pattern = NeighbourPattern(blocked, lin, index);
     for (int d = 0; d < kDirections; ++d) {
       if (pattern & moves.required[d]) continue;
-      const Eigen::Vector3i next = cell + moves.directions[d].offset;
       const double g = top.g + moves.directions[d].length;
-      const std::uint32_t index = nodes.FindOrInsert(next);
+      const auto next_index = static_cast<std::uint32_t>(index + lin.step[d]);
+      const Eigen::Vector3i next_cell = cell + moves.directions[d].offset;
+      const std::uint32_t r = ws->FindOrInsert(next_index, next_cell);
       ++out.cells_visited;
-      if (nodes[index].closed || g >= nodes[index].g) continue;
-      nodes[index].g = g;
-      nodes[index].parent = top.record;
-      open.Push({g + OctileDistance(next, problem.goal), g, index});
+      Record& next = ws->records[r];  // after FindOrInsert: `records` may have grown
+      if (next.closed || g >= next.g) continue;
+      if (next.g == kInfinity) next.h = heuristic(next_cell);
+      next.g = g;
+      next.parent = top.record;
+      ws->Push({g + next.h, g, r});
     }
   }
   out.outcome = SearchOutcome::kNoPath;

@@ -1,14 +1,19 @@
 #pragma once
 // Internals shared by the A* and Jump Point Search of the guide stage: the 26-connected
-// move model without corner cutting, the node table and the open list.
+// move model without corner cutting, its linear-offset form on the padded GuideGrid, the
+// node table, the open list, the forced-neighbour memo and the heuristics.
 #include <Eigen/Core>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
+#include <limits>
+#include <memory>
 #include <vector>
 
-#include "needle/map/obstacle_map.hpp"
+#include "needle/guide/guide_grid.hpp"
+#include "needle/guide/guide_path.hpp"
 
 namespace needle::guide_internal {
 
@@ -18,6 +23,9 @@ inline constexpr int kCubeCentre = 13;
 inline constexpr int kDirections = 26;
 // Slack on path-length comparisons, in voxels (lengths are sums of 1, sqrt 2, sqrt 3).
 inline constexpr double kLengthSlack = 1e-9;
+inline constexpr double kSqrt2 = 1.4142135623730951;
+inline constexpr double kSqrt3 = 1.7320508075688772;
+inline constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 inline int CubeIndex(const Eigen::Vector3i& offset) {
   return (offset.x() + 1) + 3 * (offset.y() + 1) + 9 * (offset.z() + 1);
@@ -26,7 +34,7 @@ inline Eigen::Vector3i CubeOffset(int index) {
   return Eigen::Vector3i(index % 3 - 1, (index / 3) % 3 - 1, index / 9 - 1);
 }
 
-// The move model, tabulated once per search.
+// The move model in cube terms (independent of the grid).
 struct MoveTable {
   struct Direction {
     Eigen::Vector3i offset;
@@ -49,62 +57,161 @@ struct MoveTable {
   MoveTable();
 };
 
-// Occupancy of the 26 neighbours of `cell` as cube bits (the centre bit is left clear).
-std::uint32_t NeighbourPattern(const VoxelGrid& grid, const Eigen::Vector3i& cell);
+// The move model as linear offsets on one padded grid layout (strides), with the data for
+// updating a neighbour pattern incrementally along a jump.
+struct LinearMoves {
+  std::int64_t stride_y = 0;
+  std::int64_t stride_z = 0;
+  std::array<std::int64_t, kCubeCells> cube_offset{};  // linear offset of each block cell
+  std::array<std::int64_t, kDirections> step{};        // linear offset of each direction
+  // After a move by d, the cells of the new block that were in the old one: new bit u is old
+  // bit u + shift[d] (cube indices are linear in the offset), kept by keep[d]; the others
+  // are read from the grid: fresh_bits[d][i] at fresh_offsets[d][i], i < fresh_count[d].
+  std::array<int, kDirections> shift{};
+  std::array<std::uint32_t, kDirections> keep{};
+  std::array<int, kDirections> fresh_count{};
+  std::array<std::array<std::uint8_t, kCubeCells>, kDirections> fresh_bits{};
+  std::array<std::array<std::int64_t, kCubeCells>, kDirections> fresh_offsets{};
 
-// 3-D octile distance in voxels: the exact cost of the move model on an empty grid.
-double OctileDistance(const Eigen::Vector3i& a, const Eigen::Vector3i& b);
-
-// Open-addressing map from a cell to a record index (no allocation per lookup; the table
-// doubles when half full).
-class NodeTable {
- public:
-  struct Record {
-    Eigen::Vector3i cell;
-    double g = 0.0;
-    std::uint32_t parent = 0;   // record index; the start is its own parent
-    std::uint32_t arrivals = 0;  // JPS: bits of the directions it was reached by at cost g
-    bool closed = false;
-  };
-  NodeTable(const VoxelGrid& grid, std::size_t initial_capacity);
-  // Index of the record of `cell`, created with g = +inf when new.
-  std::uint32_t FindOrInsert(const Eigen::Vector3i& cell);
-  Record& operator[](std::uint32_t index) { return records_[index]; }
-  const Record& operator[](std::uint32_t index) const { return records_[index]; }
-
- private:
-  std::uint64_t Key(const Eigen::Vector3i& cell) const;
-  void Grow();
-  Eigen::Vector3i dims_;
-  std::vector<std::uint64_t> keys_;     // linear index + 1; 0 marks an empty slot
-  std::vector<std::uint32_t> slots_;    // record index per slot
-  std::vector<Record> records_;
-  std::size_t mask_ = 0;
+  void Build(std::int64_t stride_y, std::int64_t stride_z);
 };
 
-// Binary heap with lazy deletion: an improved node is pushed again and its stale entries
-// are skipped when popped (keys are never changed in place).
+// Occupancy of the 26 neighbours of padded cell `index` as cube bits (centre bit clear).
+inline std::uint32_t NeighbourPattern(const std::uint8_t* blocked, const LinearMoves& lin,
+                                      std::int64_t index) {
+  std::uint32_t bits = 0;
+  for (int c = 0; c < kCubeCells; ++c) {
+    if (c == kCubeCentre) continue;
+    bits |= static_cast<std::uint32_t>(blocked[index + lin.cube_offset[c]]) << c;
+  }
+  return bits;
+}
+
+// The pattern of index + step[d], from the pattern `old` of index.
+inline std::uint32_t ShiftedPattern(const std::uint8_t* blocked, const LinearMoves& lin,
+                                    std::int64_t new_index, int d, std::uint32_t old) {
+  const int s = lin.shift[d];
+  std::uint32_t bits = (s > 0 ? old >> s : old << -s) & lin.keep[d];
+  const int n = lin.fresh_count[d];
+  for (int i = 0; i < n; ++i) {
+    bits |= static_cast<std::uint32_t>(blocked[new_index + lin.fresh_offsets[d][i]])
+            << lin.fresh_bits[d][i];
+  }
+  return bits;
+}
+
+// 3-D octile distance in voxels: the exact cost of the move model on an empty grid.
+inline double OctileDistance(const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
+  int d0 = std::abs(a.x() - b.x()), d1 = std::abs(a.y() - b.y()), d2 = std::abs(a.z() - b.z());
+  if (d0 > d1) std::swap(d0, d1);
+  if (d1 > d2) std::swap(d1, d2);
+  if (d0 > d1) std::swap(d0, d1);  // d0 <= d1 <= d2
+  // sqrt3 * d0 + sqrt2 * (d1 - d0) + (d2 - d1)
+  return (kSqrt3 - kSqrt2) * d0 + (kSqrt2 - 1.0) * d1 + d2;
+}
+
+// Memo of forced-neighbour masks keyed by (arrival direction, block occupancy): 27 + 5 bits.
+// It depends on the move model only, so it lives as long as the workspace.
+class ForcedMemo {
+ public:
+  explicit ForcedMemo(std::size_t capacity)
+      : keys_(capacity, 0), values_(capacity, 0), mask_(capacity - 1) {}
+  bool Find(std::uint64_t key, std::uint32_t* value) const {
+    for (std::size_t slot = Hash(key); keys_[slot] != 0; slot = (slot + 1) & mask_) {
+      if (keys_[slot] == key) {
+        *value = values_[slot];
+        return true;
+      }
+    }
+    return false;
+  }
+  void Insert(std::uint64_t key, std::uint32_t value);
+
+ private:
+  std::size_t Hash(std::uint64_t key) const {
+    return (key * 0x9E3779B97F4A7C15ull) >> 24 & mask_;
+  }
+  void Grow();
+  std::vector<std::uint64_t> keys_;
+  std::vector<std::uint32_t> values_;
+  std::size_t mask_;
+  std::size_t count_ = 0;
+};
+
+// Zero-initialised array whose pages the OS supplies on first touch (calloc), so a large
+// node-slot table costs only the part of the map a search reaches.
+class ZeroedArray {
+ public:
+  ZeroedArray() = default;
+  explicit ZeroedArray(std::size_t size);
+  ~ZeroedArray() { std::free(data_); }
+  ZeroedArray(const ZeroedArray&) = delete;
+  ZeroedArray& operator=(const ZeroedArray&) = delete;
+  ZeroedArray(ZeroedArray&& other) noexcept;
+  ZeroedArray& operator=(ZeroedArray&& other) noexcept;
+  std::uint64_t& operator[](std::size_t i) { return data_[i]; }
+  std::size_t size() const { return size_; }
+
+ private:
+  std::uint64_t* data_ = nullptr;
+  std::size_t size_ = 0;
+};
+
+struct Record {
+  double g = kInfinity;
+  double h = 0.0;
+  Eigen::Vector3i cell;        // voxel coordinates
+  std::uint32_t index = 0;     // padded linear index
+  std::uint32_t parent = 0;    // record index; the start is its own parent
+  std::uint32_t arrivals = 0;  // JPS: bits of the directions it was reached by at cost g
+  bool closed = false;
+};
+
 struct OpenEntry {
   double f;
   double g;
   std::uint32_t record;
 };
-class OpenList {
- public:
-  explicit OpenList(std::size_t capacity) { heap_.reserve(capacity); }
+
+// Everything a query needs, kept between queries (see GuideWorkspace).
+struct Workspace {
+  Workspace();
+
+  // Sizes the node table for `grid` and starts a new generation (invalidating every record).
+  void Begin(const GuideGrid& grid);
+  // Record of padded cell `index` (voxel `cell`), created with g = +inf when new.
+  std::uint32_t FindOrInsert(std::uint32_t index, const Eigen::Vector3i& cell) {
+    const std::uint64_t slot = slots[index];
+    if ((slot >> 32) == generation) return static_cast<std::uint32_t>(slot);
+    const auto r = static_cast<std::uint32_t>(records.size());
+    slots[index] = (static_cast<std::uint64_t>(generation) << 32) | r;
+    Record& record = records.emplace_back();
+    record.cell = cell;
+    record.index = index;
+    return r;
+  }
   void Push(const OpenEntry& entry);
   OpenEntry Pop();
-  bool empty() const { return heap_.empty(); }
 
- private:
-  std::vector<OpenEntry> heap_;
+  MoveTable moves;
+  LinearMoves linear;
+  ForcedMemo memo;
+  ZeroedArray slots;                 // per padded voxel: generation << 32 | record
+  std::uint32_t generation = 0;
+  std::vector<Record> records;
+  std::vector<OpenEntry> open;       // binary heap, lazy deletion
+  // kColumnProjection: exact distance (voxels) from each padded column to the goal column
+  // over the projected grid, and the bucket queue that computes it.
+  std::vector<double> column_distance;
+  std::vector<std::uint8_t> column_done;
+  std::array<std::vector<std::uint32_t>, 3> buckets;
 };
 
-// Everything a search needs; the algorithms fill `table`, and `goal_record` on success.
 struct SearchProblem {
-  const VoxelGrid* grid = nullptr;
+  const GuideGrid* grid = nullptr;
   Eigen::Vector3i start;
   Eigen::Vector3i goal;
+  GuideHeuristic heuristic = GuideHeuristic::kOctile;
   std::chrono::steady_clock::time_point deadline;
   bool unlimited_time = false;
 };
@@ -114,10 +221,27 @@ struct SearchOutput {
   std::uint32_t goal_record = 0;
   std::size_t expansions = 0;
   std::size_t cells_visited = 0;
+  double heuristic_ms = 0.0;
 };
 
-SearchOutput RunAStar(const SearchProblem& problem, const MoveTable& moves, NodeTable* table);
-SearchOutput RunJumpPointSearch(const SearchProblem& problem, const MoveTable& moves,
-                                NodeTable* table);
+// Heuristic in voxels; consistent, so both searches stay optimal.
+class Heuristic {
+ public:
+  // Prepares the heuristic for `problem` (the column Dijkstra for kColumnProjection).
+  Heuristic(const SearchProblem& problem, Workspace* workspace);
+  double operator()(const Eigen::Vector3i& cell) const {
+    const double octile = OctileDistance(cell, goal_);
+    if (column_ == nullptr) return octile;
+    return std::max(octile, column_[(cell.x() + 1) + stride_y_ * (cell.y() + 1)]);
+  }
+
+ private:
+  Eigen::Vector3i goal_;
+  const double* column_ = nullptr;
+  std::int64_t stride_y_ = 0;
+};
+
+SearchOutput RunAStar(const SearchProblem& problem, Workspace* workspace);
+SearchOutput RunJumpPointSearch(const SearchProblem& problem, Workspace* workspace);
 
 }  // namespace needle::guide_internal

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "guide/grid_search.hpp"
@@ -10,13 +11,11 @@
 namespace needle {
 namespace {
 
-using guide_internal::MoveTable;
-using guide_internal::NodeTable;
+using guide_internal::Record;
 using guide_internal::SearchOutcome;
 using guide_internal::SearchProblem;
 
 constexpr double kHalfSqrt3 = 0.8660254037844386;  // voxel circumradius / edge
-constexpr std::size_t kInitialNodes = 4096;
 // Points closer than this (m) are one path point.
 constexpr double kSamePoint = 1e-12;
 
@@ -31,7 +30,8 @@ std::string Describe(const Eigen::Vector3d& p) {
 }
 
 // Voxel centres where the grid path changes direction, start and goal voxels included.
-std::vector<Eigen::Vector3i> TurningCells(const NodeTable& nodes, std::uint32_t goal_record) {
+std::vector<Eigen::Vector3i> TurningCells(const std::vector<Record>& nodes,
+                                          std::uint32_t goal_record) {
   std::vector<Eigen::Vector3i> cells;
   for (std::uint32_t r = goal_record;; r = nodes[r].parent) {
     cells.push_back(nodes[r].cell);
@@ -65,6 +65,12 @@ std::string GuideOptions::Validate() const {
   if (std::isnan(time_budget_ms) || time_budget_ms < 0.0) {
     return "GuideOptions.time_budget_ms must be >= 0";
   }
+  if (algorithm != GuideAlgorithm::kJumpPointSearch && algorithm != GuideAlgorithm::kAStar) {
+    return "GuideOptions.algorithm must be kJumpPointSearch or kAStar";
+  }
+  if (heuristic != GuideHeuristic::kOctile && heuristic != GuideHeuristic::kColumnProjection) {
+    return "GuideOptions.heuristic must be kOctile or kColumnProjection";
+  }
   return "";
 }
 
@@ -89,9 +95,20 @@ GuideResult PlanGuidePath(const ObstacleMap& map, const Eigen::Vector3d& start,
   return result;
 }
 
-GuideResult PlanGuidePathOnGrid(const VoxelGrid& grid, const Eigen::Vector3d& start,
+GuideResult PlanGuidePathOnGrid(const VoxelGrid& inflated_grid, const Eigen::Vector3d& start,
                                 const Eigen::Vector3d& goal, const GuideOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
+  const GuideGrid grid(inflated_grid);
+  GuideResult result = PlanGuidePathOnGrid(grid, start, goal, options, nullptr);
+  result.time_ms = MillisecondsSince(t0);  // the padded copy is part of this overload's cost
+  return result;
+}
+
+GuideResult PlanGuidePathOnGrid(const GuideGrid& guide_grid, const Eigen::Vector3d& start,
+                                const Eigen::Vector3d& goal, const GuideOptions& options,
+                                GuideWorkspace* workspace) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const VoxelGrid& grid = guide_grid.inflated();
   GuideResult result;
   auto fail = [&](Status status, std::string message) {
     result.status = status;
@@ -123,7 +140,8 @@ GuideResult PlanGuidePathOnGrid(const VoxelGrid& grid, const Eigen::Vector3d& st
   }
 
   SearchProblem problem;
-  problem.grid = &grid;
+  problem.grid = &guide_grid;
+  problem.heuristic = options.heuristic;
   problem.start = start_cell;
   problem.goal = goal_cell;
   problem.unlimited_time = std::isinf(options.time_budget_ms);
@@ -131,14 +149,17 @@ GuideResult PlanGuidePathOnGrid(const VoxelGrid& grid, const Eigen::Vector3d& st
     problem.deadline = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                 std::chrono::duration<double, std::milli>(options.time_budget_ms));
   }
-  const MoveTable moves;
-  NodeTable nodes(grid, kInitialNodes);
+  std::optional<GuideWorkspace> local;
+  if (workspace == nullptr) workspace = &local.emplace();
+  guide_internal::Workspace& ws = workspace->impl();
   const guide_internal::SearchOutput search =
       options.algorithm == GuideAlgorithm::kJumpPointSearch
-          ? guide_internal::RunJumpPointSearch(problem, moves, &nodes)
-          : guide_internal::RunAStar(problem, moves, &nodes);
+          ? guide_internal::RunJumpPointSearch(problem, &ws)
+          : guide_internal::RunAStar(problem, &ws);
   result.expansions = search.expansions;
   result.cells_visited = search.cells_visited;
+  result.heuristic_ms = search.heuristic_ms;
+  const std::vector<Record>& nodes = ws.records;
   if (search.outcome == SearchOutcome::kTimeout) {
     return fail(Status::kTimeout, "guide search exceeded time_budget_ms = " +
                                       std::to_string(options.time_budget_ms));

@@ -13,6 +13,11 @@
 // forced neighbour is a jump point; a diagonal jump also stops where one of its lower-
 // dimensional sub-jumps finds a jump point (H&G Algorithm 2, recursively for the 2-D
 // components of a 3-D diagonal as in JPS3D).
+//
+// Speed: the grid is the padded byte grid of GuideGrid (neighbours at constant linear
+// offsets, no bounds checks); a jump step updates the block occupancy incrementally (only
+// the 9, 15 or 19 cells entering the block are read); nodes live in the workspace's flat
+// slot table. A node is stored once per query; the memo once per workspace.
 #include <algorithm>
 #include <limits>
 
@@ -21,59 +26,14 @@
 namespace needle::guide_internal {
 namespace {
 
-constexpr std::size_t kMemoCapacity = 1u << 12;  // initial slots of the forced-neighbour memo
-constexpr std::size_t kInitialOpenCapacity = 1024;
 // Jump steps between two reads of the clock.
 constexpr std::size_t kClockPeriod = 1024;
 
-// Memo of forced-neighbour masks keyed by (arrival direction, block occupancy): 27 + 5 bits.
-class ForcedMemo {
- public:
-  explicit ForcedMemo(std::size_t capacity) : keys_(capacity, 0), values_(capacity, 0),
-                                             mask_(capacity - 1) {}
-  // Returns true and sets *value when present.
-  bool Find(std::uint64_t key, std::uint32_t* value) const {
-    for (std::size_t slot = Hash(key); keys_[slot] != 0; slot = (slot + 1) & mask_) {
-      if (keys_[slot] == key) {
-        *value = values_[slot];
-        return true;
-      }
-    }
-    return false;
-  }
-  void Insert(std::uint64_t key, std::uint32_t value) {
-    if (2 * (count_ + 1) > keys_.size()) Grow();
-    std::size_t slot = Hash(key);
-    while (keys_[slot] != 0) slot = (slot + 1) & mask_;
-    keys_[slot] = key;
-    values_[slot] = value;
-    ++count_;
-  }
-
- private:
-  std::size_t Hash(std::uint64_t key) const { return (key * 0x9E3779B97F4A7C15ull) >> 24 & mask_; }
-  void Grow() {
-    std::vector<std::uint64_t> keys = std::move(keys_);
-    std::vector<std::uint32_t> values = std::move(values_);
-    keys_.assign(2 * keys.size(), 0);
-    values_.assign(2 * keys.size(), 0);
-    mask_ = keys_.size() - 1;
-    count_ = 0;
-    for (std::size_t i = 0; i < keys.size(); ++i) {
-      if (keys[i] != 0) Insert(keys[i], values[i]);
-    }
-  }
-  std::vector<std::uint64_t> keys_;
-  std::vector<std::uint32_t> values_;
-  std::size_t mask_;
-  std::size_t count_ = 0;
-};
-
 class JumpPointSearch {
  public:
-  JumpPointSearch(const SearchProblem& problem, const MoveTable& moves, NodeTable* table)
-      : problem_(problem), grid_(*problem.grid), moves_(moves), nodes_(*table),
-        memo_(kMemoCapacity), open_(kInitialOpenCapacity) {}
+  JumpPointSearch(const SearchProblem& problem, Workspace* ws)
+      : problem_(problem), grid_(*problem.grid), ws_(*ws), moves_(ws->moves), lin_(ws->linear),
+        blocked_(problem.grid->blocked()), goal_index_(problem.grid->PaddedIndex(problem.goal)) {}
 
   SearchOutput Run();
 
@@ -84,17 +44,19 @@ class JumpPointSearch {
   std::uint32_t ComputeForced(int d, std::uint32_t pattern) const;
   void BlockDistances(int p, std::uint32_t pattern, int min_first_dimension,
                       std::array<double, kCubeCells>* dist) const;
-  // Jumps from `from` (block occupancy `pattern`) along direction d. Returns true and the
-  // jump point in *found; false when the jump runs into an obstacle (or the time is up).
-  bool Jump(const Eigen::Vector3i& from, std::uint32_t pattern, int d, Eigen::Vector3i* found);
+  // Jumps from padded cell `from` (block occupancy `pattern`) along direction d. Returns the
+  // number of steps to the jump point (> 0), or 0 when the jump runs into an obstacle (or
+  // the time is up).
+  int Jump(std::int64_t from, std::uint32_t pattern, int d);
   bool TimeUp();
 
   const SearchProblem& problem_;
-  const VoxelGrid& grid_;
+  const GuideGrid& grid_;
+  Workspace& ws_;
   const MoveTable& moves_;
-  NodeTable& nodes_;
-  ForcedMemo memo_;
-  OpenList open_;
+  const LinearMoves& lin_;
+  const std::uint8_t* blocked_;
+  const std::int64_t goal_index_;
   std::size_t steps_ = 0;
   bool timed_out_ = false;
 };
@@ -104,7 +66,7 @@ void JumpPointSearch::BlockDistances(int p, std::uint32_t pattern, int min_first
   // Dijkstra over the free cells of the block, never through the centre x. Only first
   // moves out of p of dimension >= min_first_dimension are allowed.
   std::array<bool, kCubeCells> done{};
-  dist->fill(std::numeric_limits<double>::infinity());
+  dist->fill(kInfinity);
   done[kCubeCentre] = true;
   done[p] = true;
   for (int v = 0; v < kCubeCells; ++v) {
@@ -117,10 +79,7 @@ void JumpPointSearch::BlockDistances(int p, std::uint32_t pattern, int min_first
   for (int round = 0; round < kCubeCells; ++round) {
     int u = -1;
     for (int c = 0; c < kCubeCells; ++c) {
-      if (!done[c] && (*dist)[c] < std::numeric_limits<double>::infinity() &&
-          (u < 0 || (*dist)[c] < (*dist)[u])) {
-        u = c;
-      }
+      if (!done[c] && (*dist)[c] < kInfinity && (u < 0 || (*dist)[c] < (*dist)[u])) u = c;
     }
     if (u < 0) break;
     done[u] = true;
@@ -155,53 +114,44 @@ std::uint32_t JumpPointSearch::ComputeForced(int d, std::uint32_t pattern) const
   return forced;
 }
 
-std::uint32_t JumpPointSearch::Forced(int d, std::uint32_t pattern) {
+inline std::uint32_t JumpPointSearch::Forced(int d, std::uint32_t pattern) {
   if (pattern == 0) return 0;  // open space: every neighbour has an equal or shorter detour
+  // The memo (in the workspace, kept across queries) makes the derivation run once per
+  // (direction, block occupancy) ever met.
   const std::uint64_t key = 1 + (static_cast<std::uint64_t>(pattern) |
                                  static_cast<std::uint64_t>(d) << kCubeCells);
   std::uint32_t forced = 0;
-  if (memo_.Find(key, &forced)) return forced;
+  if (ws_.memo.Find(key, &forced)) return forced;
   forced = ComputeForced(d, pattern);
-  memo_.Insert(key, forced);
+  ws_.memo.Insert(key, forced);
   return forced;
 }
 
-bool JumpPointSearch::TimeUp() {
+inline bool JumpPointSearch::TimeUp() {
   if (problem_.unlimited_time || ++steps_ % kClockPeriod != 0) return timed_out_;
   if (std::chrono::steady_clock::now() >= problem_.deadline) timed_out_ = true;
   return timed_out_;
 }
 
-bool JumpPointSearch::Jump(const Eigen::Vector3i& from, std::uint32_t pattern, int d,
-                           Eigen::Vector3i* found) {
-  const auto& dir = moves_.directions[d];
-  Eigen::Vector3i cell = from;
+int JumpPointSearch::Jump(std::int64_t from, std::uint32_t pattern, int d) {
+  const std::uint32_t required = moves_.required[d];
+  const std::int64_t step = lin_.step[d];
+  const bool diagonal = moves_.directions[d].dimension >= 2;
+  const std::uint32_t subs = moves_.sub_directions[d] & ~(1u << d);
+  std::int64_t cell = from;
   std::uint32_t here = pattern;
-  while (true) {
-    if (here & moves_.required[d]) return false;  // the next move is blocked
-    if (TimeUp()) return false;
-    cell += dir.offset;
-    if (cell == problem_.goal) {
-      *found = cell;
-      return true;
-    }
-    here = NeighbourPattern(grid_, cell);
-    if (Forced(d, here) != 0) {
-      *found = cell;
-      return true;
-    }
-    if (dir.dimension >= 2) {
+  for (int steps = 1;; ++steps) {
+    if (here & required) return 0;  // the next move is blocked
+    if (TimeUp()) return 0;
+    cell += step;
+    if (cell == goal_index_) return steps;
+    here = ShiftedPattern(blocked_, lin_, cell, d, here);
+    if (Forced(d, here) != 0) return steps;
+    if (diagonal) {
       // Lower-dimensional components first; any jump point they reach makes `cell` one.
-      std::uint32_t subs = moves_.sub_directions[d] & ~(1u << d);
-      Eigen::Vector3i ignored;
-      while (subs != 0) {
-        const int e = __builtin_ctz(subs);
-        subs &= subs - 1;
-        if (Jump(cell, here, e, &ignored)) {
-          *found = cell;
-          return true;
-        }
-        if (timed_out_) return false;
+      for (std::uint32_t s = subs; s != 0; s &= s - 1) {
+        if (Jump(cell, here, __builtin_ctz(s)) != 0) return steps;
+        if (timed_out_) return 0;
       }
     }
   }
@@ -209,60 +159,69 @@ bool JumpPointSearch::Jump(const Eigen::Vector3i& from, std::uint32_t pattern, i
 
 SearchOutput JumpPointSearch::Run() {
   SearchOutput out;
-  const std::uint32_t start = nodes_.FindOrInsert(problem_.start);
-  nodes_[start].g = 0.0;
-  nodes_[start].parent = start;
-  open_.Push({OctileDistance(problem_.start, problem_.goal), 0.0, start});
-  while (!open_.empty()) {
+  ws_.Begin(grid_);
+  const auto h0 = std::chrono::steady_clock::now();
+  const Heuristic heuristic(problem_, &ws_);
+  out.heuristic_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - h0).count();
+  const std::uint32_t start = ws_.FindOrInsert(grid_.PaddedIndex(problem_.start), problem_.start);
+  ws_.records[start].g = 0.0;
+  ws_.records[start].h = heuristic(problem_.start);
+  ws_.records[start].parent = start;
+  ws_.Push({ws_.records[start].h, 0.0, start});
+  const auto finish = [&](SearchOutcome outcome) {
+    out.outcome = outcome;
+    out.cells_visited = steps_;
+    return out;
+  };
+  while (!ws_.open.empty()) {
     if (!problem_.unlimited_time && std::chrono::steady_clock::now() >= problem_.deadline) {
-      out.outcome = SearchOutcome::kTimeout;
-      out.cells_visited = steps_;
-      return out;
+      return finish(SearchOutcome::kTimeout);
     }
-    const OpenEntry top = open_.Pop();
-    if (nodes_[top.record].closed || top.g > nodes_[top.record].g) continue;  // stale entry
-    nodes_[top.record].closed = true;
+    const OpenEntry top = ws_.Pop();
+    {
+      Record& node = ws_.records[top.record];
+      if (node.closed || top.g > node.g) continue;  // stale entry
+      node.closed = true;
+    }
     ++out.expansions;
-    const Eigen::Vector3i cell = nodes_[top.record].cell;
-    if (cell == problem_.goal) {
-      out.outcome = SearchOutcome::kFound;
+    const std::uint32_t index = ws_.records[top.record].index;
+    const Eigen::Vector3i cell = ws_.records[top.record].cell;
+    if (index == goal_index_) {
       out.goal_record = top.record;
-      out.cells_visited = steps_;
-      return out;
+      return finish(SearchOutcome::kFound);
     }
-    const std::uint32_t pattern = NeighbourPattern(grid_, cell);
+    const std::uint32_t pattern = NeighbourPattern(blocked_, lin_, index);
     // The start expands in every direction; other nodes keep the natural and forced
     // successors of every direction they were reached by at their optimal cost.
     std::uint32_t successors = 0;
     if (top.record == start) {
       successors = (1u << kDirections) - 1;
     } else {
-      for (std::uint32_t a = nodes_[top.record].arrivals; a != 0; a &= a - 1) {
+      for (std::uint32_t a = ws_.records[top.record].arrivals; a != 0; a &= a - 1) {
         const int arrival = __builtin_ctz(a);
         successors |= moves_.sub_directions[arrival] | Forced(arrival, pattern);
       }
     }
     for (std::uint32_t bits = successors; bits != 0; bits &= bits - 1) {
       const int d = __builtin_ctz(bits);
-      Eigen::Vector3i jump_point;
-      if (!Jump(cell, pattern, d, &jump_point)) {
-        if (timed_out_) {
-          out.outcome = SearchOutcome::kTimeout;
-          out.cells_visited = steps_;
-          return out;
-        }
+      const int steps = Jump(index, pattern, d);
+      if (steps == 0) {
+        if (timed_out_) return finish(SearchOutcome::kTimeout);
         continue;
       }
-      const int steps = (jump_point - cell).cwiseAbs().maxCoeff();
       const double g = top.g + steps * moves_.directions[d].length;
-      const std::uint32_t index = nodes_.FindOrInsert(jump_point);
-      NodeTable::Record& node = nodes_[index];
+      const auto jump_index = static_cast<std::uint32_t>(index + steps * lin_.step[d]);
+      const Eigen::Vector3i jump_cell = cell + steps * moves_.directions[d].offset;
+      const std::uint32_t r = ws_.FindOrInsert(jump_index, jump_cell);
+      Record& node = ws_.records[r];
       if (g < node.g - kLengthSlack) {
+        if (node.g == kInfinity) node.h = heuristic(jump_cell);
         node.g = g;
         node.parent = top.record;
         node.arrivals = 1u << d;
         node.closed = false;
-      } else if (g <= node.g + kLengthSlack && !((node.arrivals >> d) & 1) && index != start) {
+      } else if (g <= node.g + kLengthSlack && !((node.arrivals >> d) & 1) && r != start) {
         // An equally short arrival from another direction: its successors are needed
         // too (the canonical continuation may be pruned for the first direction).
         node.arrivals |= 1u << d;
@@ -270,19 +229,16 @@ SearchOutput JumpPointSearch::Run() {
       } else {
         continue;
       }
-      open_.Push({node.g + OctileDistance(jump_point, problem_.goal), node.g, index});
+      ws_.Push({node.g + node.h, node.g, r});
     }
   }
-  out.outcome = SearchOutcome::kNoPath;
-  out.cells_visited = steps_;
-  return out;
+  return finish(SearchOutcome::kNoPath);
 }
 
 }  // namespace
 
-SearchOutput RunJumpPointSearch(const SearchProblem& problem, const MoveTable& moves,
-                                NodeTable* table) {
-  JumpPointSearch search(problem, moves, table);
+SearchOutput RunJumpPointSearch(const SearchProblem& problem, Workspace* workspace) {
+  JumpPointSearch search(problem, workspace);
   return search.Run();
 }
 

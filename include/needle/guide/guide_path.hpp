@@ -23,14 +23,30 @@
 #include <vector>
 
 #include "needle/core/status.hpp"
+#include "needle/guide/guide_grid.hpp"
 #include "needle/map/obstacle_map.hpp"
 
 namespace needle {
 
 enum class GuideAlgorithm { kJumpPointSearch, kAStar };
 
+// Both heuristics are consistent lower bounds of the grid cost, so both searches stay
+// optimal with either; they differ in how many nodes the search has to look at.
+enum class GuideHeuristic {
+  // 3-D octile distance to the goal voxel: free to evaluate, blind to walls.
+  kOctile,
+  // max(octile, D(column)), D the exact 8-connected (no corner cutting) distance to the
+  // goal column on the (x, y) projection of the grid where a column is free when any of its
+  // voxels is. Every 3-D move projects onto an allowed 2-D move that is no longer (a z
+  // component only adds length), so D is a lower bound; it is computed per query by a
+  // bucket-queue Dijkstra over the columns. Sees walls that span the full height (building
+  // walls, pillars), which the octile distance does not.
+  kColumnProjection,
+};
+
 struct GuideOptions {
   GuideAlgorithm algorithm = GuideAlgorithm::kJumpPointSearch;
+  GuideHeuristic heuristic = GuideHeuristic::kOctile;
   // Minimum distance, m, from every voxel centre of the path to the surface of every
   // obstacle voxel: feasibility for the vehicle centre only (not the body), so that a guide
   // path exists through a slot narrower than the span (a 0.5 m slot keeps >= 2 free voxels
@@ -54,6 +70,7 @@ struct GuideResult {
   std::size_t expansions = 0;   // nodes taken from the open list
   std::size_t cells_visited = 0;  // cells stepped over by jumps (JPS) or generated (A*)
   double inflate_ms = 0.0;      // building the inflated grid (PlanGuidePath only)
+  double heuristic_ms = 0.0;    // preparing the heuristic (part of time_ms)
   double time_ms = 0.0;         // the search itself
 };
 
@@ -65,7 +82,14 @@ GuideResult PlanGuidePath(const ObstacleMap& map, const Eigen::Vector3d& start,
                           const Eigen::Vector3d& goal, const GuideOptions& options = {});
 
 // The search alone on an already inflated grid (for replanning on one map, and benchmarks).
+// Builds a GuideGrid and a workspace per call; replanning should use the overload below.
 GuideResult PlanGuidePathOnGrid(const VoxelGrid& inflated_grid, const Eigen::Vector3d& start,
                                 const Eigen::Vector3d& goal, const GuideOptions& options = {});
+
+// The search on a prepared grid (build it once per map: GuideGrid(inflated_grid)), with a
+// reusable workspace (nullptr: a temporary one). Same result as the overload above.
+GuideResult PlanGuidePathOnGrid(const GuideGrid& grid, const Eigen::Vector3d& start,
+                                const Eigen::Vector3d& goal, const GuideOptions& options,
+                                GuideWorkspace* workspace);
 
 }  // namespace needle
