@@ -199,23 +199,22 @@ Heuristic::Heuristic(const SearchProblem& problem, Workspace* ws) : goal_(proble
   const auto goal_column = static_cast<std::uint32_t>((goal_.x() + 1) + sy * (goal_.y() + 1));
   dist[goal_column] = 0.0;
   ws->buckets[0].push_back(goal_column);
-  std::size_t pending = 1;
-  for (std::size_t b = 0; pending != 0; ++b) {
+  for (std::size_t b = 0, empty_run = 0; empty_run < kBucketCount; ++b) {
     std::vector<std::uint32_t>& bucket = ws->buckets[b % kBucketCount];
+    empty_run = bucket.empty() ? empty_run + 1 : 0;
     // Entries are appended to later buckets only, so this one is stable while read.
     for (std::size_t e = 0; e < bucket.size(); ++e) {
       const std::uint32_t c = bucket[e];
-      --pending;
-      if (done[c]) continue;
+      if (done[c]) continue;  // a stale entry: c was improved and settled before
       done[c] = 1;
       const double dc = dist[c];
+      // A settled column never passes the test: its distance is <= dc < dn.
       const auto relax = [&](std::int64_t next, double length) {
         const double dn = dc + length;
-        if (done[next] || dn >= dist[next]) return;
+        if (dn >= dist[next]) return;
         dist[next] = dn;
         ws->buckets[static_cast<std::size_t>(dn / kBucketWidth) % kBucketCount].push_back(
             static_cast<std::uint32_t>(next));
-        ++pending;
       };
       for (const std::int64_t s : straight) {
         if (!blocked[c + s]) relax(c + s, 1.0);

@@ -50,11 +50,26 @@ void ExpectValidPath(const VoxelGrid& grid, const GuideResult& r, const Eigen::V
   EXPECT_NEAR(PolylineLength(r.path, first, last), r.cost_m, 1e-9);
 }
 
-GuideOptions WithAlgorithm(GuideAlgorithm algorithm) {
+GuideOptions WithAlgorithm(GuideAlgorithm algorithm,
+                           GuideHeuristic heuristic = GuideHeuristic::kColumnProjection) {
   GuideOptions options;
   options.algorithm = algorithm;
+  options.heuristic = heuristic;
   options.time_budget_ms = std::numeric_limits<double>::infinity();
   return options;
+}
+
+// A random voxel grid of `size`, start and goal at opposite corners (cleared).
+VoxelGrid RandomVoxelGrid(std::mt19937_64* rng, const Eigen::Vector3d& size, double density) {
+  VoxelGrid grid(Eigen::AlignedBox3d(Eigen::Vector3d::Zero(), size), kResolution);
+  std::bernoulli_distribution occupied(density);
+  for (int i = 0; i < grid.dims().x(); ++i)
+    for (int j = 0; j < grid.dims().y(); ++j)
+      for (int k = 0; k < grid.dims().z(); ++k)
+        if (occupied(*rng)) grid.SetOccupied({i, j, k});
+  grid.SetOccupied({0, 0, 0}, false);
+  grid.SetOccupied(grid.dims() - Eigen::Vector3i::Ones(), false);
+  return grid;
 }
 
 // Random voxel noise exercises every forced-neighbour configuration of the 3x3x3 block.
@@ -75,8 +90,9 @@ TEST(GuidePath, JpsCostEqualsAStarOnRandomVoxelGrids) {
     grid.SetOccupied(grid.ToIndex(goal), false);
     const GuideResult jps = PlanGuidePathOnGrid(grid, start, goal,
                                                 WithAlgorithm(GuideAlgorithm::kJumpPointSearch));
-    const GuideResult astar = PlanGuidePathOnGrid(grid, start, goal,
-                                                  WithAlgorithm(GuideAlgorithm::kAStar));
+    // The reference: plain A* with the octile heuristic.
+    const GuideResult astar = PlanGuidePathOnGrid(
+        grid, start, goal, WithAlgorithm(GuideAlgorithm::kAStar, GuideHeuristic::kOctile));
     ASSERT_EQ(jps.status, astar.status) << "trial " << trial;
     if (astar.status != Status::kSuccess) {
       EXPECT_EQ(astar.status, Status::kNoPath);
@@ -111,6 +127,81 @@ TEST(GuidePath, JpsCostEqualsAStarOnRandomObstacleMaps) {
       EXPECT_GE(map.DistanceToNearestPoint(jps.path[i]) - 0.5 * std::sqrt(3.0) * kResolution,
                 GuideOptions{}.centre_clearance_m);
     }
+  }
+}
+
+// Every (algorithm, heuristic) pair against plain A* with the octile heuristic, the
+// reference, on random voxel noise; one workspace serves every query and every grid size
+// (its slot table regrows, its generations invalidate old records).
+TEST(GuidePath, EveryAlgorithmAndHeuristicMatchesOctileAStar) {
+  std::mt19937_64 rng(77);
+  GuideWorkspace workspace;
+  int solved = 0;
+  for (int trial = 0; trial < 120; ++trial) {
+    const Eigen::Vector3d size(1.2 + 0.2 * (trial % 6), 1.0 + 0.1 * (trial % 5),
+                               0.3 + 0.1 * (trial % 4));
+    const VoxelGrid voxels = RandomVoxelGrid(&rng, size, 0.1 + 0.25 * (trial % 5) / 4.0);
+    const GuideGrid grid(voxels);
+    const Eigen::Vector3d start = voxels.ToCenter({0, 0, 0});
+    const Eigen::Vector3d goal = voxels.ToCenter(voxels.dims() - Eigen::Vector3i::Ones());
+    const GuideResult reference = PlanGuidePathOnGrid(
+        grid, start, goal, WithAlgorithm(GuideAlgorithm::kAStar, GuideHeuristic::kOctile),
+        nullptr);
+    solved += reference.status == Status::kSuccess;
+    for (auto algorithm : {GuideAlgorithm::kJumpPointSearch, GuideAlgorithm::kAStar}) {
+      for (auto heuristic : {GuideHeuristic::kOctile, GuideHeuristic::kColumnProjection}) {
+        const GuideResult r = PlanGuidePathOnGrid(grid, start, goal,
+                                                  WithAlgorithm(algorithm, heuristic), &workspace);
+        ASSERT_EQ(r.status, reference.status) << "trial " << trial;
+        if (r.status != Status::kSuccess) continue;
+        EXPECT_NEAR(r.cost_m, reference.cost_m, 1e-9) << "trial " << trial;
+        ExpectValidPath(voxels, r, start, goal);
+      }
+    }
+  }
+  EXPECT_GT(solved, 40);
+}
+
+// The prepared-grid overload with a reused workspace returns what the VoxelGrid overload
+// returns (same path, not only the same cost), query after query.
+TEST(GuidePath, PreparedGridAndReusedWorkspaceGiveTheSameResult) {
+  GuideWorkspace workspace;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    const test::TestWorld world = test::RandomWorld(seed, Eigen::Vector3d(6.0, 4.0, 1.5), 30);
+    const ObstacleMap map = world.Map();
+    const VoxelGrid inflated =
+        map.occupancy().Inflated(GuideInflationRadius(GuideOptions{}, map.resolution()));
+    const GuideGrid grid(inflated);
+    EXPECT_EQ(grid.dims(), inflated.dims());
+    for (auto algorithm : {GuideAlgorithm::kJumpPointSearch, GuideAlgorithm::kAStar}) {
+      const GuideOptions options = WithAlgorithm(algorithm);
+      const GuideResult a = PlanGuidePathOnGrid(inflated, world.start, world.goal, options);
+      const GuideResult b = PlanGuidePathOnGrid(grid, world.start, world.goal, options, &workspace);
+      const GuideResult c = PlanGuidePathOnGrid(grid, world.start, world.goal, options, &workspace);
+      ASSERT_EQ(a.status, b.status) << "seed " << seed;
+      EXPECT_EQ(a.path, b.path) << "seed " << seed;
+      EXPECT_EQ(b.path, c.path) << "seed " << seed;
+      EXPECT_EQ(b.expansions, c.expansions) << "seed " << seed;
+    }
+  }
+}
+
+// The column heuristic sees full-height walls: behind a wall with one far door, it saves
+// expansions against the octile heuristic (the cost stays the same).
+TEST(GuidePath, ColumnHeuristicPrunesBehindFullHeightWalls) {
+  test::TestWorld world = test::SlotWorld(0.65, 0.6);
+  world.start = Eigen::Vector3d(1.0, 3.0, 1.0);
+  world.goal = Eigen::Vector3d(5.0, 3.0, 1.0);
+  const ObstacleMap map = world.Map();
+  for (auto algorithm : {GuideAlgorithm::kJumpPointSearch, GuideAlgorithm::kAStar}) {
+    const GuideResult octile = PlanGuidePath(
+        map, world.start, world.goal, WithAlgorithm(algorithm, GuideHeuristic::kOctile));
+    const GuideResult column = PlanGuidePath(
+        map, world.start, world.goal, WithAlgorithm(algorithm, GuideHeuristic::kColumnProjection));
+    ASSERT_EQ(octile.status, Status::kSuccess);
+    ASSERT_EQ(column.status, Status::kSuccess);
+    EXPECT_NEAR(octile.cost_m, column.cost_m, 1e-9);
+    EXPECT_LT(2 * column.expansions, octile.expansions);
   }
 }
 
@@ -177,6 +268,12 @@ TEST(GuidePath, RejectsBadEndpointsAndOptions) {
   bad = GuideOptions{};
   bad.time_budget_ms = -1.0;
   EXPECT_NE(bad.Validate().find("time_budget_ms"), std::string::npos);
+  bad = GuideOptions{};
+  bad.heuristic = static_cast<GuideHeuristic>(7);
+  EXPECT_NE(bad.Validate().find("heuristic"), std::string::npos);
+  bad = GuideOptions{};
+  bad.algorithm = static_cast<GuideAlgorithm>(7);
+  EXPECT_NE(bad.Validate().find("algorithm"), std::string::npos);
 }
 
 TEST(GuidePath, StartEqualsGoal) {

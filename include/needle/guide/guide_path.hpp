@@ -46,7 +46,7 @@ enum class GuideHeuristic {
 
 struct GuideOptions {
   GuideAlgorithm algorithm = GuideAlgorithm::kJumpPointSearch;
-  GuideHeuristic heuristic = GuideHeuristic::kOctile;
+  GuideHeuristic heuristic = GuideHeuristic::kColumnProjection;
   // Minimum distance, m, from every voxel centre of the path to the surface of every
   // obstacle voxel: feasibility for the vehicle centre only (not the body), so that a guide
   // path exists through a slot narrower than the span (a 0.5 m slot keeps >= 2 free voxels
