@@ -183,7 +183,8 @@ PlanResult PlanTrajectory(const PlanningMap& planning_map, const State& start, c
   if (refined.status != Status::kSuccess) return Fail(result, refined.status, "refine: " + refined.message);
   result.trajectory = std::move(refined.trajectory);
   result.status = Status::kSuccess;
-  if (!refined.message.empty()) result.message = "refine: " + refined.message;
+  // A run that could not be refined safely kept its searched segments: say so.
+  if (refined.stats.runs_fallback > 0) result.message = "refine: " + refined.message;
   return result;
 }
 

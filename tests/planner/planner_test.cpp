@@ -1,0 +1,158 @@
+// The composed pipeline on the built-in scenarios: every plan is checked by the
+// independent verifier against the scenario's ground truth.
+#include "needle/planner/planner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "needle/scenario/generators.hpp"
+#include "needle/verify/verifier.hpp"
+
+namespace needle {
+namespace {
+
+struct Planned {
+  Scenario scenario;
+  PlanResult plan;
+  VerifyResult verify;
+};
+
+Planned PlanScenario(const std::string& name, const ScenarioParameters& parameters, const PlannerOptions& options,
+                     const BodyShape& body = BodyShape()) {
+  Planned out;
+  out.scenario = GenerateScenario(name, parameters);
+  const Scenario& s = out.scenario;
+  const PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide);
+  State start, goal;
+  start.position = s.start;
+  goal.position = s.goal;
+  out.plan = PlanTrajectory(map, start, goal, body, VehicleLimits{}, options);
+  if (out.plan.status == Status::kSuccess) {
+    VerifyOptions v;
+    v.yaw_fallback_rad = out.plan.start_yaw_rad;
+    out.verify = VerifyTrajectory(out.plan.trajectory, body, s.ground_truth, v);
+  }
+  return out;
+}
+
+std::size_t Count(const Trajectory& t, SegmentType type) {
+  std::size_t n = 0;
+  for (const auto& s : t.segments()) n += s.type() == type;
+  return n;
+}
+
+class GapWidths : public ::testing::TestWithParam<double> {};
+
+TEST_P(GapWidths, PlansAVerifiedWholeBodyTrajectory) {
+  ScenarioParameters p;
+  p.gap_width_m = GetParam();
+  for (double res : {0.02, 0.05}) {
+    PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+    options.search.time_resolution_s = res;
+    const Planned r = PlanScenario("gap", p, options);
+    ASSERT_EQ(r.plan.status, Status::kSuccess) << r.plan.message;
+    EXPECT_TRUE(r.verify.ok()) << r.verify.message << " clearance " << r.verify.min_clearance_m;
+    // The bounding sphere (r_s ~ 0.50 m) flags all three widths, so an Att-SFC bridges the
+    // slot and the trajectory has an attitude-aware part.
+    EXPECT_GE(r.plan.corridor.corridor.count(SegmentType::kAttitudeAware), 1u);
+    EXPECT_GE(Count(r.plan.trajectory, SegmentType::kAttitudeAware), 1u);
+    // Refinement never touches the attitude-aware segments.
+    for (std::size_t i = 0; i < r.plan.trajectory.size(); ++i) {
+      if (r.plan.trajectory.segment(i).type() != SegmentType::kAttitudeAware) continue;
+      EXPECT_EQ(r.plan.trajectory.segment(i).coefficients(), r.plan.searched.segment(i).coefficients());
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(PaperWidths, GapWidths, ::testing::Values(0.80, 0.65, 0.50));
+
+TEST(Planner, WideGapNeedsNoAttitudeWithASmallBody) {
+  // A body whose bounding sphere fits the slot: position-only planning only.
+  ScenarioParameters p;
+  p.gap_width_m = 1.4;
+  const BodyShape small = BodyShape::Cuboid(0.2, 0.2, 0.05);
+  const Planned r = PlanScenario("gap", p, PlannerOptions::ForMethod(PlannerMethod::kNeedle), small);
+  ASSERT_EQ(r.plan.status, Status::kSuccess) << r.plan.message;
+  EXPECT_EQ(r.plan.corridor.corridor.count(SegmentType::kAttitudeAware), 0u);
+  EXPECT_EQ(Count(r.plan.trajectory, SegmentType::kAttitudeAware), 0u);
+  EXPECT_TRUE(r.verify.ok()) << r.verify.message;
+}
+
+class WindowAngles : public ::testing::TestWithParam<double> {};
+
+TEST_P(WindowAngles, RollFollowsTheWindow) {
+  ScenarioParameters p;
+  p.window_angle_deg = GetParam();
+  const Planned r = PlanScenario("window", p, PlannerOptions::ForMethod(PlannerMethod::kNeedle));
+  ASSERT_EQ(r.plan.status, Status::kSuccess) << r.plan.message;
+  EXPECT_TRUE(r.verify.ok()) << r.verify.message;
+  EXPECT_GT(r.verify.max_tilt_rad, 0.3);  // it must roll to pass a window 0.5 m high
+}
+
+INSTANTIATE_TEST_SUITE_P(PaperAngles, WindowAngles, ::testing::Values(35.0, 45.0, 55.0));
+
+TEST(Planner, ForestSeedsAreVerified) {
+  int success = 0;
+  for (int seed = 1; seed <= 5; ++seed) {
+    ScenarioParameters p;
+    p.seed = seed;
+    const Planned r = PlanScenario("forest", p, PlannerOptions::ForMethod(PlannerMethod::kNeedle));
+    if (r.plan.status != Status::kSuccess) continue;
+    ++success;
+    EXPECT_TRUE(r.verify.ok()) << "seed " << seed << ": " << r.verify.message;
+  }
+  EXPECT_GE(success, 4);
+}
+
+TEST(Planner, InvalidInputsAreReported) {
+  const Scenario s = GenerateScenario("gap", {});
+  const PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), GuideOptions{});
+  State start, goal;
+  start.position = s.start;
+  goal.position = s.goal;
+  State outside = start;
+  outside.position.y() = -10.0;
+  EXPECT_EQ(PlanTrajectory(map, outside, goal, BodyShape(), VehicleLimits{}, PlannerOptions{}).status,
+            Status::kInvalidInput);
+  State nan = start;
+  nan.position.x() = std::nan("");
+  EXPECT_EQ(PlanTrajectory(map, nan, goal, BodyShape(), VehicleLimits{}, PlannerOptions{}).status,
+            Status::kInvalidInput);
+  VehicleLimits bad;
+  bad.max_velocity_mps = -1.0;
+  const PlanResult r = PlanTrajectory(map, start, goal, BodyShape(), bad, PlannerOptions{});
+  EXPECT_EQ(r.status, Status::kInvalidInput);
+  EXPECT_NE(r.message.find("max_velocity_mps"), std::string::npos) << r.message;
+  State in_wall = start;
+  in_wall.position = Eigen::Vector3d(1.5, 4.0, 1.5);
+  EXPECT_EQ(PlanTrajectory(map, in_wall, goal, BodyShape(), VehicleLimits{}, PlannerOptions{}).status,
+            Status::kStartInCollision);
+  EXPECT_EQ(PlanTrajectory(map, start, in_wall, BodyShape(), VehicleLimits{}, PlannerOptions{}).status,
+            Status::kGoalInCollision);
+  PlannerOptions tiny_budget;
+  tiny_budget.time_budget_ms = 1e-6;
+  const PlanResult t = PlanTrajectory(map, start, goal, BodyShape(), VehicleLimits{}, tiny_budget);
+  EXPECT_EQ(t.status, Status::kTimeout) << t.message;
+}
+
+TEST(Planner, BaseARunsThroughTheSameFacade) {
+  ScenarioParameters p;
+  p.gap_width_m = 0.80;
+  PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kBaseA);
+  options.search.time_budget_ms = 5000.0;
+  const Planned r = PlanScenario("gap", p, options);
+  EXPECT_EQ(r.plan.method, PlannerMethod::kBaseA);
+  EXPECT_EQ(r.plan.corridor.corridor.polytopes.size(), 0u);  // no corridor, no hierarchy
+  if (r.plan.status == Status::kSuccess) {
+    // Base-A checks an ellipsoid against points: the verifier has the last word.
+    EXPECT_EQ(r.plan.trajectory.segment(0).degree() >= 3, true);
+    EXPECT_TRUE(r.verify.status == Status::kSuccess);
+  } else {
+    EXPECT_TRUE(r.plan.status == Status::kTimeout || r.plan.status == Status::kNoPath) << ToString(r.plan.status);
+  }
+}
+
+}  // namespace
+}  // namespace needle
