@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-bash scripts/build.sh
+bash scripts/build.sh -DNEEDLE_BUILD_TESTS=OFF -DNEEDLE_BUILD_BENCH=OFF
 if [[ $# -eq 0 ]]; then
   mkdir -p out
   set -- plan gap --html out/needle_gap.html
