@@ -17,6 +17,11 @@
 // their lower-dimensional components). Here the forced neighbours are not tabulated: they
 // are derived from the pruning definition itself, on the 3x3x3 block around the node
 // (see src/guide/jump_point_search.cpp).
+//
+// Speed: both searches run on a GuideGrid (padded byte grid, guide_grid.hpp) with a reusable
+// GuideWorkspace; the default heuristic (kColumnProjection) is exact on the (x, y) projection,
+// which is what makes a building-sized map fast: with the octile heuristic the office
+// (600 x 450 x 30 voxels) floods most of its free volume before reaching the goal.
 #include <Eigen/Core>
 #include <cstddef>
 #include <string>
