@@ -1,0 +1,179 @@
+#pragma once
+// Closed-loop flight (paper sec. 4 and 5.3): the DF-MPC at control_rate_hz on the simulator's
+// state estimate, its optimum mapped to collective thrust and body rates (Eq. 32-33,
+// ComputeVehicleCommand) and handed to the simulated vehicle's rate loop (BodyRateCommand),
+// then the final state held for settle_s after the reference ends. The result carries the
+// state log, tracking metrics over the reference's duration, MPC solve-time statistics and
+// the contacts MuJoCo detected between the hull and the obstacles.
+//
+// This header names the simulator only by forward declaration: the command line includes it
+// next to the verifier, and needle/sim/sim_model.hpp and needle/verify/verifier.hpp both
+// define needle::ObstacleRef (a clash outside this stage; see the flight stage's report).
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "needle/control/df_mpc.hpp"
+#include "needle/control/reference.hpp"
+#include "needle/core/status.hpp"
+#include "needle/core/trajectory.hpp"
+#include "needle/scenario/scenario.hpp"
+#include "needle/sim/vehicle_params.hpp"
+
+namespace needle {
+
+class SimModel;  // needle/sim/sim_model.hpp
+
+// Which acceleration is the MPC's initial state a_0 (p_0 and v_0 are always the estimate's).
+// Measured on the sec. 5.3 reference (tests/flight), drag fed forward: kPredicted tracks to
+// 6 cm position RMSE, the other two to ~0.4 m. Feeding a measured a_0 back puts the
+// unmodelled lag between the jerk command and the acceleration (rotor time constant 30 ms,
+// rate loop) inside the MPC's loop, which its triple-integrator model cannot account for;
+// with kPredicted the acceleration is closed by the attitude feedback below instead.
+enum class AccelerationFeedback {
+  // The MPC's own prediction for this instant, a_0 = a_prev + j_prev T (default).
+  kPredicted,
+  // The acceleration the commanded thrust produces along the estimated body z, c R e3 - g e3,
+  // plus the modelled drag when it is fed forward (what a vehicle knows without filtering
+  // its accelerometer).
+  kThrustDirection,
+  // The estimate's acceleration (the simulated accelerometer, drag included).
+  kMeasured,
+};
+
+struct FlightOptions {
+  double control_rate_hz = 100.0;  // MPC rate (issue 6: e.g. 100 Hz)
+  double settle_s = 2.0;           // flown after the reference ends, holding its final state
+  MpcOptions mpc;                  // N = 16, dt = 0.15 s (paper sec. 5.3)
+  ReferenceOptions reference;      // must use the MPC's N and dt
+  AccelerationFeedback acceleration_feedback = AccelerationFeedback::kPredicted;
+  // Feed the vehicle's drag (the rotor drag and body drag of its VehicleParams) forward:
+  // the thrust is asked for a - F_drag(v) / m instead of a, the first-order drag-aware
+  // flatness of Faessler, Franchi and Scaramuzza, RA-L 2018 (as FlatInputReplay does).
+  bool drag_feedforward = true;
+  // Attitude feedback on top of the flatness body rates (per body axis, 1/s): the rates of
+  // Eq. 33 are feed-forward for the attitude of the commanded acceleration and reference yaw,
+  // R_d; the vehicle flies its own attitude R, so the command is R^T R_d omega_ff + K e_R with
+  // e_R the rotation vector of R^T R_d. Without it (K = 0, the paper's scheme, attitude closed
+  // only through the acceleration a_0) a yaw error would turn the roll and pitch rates about
+  // the wrong axes. Well below the rate loop's bandwidth (20 1/s in vehicles/default.yaml).
+  Eigen::Vector3d attitude_gain_per_s{8.0, 8.0, 4.0};
+  // The flight is aborted (status kNoPath, "diverged") when the position error exceeds this.
+  double divergence_error_m = 20.0;
+
+  std::string Validate() const;
+};
+
+// One control step: the reference and the true state when the command was computed.
+struct FlightSample {
+  double time_s = 0.0;
+  Eigen::Vector3d reference_position_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d reference_velocity_mps = Eigen::Vector3d::Zero();
+  Eigen::Vector3d reference_acceleration_mps2 = Eigen::Vector3d::Zero();
+  double reference_yaw_rad = 0.0;
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();  // truth
+  Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();
+  Eigen::Vector3d acceleration_mps2 = Eigen::Vector3d::Zero();  // gravity not included
+  Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();  // world from body
+  Eigen::Vector3d body_rates_radps = Eigen::Vector3d::Zero();
+  double thrust_command_mps2 = 0.0;  // mass-normalised collective thrust (Eq. 32)
+  Eigen::Vector3d rate_command_radps = Eigen::Vector3d::Zero();  // Eq. 33
+  double solve_us = 0.0;  // DfMpc::Solve wall time (steady_clock)
+  bool slack_active = false;
+};
+
+// Errors of the true state against the reference, over the control steps with
+// t <= reference duration (norms of the 3-D error vectors).
+struct TrackingMetrics {
+  std::size_t samples = 0;
+  double position_rmse_m = 0.0;
+  double position_max_m = 0.0;
+  double velocity_rmse_mps = 0.0;
+  double velocity_max_mps = 0.0;
+  double acceleration_rmse_mps2 = 0.0;
+  double acceleration_max_mps2 = 0.0;
+  Eigen::Vector3d position_axis_rmse_m = Eigen::Vector3d::Zero();  // per axis x, y, z
+  Eigen::Vector3d velocity_axis_rmse_mps = Eigen::Vector3d::Zero();
+  Eigen::Vector3d acceleration_axis_rmse_mps2 = Eigen::Vector3d::Zero();
+  double final_position_error_m = 0.0;  // at the end of the settle time
+};
+
+struct SolveTimeStats {
+  double p50_us = 0.0;
+  double p99_us = 0.0;
+  double max_us = 0.0;
+  double mean_us = 0.0;
+};
+
+// A contact onset as the simulator's engine (MuJoCo) reported it.
+struct FlightContact {
+  double time_s = 0.0;
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+  double penetration_m = 0.0;
+};
+
+struct FlightResult {
+  // kSuccess when the whole reference plus settle time was flown (contacts or not: see
+  // contact_count); kNoPath when the vehicle diverged; kInvalidInput for invalid options,
+  // an empty reference or a start the vehicle cannot hold.
+  Status status = Status::kInvalidInput;
+  std::string message;
+  std::vector<FlightSample> log;  // one per control step
+  TrackingMetrics tracking;
+  SolveTimeStats solve_time;
+  std::size_t slack_active_steps = 0;
+  std::size_t qp_timeouts = 0;  // MPC solves that hit the QP iteration limit
+  std::size_t contact_count = 0;
+  std::optional<double> first_contact_time_s;
+  double max_penetration_m = 0.0;
+  std::vector<FlightContact> contacts;  // the recorded onsets (bounded by the sim)
+  std::size_t obstacle_geoms = 0;       // obstacle geoms in the MuJoCo model
+  double simulated_s = 0.0;
+  double wall_s = 0.0;
+  double real_time_factor = 0.0;  // simulated_s / wall_s
+
+  bool contact_free() const { return contact_count == 0; }
+};
+
+// Flies `reference` (starting at its first state, yaw start_yaw_rad) in `model`'s world.
+// The vehicle, its noise and wind and the physics options are the model's. Throws
+// std::invalid_argument for a null model.
+FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajectory& reference,
+                           double start_yaw_rad, const FlightOptions& options = {});
+
+// What FlyScenario needs to build the simulated world.
+struct ScenarioFlightOptions {
+  FlightOptions flight;
+  VehicleParams vehicle;           // vehicles/default.yaml's values; noise and wind off
+  double physics_step_s = 1e-3;    // SimOptions::physics_step_s
+  std::uint64_t random_seed = 1;   // estimate noise and wind gusts
+  // A ground plane at the bounds' floor (scenarios carry no floor primitive).
+  bool ground_plane = true;
+  // Point-cloud-only scenarios: voxels within this of the reference become obstacles.
+  double voxel_keep_within_m = 3.0;
+
+  std::string Validate() const;
+};
+
+// Builds the MuJoCo world from the scenario's ground truth (ObstaclesFromScenario; the
+// occupied voxels when it has none) and flies the reference in it.
+FlightResult FlyScenario(const Scenario& scenario, const Trajectory& reference,
+                         double start_yaw_rad, const ScenarioFlightOptions& options = {});
+
+// The log as CSV: a header row, then one row per sample (columns in FlightCsvColumns()).
+std::string FlightCsv(const FlightResult& result);
+std::vector<std::string> FlightCsvColumns();
+// FlightCsv to a file; kInvalidInput with the reason when it cannot be written.
+struct WriteFlightCsvResult {
+  Status status = Status::kSuccess;
+  std::string message;
+  std::size_t rows = 0;
+};
+WriteFlightCsvResult WriteFlightCsv(const FlightResult& result, const std::string& path);
+
+}  // namespace needle
