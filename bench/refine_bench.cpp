@@ -76,10 +76,13 @@ Case Make(Kind kind, std::uint32_t seed) {
       box.min().array() -= defaults.d_safe_m + slack(rng);
       box.max().array() += defaults.d_safe_m + slack(rng);
     } else {
-      // A 2 m box around the piece's start, as a corridor polytope would be.
+      // A 2 m x 1.6 m x 1.6 m free box around the piece (plus d_safe), as a Pos-SFC would be.
       const Eigen::Vector3d centre = 0.5 * (box.min() + box.max());
-      box = Eigen::AlignedBox3d(centre - Eigen::Vector3d(1.0, 0.8, 0.8),
-                                centre + Eigen::Vector3d(1.0, 0.8, 0.8)).extend(Bounds(p).min() - Eigen::Vector3d::Constant(0.3)).extend(Bounds(p).max() + Eigen::Vector3d::Constant(0.3));
+      const Eigen::Vector3d half = Eigen::Vector3d(1.0, 0.8, 0.8).array() + defaults.d_safe_m;
+      const Eigen::Vector3d slack = Eigen::Vector3d::Constant(defaults.d_safe_m + 0.3);
+      const Eigen::AlignedBox3d tight = box;
+      box = Eigen::AlignedBox3d(centre - half, centre + half);
+      box.extend(tight.min() - slack).extend(tight.max() + slack);
     }
     HPolytope poly = HPolytope::FromBox(box);
     if (kind == Kind::kChannelFaces16) {
@@ -115,6 +118,7 @@ void Run(benchmark::State& state, Kind kind) {
   state.counters["qp_rows"] = static_cast<double>(r.stats.qp_rows);
   state.counters["acc_jump_before"] = c.trajectory.MaxJunctionJump(2);
   state.counters["acc_jump_after"] = r.stats.max_acceleration_jump;
+  if (r.stats.runs_fallback > 0) state.SetLabel(r.message);
 }
 
 void BM_RefineChannel(benchmark::State& s) { Run(s, Kind::kChannel); }

@@ -24,11 +24,6 @@ constexpr double kInfeasibilityTolerance = 1e-4;
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
-int SampleCount(double duration, const RunSettings& s) {
-  const int by_interval = static_cast<int>(std::ceil(duration / s.max_sample_interval_s));
-  return std::max(s.samples_per_piece, by_interval);
-}
-
 }  // namespace
 
 Eigen::VectorXd MinJerkRunSolver::ScaledFromStates(const std::vector<JunctionState>& states) const {
@@ -69,59 +64,67 @@ void MinJerkRunSolver::AddRowTranspose(const Row& row, double weight, Eigen::Vec
 
 template <class F>
 void MinJerkRunSolver::ForEachCandidate(const Eigen::VectorXd& x, F&& f) const {
-  for (std::size_t k = 0; k < pieces_; ++k) {
-    const BlockVector left = k >= 1 ? BlockVector(x.segment<kJunctionDim>(kJunctionDim * (k - 1)))
-                                    : start_scaled_;
-    const BlockVector right = k + 1 < pieces_ ? BlockVector(x.segment<kJunctionDim>(kJunctionDim * k))
-                                              : goal_scaled_;
-    const HPolytope& poly = *problem_->polytopes[k];
-    const PieceRows& pr = piece_rows_[k];
-    const Eigen::Index faces = poly.num_faces();
-    for (int i = 0; i < pr.samples; ++i) {
-      const Eigen::Matrix<double, 4, 6>& B = basis_[pr.first_sample + i];
-      Eigen::Matrix<double, 4, 3> values;  // derivative order x axis
-      for (int ax = 0; ax < kAxes; ++ax) {
-        values.col(ax) = B.leftCols<3>() * left.segment<3>(kOrders * ax) +
-                         B.rightCols<3>() * right.segment<3>(kOrders * ax);
+  std::size_t cached_piece = pieces_;
+  BlockVector left, right;
+  for (const Sample& sample : samples_) {
+    const std::size_t k = sample.piece;
+    if (k != cached_piece) {
+      left = k >= 1 ? BlockVector(x.segment<kJunctionDim>(kJunctionDim * (k - 1))) : start_scaled_;
+      right = k + 1 < pieces_ ? BlockVector(x.segment<kJunctionDim>(kJunctionDim * k)) : goal_scaled_;
+      cached_piece = k;
+    }
+    Eigen::Matrix<double, 4, 3> values;  // derivative order x axis
+    for (int ax = 0; ax < kAxes; ++ax) {
+      values.col(ax) = sample.basis.leftCols<3>() * left.segment<3>(kOrders * ax) +
+                       sample.basis.rightCols<3>() * right.segment<3>(kOrders * ax);
+    }
+    const Eigen::Vector3d p = values.row(0).transpose();
+    std::size_t id = sample.first_row;
+    for (const HPolytope* poly : sample.polytopes) {
+      if (poly == nullptr) continue;
+      for (Eigen::Index face = 0; face < poly->num_faces(); ++face) {
+        f(id++, poly->A().row(face).dot(p), -kInfinity, poly->b()(face) - clearance_m_);
       }
-      const std::size_t id = pr.first_row + static_cast<std::size_t>(i) * pr.rows_per_sample;
-      const Eigen::Vector3d p = values.row(0).transpose();
-      for (Eigen::Index face = 0; face < faces; ++face) {
-        f(id + face, poly.A().row(face).dot(p), -kInfinity, poly.b()(face) - clearance_m_);
-      }
-      if (!limit_rows_) continue;
-      for (int order = 1; order <= kOrders; ++order) {
-        for (int ax = 0; ax < kAxes; ++ax) {
-          f(id + faces + kAxes * (order - 1) + ax, values(order, ax), -limit_[order], limit_[order]);
-        }
-      }
+    }
+    if (!limit_rows_) continue;
+    for (int order = 1; order <= kOrders; ++order) {
+      for (int ax = 0; ax < kAxes; ++ax) f(id++, values(order, ax), -limit_[order], limit_[order]);
     }
   }
 }
 
 MinJerkRunSolver::Row MinJerkRunSolver::MakeRow(std::size_t id) const {
-  std::size_t k = 0;
-  while (k + 1 < pieces_ && piece_rows_[k + 1].first_row <= id) ++k;
-  const PieceRows& pr = piece_rows_[k];
-  const std::size_t local = id - pr.first_row;
-  const int sample = static_cast<int>(local / pr.rows_per_sample);
-  const int kind = static_cast<int>(local % pr.rows_per_sample);
-  const Eigen::Matrix<double, 4, 6>& B = basis_[pr.first_sample + sample];
-  const HPolytope& poly = *problem_->polytopes[k];
+  // The sample holding candidate `id`: the last one whose first_row is <= id.
+  const auto it = std::upper_bound(samples_.begin(), samples_.end(), id,
+                                   [](std::size_t v, const Sample& s) { return v < s.first_row; });
+  const Sample& sample = *(it - 1);
+  const std::size_t k = sample.piece;
+  const Eigen::Matrix<double, 4, 6>& B = sample.basis;
+  std::size_t local = id - sample.first_row;
   Row row;
   row.piece = k;
-  if (kind < poly.num_faces()) {  // Eq. 25f at the sample: a^T p(t) <= b - d_safe - margin
+  const HPolytope* poly = nullptr;
+  for (const HPolytope* candidate : sample.polytopes) {
+    if (candidate == nullptr || poly != nullptr) continue;
+    if (local < static_cast<std::size_t>(candidate->num_faces())) {
+      poly = candidate;
+    } else {
+      local -= candidate->num_faces();
+    }
+  }
+  if (poly != nullptr) {  // Eq. 25f at the sample: a^T p(t) <= b - d_safe - margin
+    const Eigen::Index face = static_cast<Eigen::Index>(local);
     for (int ax = 0; ax < kAxes; ++ax) {
       for (int d = 0; d < kOrders; ++d) {
-        row.left(kOrders * ax + d) = poly.A()(kind, ax) * B(0, d);
-        row.right(kOrders * ax + d) = poly.A()(kind, ax) * B(0, kOrders + d);
+        row.left(kOrders * ax + d) = poly->A()(face, ax) * B(0, d);
+        row.right(kOrders * ax + d) = poly->A()(face, ax) * B(0, kOrders + d);
       }
     }
     row.lower = -kInfinity;
-    row.upper = poly.b()(kind) - clearance_m_;
+    row.upper = poly->b()(face) - clearance_m_;
   } else {  // per-axis |d^order p / dt^order| <= limit
-    const int order = 1 + (kind - static_cast<int>(poly.num_faces())) / kAxes;
-    const int ax = (kind - static_cast<int>(poly.num_faces())) % kAxes;
+    const int order = 1 + static_cast<int>(local) / kAxes;
+    const int ax = static_cast<int>(local) % kAxes;
     row.left.segment<3>(kOrders * ax) = B.row(order).head<3>().transpose();
     row.right.segment<3>(kOrders * ax) = B.row(order).tail<3>().transpose();
     row.lower = -limit_[order];
@@ -161,8 +164,7 @@ void MinJerkRunSolver::Setup(const RunProblem& problem, const RunSettings& setti
 
   hessian_.Resize(blocks_);
   linear_ = Eigen::VectorXd::Zero(kJunctionDim * blocks_);
-  piece_rows_.resize(pieces_);
-  basis_.clear();
+  samples_.clear();
 
   Vector6d unscale;
   for (int side = 0; side < 2; ++side) {
@@ -191,22 +193,26 @@ void MinJerkRunSolver::Setup(const RunProblem& problem, const RunSettings& setti
             K.bottomLeftCorner<3, 3>() * start_scaled_.segment<3>(o);
       }
     }
-    // Samples t = 0..T (t = 0 too: a junction must lie in both adjacent pieces' polytopes).
-    const int n = SampleCount(T, settings);
-    PieceRows& pr = piece_rows_[k];
-    pr.first_sample = basis_.size();
-    pr.samples = n + 1;
-    pr.first_row = next_row;
-    pr.rows_per_sample = static_cast<int>(problem.polytopes[k]->num_faces()) +
-                         (limit_rows_ ? kAxes * kOrders : 0);
-    next_row += static_cast<std::size_t>(pr.samples) * pr.rows_per_sample;
+    // Samples at the sub-interval ends, t = 0..T (t = 0 too: a junction must lie in both
+    // adjacent pieces' polytopes).
+    const std::vector<const HPolytope*>& zones = problem.interval_polytopes[k];
+    const int n = static_cast<int>(zones.size());
     for (int i = 0; i <= n; ++i) {
       const double t = T * i / n;
-      Eigen::Matrix<double, 4, 6> B;
+      Sample sample;
+      sample.piece = k;
       for (int d = 0; d <= kOrders; ++d) {
-        B.row(d) = std::pow(time_scale_s_, d) * MonomialDerivativeRow(t, d).transpose() * H;
+        sample.basis.row(d) = std::pow(time_scale_s_, d) * MonomialDerivativeRow(t, d).transpose() * H;
       }
-      basis_.push_back(B);
+      sample.polytopes[0] = zones[std::max(i - 1, 0)];
+      sample.polytopes[1] = zones[std::min(i, n - 1)];
+      if (sample.polytopes[1] == sample.polytopes[0]) sample.polytopes[1] = nullptr;
+      sample.first_row = next_row;
+      for (const HPolytope* poly : sample.polytopes) {
+        if (poly != nullptr) next_row += static_cast<std::size_t>(poly->num_faces());
+      }
+      if (limit_rows_) next_row += kAxes * kOrders;
+      samples_.push_back(sample);
     }
   }
 
@@ -228,6 +234,7 @@ void MinJerkRunSolver::Setup(const RunProblem& problem, const RunSettings& setti
   row_gram_.Resize(blocks_);
   kkt_.Resize(blocks_);
   rows_.clear();
+  candidates_ = next_row;
   in_working_.assign(next_row, 0);
 }
 

@@ -17,7 +17,11 @@ using JunctionState = Eigen::Matrix3d;
 
 struct RunProblem {
   std::vector<double> durations_s;               // one per piece (Eq. 20-21)
-  std::vector<const HPolytope*> polytopes;       // the Pos-SFC of each piece (Eq. 25f)
+  // Eq. 25f per piece: its duration split into equal sub-intervals (the constraint samples are
+  // their end points), each with the Pos-SFC the piece must stay in there. A piece crossing
+  // from one polytope into the next has both; a sample between two sub-intervals is
+  // constrained by both of their polytopes.
+  std::vector<std::vector<const HPolytope*>> interval_polytopes;
   JunctionState start = JunctionState::Zero();   // fixed (25b, 25d)
   JunctionState goal = JunctionState::Zero();    // fixed (25b, 25c)
   std::vector<JunctionState> initial_junctions;  // pieces - 1 interior states (the search's)
@@ -26,8 +30,6 @@ struct RunProblem {
 struct RunSettings {
   double clearance_m = 0.0;  // d_safe + solver margin: the sampled rows' tightening
   VehicleLimits limits;
-  int samples_per_piece = 8;
-  double max_sample_interval_s = 0.05;
   double activation_distance_m = 0.05;
   int max_constraint_rounds = 12;
   int admm_max_iterations = 4000;
@@ -63,13 +65,14 @@ class MinJerkRunSolver {
     double lower = 0.0;
     double upper = 0.0;
   };
-  // Candidate rows are numbered piece by piece: for each sample, one row per face, then one
-  // per (derivative order, axis) when the limits are imposed.
-  struct PieceRows {
-    std::size_t first_sample = 0;  // into basis_
-    int samples = 0;
-    std::size_t first_row = 0;     // global candidate id of its first row
-    int rows_per_sample = 0;
+  // One constraint sample: its rows are the faces of up to two polytopes, then one per
+  // (derivative order, axis) when the limits are imposed; candidate ids are consecutive.
+  struct Sample {
+    std::size_t piece = 0;
+    // Rows b_d with d^d p/dt^d (scaled by T_ref^d) = b_d . [s_left; s_right] per axis.
+    Eigen::Matrix<double, 4, 6> basis;
+    const HPolytope* polytopes[2] = {nullptr, nullptr};
+    std::size_t first_row = 0;
   };
 
   void Setup(const RunProblem& problem, const RunSettings& settings);
@@ -99,10 +102,8 @@ class MinJerkRunSolver {
   BlockVector goal_scaled_ = BlockVector::Zero();
   BlockTridiagonal hessian_;  // P (cost scaled)
   Eigen::VectorXd linear_;    // q
-  std::vector<PieceRows> piece_rows_;
-  // Per sample, the rows b_d with d^d p/dt^d (scaled by T_ref^d) = b_d . [s_left; s_right]
-  // per axis, d = 0..3.
-  std::vector<Eigen::Matrix<double, 4, 6>> basis_;
+  std::vector<Sample> samples_;
+  std::size_t candidates_ = 0;
   std::vector<Row> rows_;             // the working set
   std::vector<char> in_working_;      // by candidate id
   BlockTridiagonal row_gram_;  // A_W^T A_W of the working set

@@ -145,6 +145,15 @@ PolynomialMaximum MaximizePolynomial(std::span<const double> coefficients, doubl
 
 ContainmentCertificate CertifyContainment(const PolynomialSegment& segment,
                                           const HPolytope& polytope, double margin_m) {
+  return CertifyContainment(segment, polytope, margin_m, 0.0, segment.duration());
+}
+
+ContainmentCertificate CertifyContainment(const PolynomialSegment& segment,
+                                          const HPolytope& polytope, double margin_m,
+                                          double t_begin, double t_end) {
+  if (!(t_begin >= 0.0 && t_begin <= t_end && t_end <= segment.duration())) {
+    throw std::invalid_argument("CertifyContainment: need 0 <= t_begin <= t_end <= duration");
+  }
   if (segment.degree() > kMaxPolynomialDegree) {
     throw std::invalid_argument("CertifyContainment: segment degree above kMaxPolynomialDegree");
   }
@@ -156,7 +165,7 @@ ContainmentCertificate CertifyContainment(const PolynomialSegment& segment,
     g.fill(0.0);
     for (int k = 0; k <= segment.degree(); ++k) g[k] = polytope.A().row(face).dot(c.col(k));
     g[0] += margin_m - polytope.b()(face);
-    const PolynomialMaximum m = Maximize(g, segment.degree(), 0.0, segment.duration());
+    const PolynomialMaximum m = Maximize(g, segment.degree(), t_begin, t_end);
     if (m.value > worst.max_violation_m) worst = {m.value, face, m.time};
   }
   return worst;

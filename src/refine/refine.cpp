@@ -1,7 +1,9 @@
 #include "needle/refine/refine.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -37,6 +39,54 @@ PolynomialSegment QuinticPiece(const JunctionState& from, const JunctionState& t
     c.row(ax) = (M * s).transpose();
   }
   return PolynomialSegment(std::move(c), duration, type, corridor_index);
+}
+
+int SampleCount(double duration, int samples_per_piece, double max_interval_s) {
+  return std::max(samples_per_piece, static_cast<int>(std::ceil(duration / max_interval_s)));
+}
+
+// The Pos-SFCs a position-only segment may occupy: the search attributes samples in corridor
+// order, from the polytope the previous segment ended in up to the one this segment ends in
+// (its corridor_index), so a segment crossing a polytope boundary lies in their union.
+std::vector<std::size_t> CandidatePolytopes(const Trajectory& searched, const Corridor& corridor,
+                                            std::size_t k) {
+  const std::size_t hi = *searched.segment(k).corridor_index();
+  std::size_t lo = k == 0 ? 0 : searched.segment(k - 1).corridor_index().value_or(hi);
+  lo = std::min(lo, hi);
+  std::vector<std::size_t> out;
+  for (std::size_t i = lo; i <= hi; ++i) {
+    if (corridor.polytopes[i].type == SegmentType::kPositionOnly) out.push_back(i);
+  }
+  if (out.empty()) out.push_back(hi);
+  return out;
+}
+
+// Eq. 25f made precise for pieces that cross polytopes: the piece's duration is split into
+// `intervals` equal parts and each part gets the polytope that holds the searched segment
+// there (exactly, with d_safe; the latest in corridor order if several, the least violated
+// if none). A segment wholly inside its own corridor_index polytope keeps that one throughout.
+std::vector<std::size_t> IntervalPolytopes(const PolynomialSegment& seg, const Corridor& corridor,
+                                           const std::vector<std::size_t>& candidates,
+                                           int intervals, double d_safe) {
+  const std::size_t own = *seg.corridor_index();
+  if (candidates.size() == 1 ||
+      CertifyContainment(seg, corridor.polytopes[own].polytope, d_safe).max_violation_m <= 0.0) {
+    return std::vector<std::size_t>(intervals, own);
+  }
+  std::vector<std::size_t> out(intervals);
+  for (int j = 0; j < intervals; ++j) {
+    const double t0 = seg.duration() * j / intervals;
+    const double t1 = std::min(seg.duration(), seg.duration() * (j + 1) / intervals);
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t c : candidates) {
+      const double v = CertifyContainment(seg, corridor.polytopes[c].polytope, d_safe, t0, t1).max_violation_m;
+      if (v <= 0.0 || v < best) {
+        best = std::min(best, v);
+        out[j] = c;
+      }
+    }
+  }
+  return out;
 }
 
 struct Run {
@@ -147,10 +197,10 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
   std::string fallbacks;
   for (const Run& run : runs) {
     refine_internal::RunProblem problem;
+    std::vector<std::vector<std::size_t>> candidates;
     for (std::size_t k = run.begin; k < run.end; ++k) {
-      const PolynomialSegment& seg = searched.segment(k);
-      problem.durations_s.push_back(seg.duration());
-      problem.polytopes.push_back(&corridor.polytopes[*seg.corridor_index()].polytope);
+      problem.durations_s.push_back(searched.segment(k).duration());
+      candidates.push_back(CandidatePolytopes(searched, corridor, k));
     }
     // Eq. 25b-d: the run's ends are the global start/goal or the fixed attitude-aware
     // segments' boundary states.
@@ -195,8 +245,16 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
     std::vector<PolynomialSegment> pieces;
     for (int attempt = 0; attempt <= options.max_sample_doublings; ++attempt) {
       const int factor = 1 << attempt;
-      settings.samples_per_piece = options.samples_per_piece * factor;
-      settings.max_sample_interval_s = options.max_sample_interval_s / factor;
+      std::vector<std::vector<std::size_t>> zones;
+      problem.interval_polytopes.clear();
+      for (std::size_t k = run.begin; k < run.end; ++k) {
+        const PolynomialSegment& seg = searched.segment(k);
+        const int n = SampleCount(seg.duration(), options.samples_per_piece * factor,
+                                  options.max_sample_interval_s / factor);
+        zones.push_back(IntervalPolytopes(seg, corridor, candidates[k - run.begin], n, options.d_safe_m));
+        problem.interval_polytopes.emplace_back();
+        for (std::size_t z : zones.back()) problem.interval_polytopes.back().push_back(&corridor.polytopes[z].polytope);
+      }
       const refine_internal::RunSolution sol = solver.Solve(problem, settings);
       result.stats.qp_iterations += sol.iterations;
       result.stats.qp_rows = std::max(result.stats.qp_rows, sol.working_rows);
@@ -217,9 +275,21 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
         PolynomialSegment piece = QuinticPiece(sol.junctions[k - run.begin],
                                                sol.junctions[k - run.begin + 1], seg.duration(),
                                                seg.type(), seg.corridor_index());
-        // The hard guarantee (Eq. 25f with d_safe at all times, and the limits), exact.
-        const ContainmentCertificate cert = CertifyContainment(
-            piece, corridor.polytopes[*seg.corridor_index()].polytope, options.d_safe_m);
+        // The hard guarantee (Eq. 25f with d_safe at all times, and the limits), exact, over
+        // each stretch of the piece assigned to one polytope.
+        const std::vector<std::size_t>& zone = zones[k - run.begin];
+        const int n = static_cast<int>(zone.size());
+        ContainmentCertificate cert{-std::numeric_limits<double>::infinity(), 0, 0.0};
+        for (int j = 0; j < n;) {
+          int e = j + 1;
+          while (e < n && zone[e] == zone[j]) ++e;
+          const double t0 = seg.duration() * j / n;
+          const double t1 = e == n ? seg.duration() : seg.duration() * e / n;
+          const ContainmentCertificate c =
+              CertifyContainment(piece, corridor.polytopes[zone[j]].polytope, options.d_safe_m, t0, t1);
+          if (c.max_violation_m > cert.max_violation_m) cert = c;
+          j = e;
+        }
         if (cert.max_violation_m > kCertificateTolerance) {
           ok = false;
           reason = "segment " + std::to_string(k) + " leaves its Pos-SFC by " +

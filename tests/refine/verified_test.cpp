@@ -16,21 +16,21 @@ namespace {
 using refine_test::kTau;
 
 // A straight channel along +x between two walls (|y| >= half_width) and under/over slabs
-// (z outside [z_lo, z_hi]). The Pos-SFCs are overlapping boxes of the free channel shrunk by
-// the body's bounding radius, so a centre inside them with d_safe keeps the whole body free
+// (z outside [z_lo, z_hi]). The Pos-SFCs are overlapping boxes of the free channel; with
+// d_safe = r_s (the default) a centre inside them with d_safe keeps the whole body free
 // (the meaning of a Pos-SFC, sec. 3.2.1).
 struct Channel {
   static constexpr double kHalfWidth = 1.2;
   static constexpr double kZLow = 0.2;
   static constexpr double kZHigh = 2.8;
   static constexpr double kLength = 16.0;
-  static constexpr double kBoxLength = 2.0;
+  static constexpr double kBoxLength = 3.0;
   static constexpr double kBoxStride = 1.0;
 
   GroundTruth truth;
   Corridor corridor;
 
-  explicit Channel(const BodyShape& body) {
+  Channel() {
     const double wall = 0.5;
     auto box = [](Eigen::Vector3d c, Eigen::Vector3d h) {
       GroundTruthBox b;
@@ -43,12 +43,11 @@ struct Channel {
     truth.boxes.push_back(box({mid, -kHalfWidth - wall, 1.5}, {mid + 2, wall, 2}));
     truth.boxes.push_back(box({mid, 0, kZLow - wall}, {mid + 2, kHalfWidth + 1, wall}));
     truth.boxes.push_back(box({mid, 0, kZHigh + wall}, {mid + 2, kHalfWidth + 1, wall}));
-    const double r = body.bounding_radius();
     for (double x0 = -2.0; x0 < kLength + 2.0; x0 += kBoxStride) {
       corridor.polytopes.push_back(
-          {HPolytope::FromBox(Eigen::AlignedBox3d(Eigen::Vector3d(x0, -kHalfWidth + r, kZLow + r),
-                                                  Eigen::Vector3d(x0 + kBoxLength, kHalfWidth - r,
-                                                                  kZHigh - r))),
+          {HPolytope::FromBox(Eigen::AlignedBox3d(Eigen::Vector3d(x0, -kHalfWidth, kZLow),
+                                                  Eigen::Vector3d(x0 + kBoxLength, kHalfWidth,
+                                                                  kZHigh))),
            SegmentType::kPositionOnly});
     }
   }
@@ -58,7 +57,7 @@ struct Channel {
 // the first box that holds it with d_safe (exactly). Returns false if one does not fit.
 bool WeavingChain(std::mt19937& rng, const Channel& ch, double d_safe, int count,
                   const std::vector<int>& attitude_aware, Trajectory& out) {
-  std::uniform_real_distribution<double> noise(-3.0, 3.0);
+  std::uniform_real_distribution<double> noise(-2.0, 2.0);
   State s;
   s.position = Eigen::Vector3d(0, 0, 1.5);
   for (int i = 0; i < count; ++i) {
@@ -86,7 +85,7 @@ bool WeavingChain(std::mt19937& rng, const Channel& ch, double d_safe, int count
 
 TEST(RefineVerified, RefinedChannelTrajectoriesPassTheVerifier) {
   const BodyShape body;
-  const Channel channel(body);
+  const Channel channel;
   std::mt19937 rng(31);
   RefineOptions o;
   VerifyOptions v;
@@ -104,8 +103,9 @@ TEST(RefineVerified, RefinedChannelTrajectoriesPassTheVerifier) {
     EXPECT_TRUE(before.ok()) << "the synthetic search output itself must be safe";
     EXPECT_TRUE(after.collision_free) << "trial " << trial << " clearance " << after.min_clearance_m;
     EXPECT_TRUE(after.ok()) << "trial " << trial << ": " << after.violations.size() << " violations";
-    // The body keeps at least d_safe from the walls (centre d_safe inside the shrunk boxes).
-    EXPECT_GE(after.min_clearance_m, o.d_safe_m - v.max_step_m - 1e-6);
+    // The body's bounding sphere stays inside the channel, so the cuboid keeps a gap.
+    EXPECT_GT(after.min_clearance_m, 0.0);
+    EXPECT_NEAR(o.d_safe_m, body.bounding_radius(), 1e-12);
   }
   EXPECT_GE(trials, 8u);
   EXPECT_GE(refined, 2 * trials);  // most of the runs around the fixed segments are refined

@@ -39,6 +39,11 @@ struct ContainmentCertificate {
 };
 ContainmentCertificate CertifyContainment(const PolynomialSegment& segment,
                                           const HPolytope& polytope, double margin_m);
+// The same over the local time window [t_begin, t_end] of the segment (0 <= t_begin <= t_end
+// <= duration; throws std::invalid_argument otherwise).
+ContainmentCertificate CertifyContainment(const PolynomialSegment& segment,
+                                          const HPolytope& polytope, double margin_m,
+                                          double t_begin, double t_end);
 
 // Exact per-axis maxima of |v|, |a|, |j| over a segment, and whether they respect the limits.
 struct DerivativeBounds {

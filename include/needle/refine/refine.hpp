@@ -39,8 +39,11 @@
 //   samples (up to max_sample_doublings times); if it still fails, the run falls back to its
 //   searched segments (counted in Stats::runs_fallback and named in the message). No unsafe
 //   refined piece is ever returned.
+#include <cmath>
 #include <cstddef>
 #include <string>
+
+#include "needle/core/body_shape.hpp"
 
 #include "needle/core/status.hpp"
 #include "needle/core/trajectory.hpp"
@@ -64,9 +67,13 @@ enum class LimitPolicy {
 };
 
 struct RefineOptions {
-  // Clearance from every Pos-SFC face (Eq. 11, 25f). The paper gives no value; it must match
-  // the one the search used for its position-only checks.
-  double d_safe_m = 0.1;
+  // Clearance from every Pos-SFC face (Eq. 11, 25f). It must match the one the corridor and
+  // the search used for their position-only checks; their default, and this one, is the
+  // bounding radius r_s of the default body, which makes the position-only guarantee a
+  // whole-body one at any attitude.
+  double d_safe_m = std::sqrt(BodyShape::kDefaultHalfLengthX * BodyShape::kDefaultHalfLengthX +
+                              BodyShape::kDefaultHalfLengthY * BodyShape::kDefaultHalfLengthY +
+                              BodyShape::kDefaultHalfLengthZ * BodyShape::kDefaultHalfLengthZ);
   VehicleLimits limits;  // per-axis v, a, j of the refined pieces (paper sec. 5.2)
   LimitPolicy limit_policy = LimitPolicy::kEnforce;
 
@@ -133,8 +140,12 @@ struct RefineResult {
   } stats;
 };
 
-// Refines `searched` against `corridor` (each position-only segment's corridor_index names its
-// Pos-SFC). Returns kInvalidInput (with the reason) for invalid options, an empty trajectory, a
+// Refines `searched` against `corridor`. A position-only segment's corridor_index is the Pos-SFC
+// its end point was attributed to; as the search attributes samples in corridor order, the
+// segment may start in the polytope the previous segment ended in. A refined piece is therefore
+// held (Eq. 25f) in its own polytope if the searched segment lies wholly in it, and otherwise,
+// stretch by stretch of its sample grid, in the Pos-SFC of that range holding the searched
+// segment there; the exact check is made per stretch. Returns kInvalidInput (with the reason) for invalid options, an empty trajectory, a
 // position-only segment without a valid corridor index, or a segment above degree
 // kMaxPolynomialDegree; otherwise kSuccess, possibly with fallback runs (see Stats).
 RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corridor,
