@@ -1,0 +1,215 @@
+// Closed-loop flights of the DF-MPC in the MuJoCo simulator: tracking in free space and on
+// the sec. 5.3 reference, contacts found by the engine, the log and its CSV.
+#include "needle/flight/closed_loop.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "needle/flight/waypoint_trajectory.hpp"
+#include "needle/scenario/generators.hpp"
+
+namespace needle {
+namespace {
+
+// Rest-to-rest quintic p0 -> p1 over T (written out, independent of WaypointTrajectory).
+PolynomialSegment MinimumJerk(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, double T) {
+  Eigen::Matrix3Xd c = Eigen::Matrix3Xd::Zero(3, 6);
+  const Eigen::Vector3d d = p1 - p0;
+  c.col(0) = p0;
+  c.col(3) = 10.0 * d / std::pow(T, 3);
+  c.col(4) = -15.0 * d / std::pow(T, 4);
+  c.col(5) = 6.0 * d / std::pow(T, 5);
+  return PolynomialSegment(c, T);
+}
+
+Trajectory Gentle() {
+  Trajectory t;
+  t.Append(MinimumJerk({0, 0, 1}, {6, 4, 2}, 4.0));
+  t.Append(MinimumJerk({6, 4, 2}, {2, 9, 1.5}, 3.5));
+  return t;
+}
+
+Scenario FreeSpace() {
+  Scenario s;
+  s.name = "free";
+  s.bounds = Eigen::AlignedBox3d(Eigen::Vector3d(-20, -20, 0), Eigen::Vector3d(20, 20, 10));
+  return s;
+}
+
+TEST(ClosedLoopTest, TracksAGentleTrajectoryInFreeSpace) {
+  const FlightResult r = FlyScenario(FreeSpace(), Gentle(), 0.0);
+  ASSERT_EQ(r.status, Status::kSuccess) << r.message;
+  EXPECT_TRUE(r.contact_free());
+  EXPECT_EQ(r.obstacle_geoms, 1u);  // the ground plane only
+  // Measured: position RMSE 1.5 cm, max 3.8 cm, velocity RMSE 0.03 m/s.
+  EXPECT_LT(r.tracking.position_rmse_m, 0.05);
+  EXPECT_LT(r.tracking.position_max_m, 0.10);
+  EXPECT_LT(r.tracking.velocity_rmse_mps, 0.10);
+  EXPECT_LT(r.tracking.final_position_error_m, 0.02);  // settled on the goal
+  EXPECT_EQ(r.slack_active_steps, 0u);
+  // 7.5 s + 2 s settle at 100 Hz.
+  EXPECT_EQ(r.log.size(), 950u);
+  EXPECT_NEAR(r.simulated_s, 9.5, 1e-9);
+  EXPECT_EQ(r.tracking.samples, 751u);  // t = 0 .. 7.5 s inclusive
+}
+
+// Metrics recomputed from the log, independently of ComputeMetrics.
+TEST(ClosedLoopTest, MetricsAgreeWithTheLog) {
+  const Trajectory reference = Gentle();
+  const FlightResult r = FlyScenario(FreeSpace(), reference, 0.0);
+  ASSERT_EQ(r.status, Status::kSuccess);
+  double sum = 0.0, max = 0.0;
+  std::size_t n = 0;
+  for (const FlightSample& s : r.log) {
+    if (s.time_s > reference.duration() + 1e-9) continue;
+    // The logged reference is the trajectory at the log's time.
+    EXPECT_LT((s.reference_position_m - reference.Evaluate(s.time_s)).norm(), 1e-9);
+    const double e = (s.position_m - s.reference_position_m).norm();
+    sum += e * e;
+    max = std::max(max, e);
+    ++n;
+  }
+  EXPECT_EQ(n, r.tracking.samples);
+  EXPECT_NEAR(std::sqrt(sum / static_cast<double>(n)), r.tracking.position_rmse_m, 1e-12);
+  EXPECT_DOUBLE_EQ(max, r.tracking.position_max_m);
+  EXPECT_LE(r.solve_time.p50_us, r.solve_time.p99_us);
+  EXPECT_LE(r.solve_time.p99_us, r.solve_time.max_us);
+  EXPECT_GT(r.solve_time.p50_us, 0.0);
+}
+
+// Paper sec. 5.3 / Fig. 11: the aggressive reference (peaks ~9 m/s, ~9 m/s^2) flown in the
+// aggressive scene. Measured: position RMSE 6.1 cm, max 9.7 cm; velocity RMSE 0.09 m/s;
+// acceleration RMSE 0.26 m/s^2; no contact.
+TEST(ClosedLoopTest, FliesTheAggressiveReferenceWithoutContact) {
+  const WaypointTrajectoryResult reference = AggressiveReference();
+  ASSERT_EQ(reference.status, Status::kSuccess);
+  const Scenario scene = GenerateScenario("aggressive");
+  const FlightResult r = FlyScenario(scene, reference.trajectory, 0.0);
+  ASSERT_EQ(r.status, Status::kSuccess) << r.message;
+  EXPECT_GT(r.obstacle_geoms, 10u);
+  EXPECT_TRUE(r.contact_free()) << "first contact at " << r.first_contact_time_s.value_or(-1);
+  EXPECT_LT(r.tracking.position_rmse_m, 0.15);
+  EXPECT_LT(r.tracking.position_max_m, 0.30);
+  EXPECT_LT(r.tracking.velocity_rmse_mps, 0.30);
+  EXPECT_LT(r.tracking.acceleration_rmse_mps2, 0.80);
+  EXPECT_LT(r.tracking.final_position_error_m, 0.05);
+  EXPECT_EQ(r.qp_timeouts, 0u);
+}
+
+// Without the drag feed-forward the unmodelled drag (~2.5 m/s^2 at 9 m/s) costs tracking:
+// the assertion that the default is better can fail if the feed-forward is wrong.
+TEST(ClosedLoopTest, DragFeedForwardImprovesAggressiveTracking) {
+  const Trajectory reference = AggressiveReference().trajectory;
+  const Scenario scene = GenerateScenario("aggressive");
+  ScenarioFlightOptions without;
+  without.flight.drag_feedforward = false;
+  const FlightResult a = FlyScenario(scene, reference, 0.0);
+  const FlightResult b = FlyScenario(scene, reference, 0.0, without);
+  ASSERT_EQ(a.status, Status::kSuccess);
+  ASSERT_EQ(b.status, Status::kSuccess);
+  EXPECT_LT(a.tracking.position_rmse_m, 0.5 * b.tracking.position_rmse_m);
+}
+
+// A reference straight through a wall: the engine reports the hull touching it.
+TEST(ClosedLoopTest, DrivingIntoAWallProducesContacts) {
+  Scenario s = FreeSpace();
+  GroundTruthBox wall;
+  wall.center = Eigen::Vector3d(0, 5, 1.5);
+  wall.half_extents = Eigen::Vector3d(3, 0.1, 1.5);
+  s.ground_truth.boxes.push_back(wall);
+  Trajectory through;
+  through.Append(MinimumJerk({0, 0, 1}, {0, 10, 1}, 5.0));
+  const FlightResult r = FlyScenario(s, through, 0.0);
+  EXPECT_FALSE(r.contact_free());
+  ASSERT_TRUE(r.first_contact_time_s.has_value());
+  // The hull front (0.35 m ahead of the centre) reaches the wall face y = 4.9 when
+  // the centre is near y = 4.55, i.e. at t ~ 2.35 s of the quintic; allow for tracking error.
+  EXPECT_GT(*r.first_contact_time_s, 1.8);
+  EXPECT_LT(*r.first_contact_time_s, 2.8);
+  ASSERT_FALSE(r.contacts.empty());
+  EXPECT_NEAR(r.contacts.front().position_m.y(), 4.9, 0.2);
+  // The same reference beside the wall touches nothing.
+  Trajectory beside;
+  beside.Append(MinimumJerk({5, 0, 1}, {5, 10, 1}, 5.0));
+  EXPECT_TRUE(FlyScenario(s, beside, 0.0).contact_free());
+}
+
+TEST(ClosedLoopTest, CsvHasOneRowPerSampleAndTheDocumentedColumns) {
+  const FlightResult r = FlyScenario(FreeSpace(), Gentle(), 0.0);
+  const std::string path = std::string(NEEDLE_BINARY_DIR) + "/flight_test_log.csv";
+  const WriteFlightCsvResult w = WriteFlightCsv(r, path);
+  ASSERT_EQ(w.status, Status::kSuccess) << w.message;
+  EXPECT_EQ(w.rows, r.log.size());
+  std::ifstream in(path);
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  const std::vector<std::string> columns = FlightCsvColumns();
+  std::string header;
+  for (std::size_t i = 0; i < columns.size(); ++i) header += (i ? "," : "") + columns[i];
+  EXPECT_EQ(line, header);
+  EXPECT_EQ(columns.front(), "t");
+  EXPECT_EQ(columns.size(), 33u);
+  std::size_t rows = 0;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string cell;
+    std::vector<double> values;
+    while (std::getline(ss, cell, ',')) values.push_back(std::stod(cell));
+    ASSERT_EQ(values.size(), columns.size()) << "row " << rows;
+    const FlightSample& s = r.log[rows];
+    EXPECT_NEAR(values[0], s.time_s, 1e-9);
+    EXPECT_NEAR(values[12], s.position_m.y(), 1e-7);  // py
+    EXPECT_NEAR(values[20], s.attitude.w(), 1e-7);    // qw
+    ++rows;
+  }
+  EXPECT_EQ(rows, r.log.size());
+  EXPECT_EQ(WriteFlightCsv(r, "/nonexistent-dir/x.csv").status, Status::kInvalidInput);
+}
+
+// Noise and gusts: seeded, so a flight repeats exactly; and it still tracks.
+TEST(ClosedLoopTest, NoisyGustyFlightIsReproducibleAndBounded) {
+  ScenarioFlightOptions options;
+  options.vehicle.estimate_noise.position_std_m = 0.01;
+  options.vehicle.estimate_noise.velocity_std_mps = 0.03;
+  options.vehicle.estimate_noise.attitude_std_rad = 0.005;
+  options.vehicle.estimate_noise.body_rate_std_radps = 0.02;
+  options.vehicle.wind.gust_std_mps = 1.0;
+  options.random_seed = 11;
+  const FlightResult a = FlyScenario(FreeSpace(), Gentle(), 0.0, options);
+  const FlightResult b = FlyScenario(FreeSpace(), Gentle(), 0.0, options);
+  ASSERT_EQ(a.status, Status::kSuccess);
+  ASSERT_EQ(a.log.size(), b.log.size());
+  for (std::size_t i = 0; i < a.log.size(); ++i) {
+    ASSERT_EQ(a.log[i].position_m, b.log[i].position_m) << "sample " << i;
+  }
+  options.random_seed = 12;
+  const FlightResult c = FlyScenario(FreeSpace(), Gentle(), 0.0, options);
+  EXPECT_NE(a.log.back().position_m, c.log.back().position_m);
+  const FlightResult clean = FlyScenario(FreeSpace(), Gentle(), 0.0);
+  EXPECT_GT(a.tracking.position_rmse_m, clean.tracking.position_rmse_m);
+  EXPECT_LT(a.tracking.position_rmse_m, 0.15);  // measured 5.9 cm (1.5 cm without)
+}
+
+TEST(ClosedLoopTest, InvalidOptionsAreReported) {
+  ScenarioFlightOptions options;
+  options.flight.reference.horizon_steps = 10;  // not the MPC's N
+  FlightResult r = FlyScenario(FreeSpace(), Gentle(), 0.0, options);
+  EXPECT_EQ(r.status, Status::kInvalidInput);
+  EXPECT_NE(r.message.find("horizon_steps"), std::string::npos);
+  options = {};
+  options.flight.control_rate_hz = 300.0;  // does not divide the 1 kHz rate loop
+  r = FlyScenario(FreeSpace(), Gentle(), 0.0, options);
+  EXPECT_EQ(r.status, Status::kInvalidInput);
+  EXPECT_NE(r.message.find("control_rate_hz"), std::string::npos);
+  options = {};
+  options.flight.control_rate_hz = 50.0;  // does divide it
+  EXPECT_EQ(FlyScenario(FreeSpace(), Gentle(), 0.0, options).status, Status::kSuccess);
+  EXPECT_EQ(FlyScenario(FreeSpace(), Trajectory{}, 0.0).status, Status::kInvalidInput);
+  EXPECT_THROW(FlyTrajectory(nullptr, Gentle(), 0.0), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace needle
