@@ -73,13 +73,13 @@ std::string EllipsoidCheckOptions::Validate() const {
 }
 
 EllipsoidSegmentCheck CheckSegmentAgainstMap(const ObstacleMap& map,
-                                             const SegmentPolynomial& segment, double start_yaw,
+                                             const SegmentPolynomial& segment, double fallback_yaw,
                                              const Eigen::Vector3d& semi_axes,
                                              const EllipsoidCheckOptions& options,
                                              std::vector<Eigen::Vector3d>* buffer,
                                              bool check_start_sample) {
   EllipsoidSegmentCheck out;
-  double yaw = start_yaw;
+  double yaw = fallback_yaw;
   const std::size_t n = internal::NumSamplesAfterStart(segment.duration_s,
                                                        options.time_resolution_s);
   for (std::size_t k = check_start_sample ? 0 : 1; k <= n; ++k) {
@@ -89,7 +89,8 @@ EllipsoidSegmentCheck CheckSegmentAgainstMap(const ObstacleMap& map,
     const Eigen::Vector3d p = segment.Evaluate(t, 0);
     const Eigen::Vector3d v = segment.Evaluate(t, 1);
     const Eigen::Vector3d a = segment.Evaluate(t, 2);
-    yaw = YawFollowingHeading(v, a, yaw, options.min_heading_speed_mps).yaw;
+    // sec. 3.1 with a fixed fallback: the verifier's yaw model.
+    yaw = YawFollowingHeading(v, a, fallback_yaw, options.min_heading_speed_mps).yaw;
     out.end_yaw = yaw;
     ++out.samples_checked;
     if (options.require_inside_bounds && !map.bounds().contains(p)) return out;

@@ -3,9 +3,120 @@
 #include <cmath>
 #include <limits>
 
+#include "needle/core/constants.hpp"
 #include "sample_times.hpp"
 
 namespace needle {
+namespace {
+
+// The body as the hot path sees it: a cuboid centred on the body origin (the paper's
+// Eq. 17 body) is tested through its support function, max_q n^T q = sum_i |n_i| d_i,
+// which equals the maximum over its eight vertices (Eq. 14) in three products.
+struct BodyModel {
+  const BodyShape& body;
+  bool cuboid = false;
+};
+
+BodyModel MakeBodyModel(const BodyShape& body) {
+  BodyModel m{body, false};
+  const Eigen::Vector3d& h = body.half_extents();
+  if (body.vertices().size() != 8) return m;
+  for (const Eigen::Vector3d& q : body.vertices()) {
+    if (q.cwiseAbs() != h) return m;
+  }
+  m.cuboid = true;  // eight distinct sign patterns of +-h, as BodyShape stores them
+  return m;
+}
+
+bool BodyInside(const HPolytope& polytope, const Eigen::Vector3d& position,
+                const Eigen::Matrix3d& rotation, const BodyModel& model) {
+  if (!model.cuboid) return AttCollisionCheck(polytope, position, rotation, model.body);
+  const auto& A = polytope.A();
+  const auto& b = polytope.b();
+  const Eigen::Vector3d& h = model.body.half_extents();
+  for (Eigen::Index i = 0; i < A.rows(); ++i) {
+    const Eigen::Vector3d normal = A.row(i).transpose();
+    const Eigen::Vector3d body_normal = rotation.transpose() * normal;
+    // Eq. 14 for the worst vertex of face i.
+    if (body_normal.cwiseAbs().dot(h) > b(i) - normal.dot(position)) return false;
+  }
+  return true;
+}
+
+// AttitudeFromFlatOutput (sec. 2.1) with the heading given as the unit vector
+// (cos psi, sin psi) instead of psi: the yaw that follows the velocity needs no atan2 and
+// no sincos then.
+bool AttitudeFromHeading(const Eigen::Vector3d& acceleration, double cos_yaw, double sin_yaw,
+                         const FlatnessOptions& options, Eigen::Matrix3d* R) {
+  const Eigen::Vector3d thrust = acceleration + kGravity * Eigen::Vector3d::UnitZ();  // Eq. 3
+  const double c = thrust.norm();
+  if (!(c >= options.min_thrust_acc_mps2)) return false;
+  const Eigen::Vector3d z_b = thrust / c;
+  const Eigen::Vector3d x_c(cos_yaw, sin_yaw, 0.0);
+  const Eigen::Vector3d w = z_b.cross(x_c);
+  const double w_norm = w.norm();
+  if (!(w_norm >= options.min_heading_sine)) return false;
+  const Eigen::Vector3d y_b = w / w_norm;
+  R->col(0) = y_b.cross(z_b);
+  R->col(1) = y_b;
+  R->col(2) = z_b;
+  return true;
+}
+
+// One sample of a segment: position, acceleration and the heading direction.
+struct Sample {
+  Eigen::Vector3d p;
+  Eigen::Vector3d a;
+  double cos_yaw = 1.0;
+  double sin_yaw = 0.0;
+  double yaw = 0.0;
+};
+
+Sample MakeSample(const SegmentPolynomial& segment, double t, double fallback_yaw,
+                  double cos_fallback, double sin_fallback, double min_speed) {
+  Sample s;
+  s.p = segment.Evaluate(t, 0);
+  s.a = segment.Evaluate(t, 2);
+  const Eigen::Vector3d v = segment.Evaluate(t, 1);
+  const double speed_sq = v.x() * v.x() + v.y() * v.y();
+  // YawFollowingHeading's rule (sec. 3.1): the heading above min_speed, else the fallback.
+  if (speed_sq >= min_speed * min_speed && speed_sq > 0.0) {
+    const double inv = 1.0 / std::sqrt(speed_sq);
+    s.cos_yaw = v.x() * inv;
+    s.sin_yaw = v.y() * inv;
+    s.yaw = std::nan("");  // computed lazily (only the end sample's is reported)
+  } else {
+    s.cos_yaw = cos_fallback;
+    s.sin_yaw = sin_fallback;
+    s.yaw = fallback_yaw;
+  }
+  return s;
+}
+
+double SampleYaw(const Sample& s) {
+  return std::isnan(s.yaw) ? std::atan2(s.sin_yaw, s.cos_yaw) : s.yaw;
+}
+
+SampleCheck Classify(const CorridorPolytope& polytope, const Sample& s, const BodyModel& model,
+                     const HierarchicalCheckOptions& options) {
+  if (polytope.type == SegmentType::kPositionOnly) {
+    if (PosCollisionCheck(polytope.polytope, s.p, options.pos_safe_distance_m)) {  // Eq. 11
+      return SampleCheck::kPosition;
+    }
+    // The fallback (see the option): the centre outside the polytope fails at once.
+    if (!options.pos_vertex_fallback || !polytope.polytope.Contains(s.p)) {
+      return SampleCheck::kFailed;
+    }
+  }
+  Eigen::Matrix3d R;
+  if (!AttitudeFromHeading(s.a, s.cos_yaw, s.sin_yaw, options.flatness, &R)) {
+    return SampleCheck::kFailed;
+  }
+  return BodyInside(polytope.polytope, s.p, R, model) ? SampleCheck::kVertices
+                                                       : SampleCheck::kFailed;
+}
+
+}  // namespace
 
 bool PosCollisionCheck(const HPolytope& polytope, const Eigen::Vector3d& position,
                        double safe_distance_m) {
@@ -41,29 +152,60 @@ std::string HierarchicalCheckOptions::Validate() const {
   return "";
 }
 
+SampleCheck ClassifySample(const CorridorPolytope& polytope, const Eigen::Vector3d& position,
+                           const Eigen::Vector3d& acceleration, double yaw, const BodyShape& body,
+                           const HierarchicalCheckOptions& options) {
+  Sample s;
+  s.p = position;
+  s.a = acceleration;
+  s.cos_yaw = std::cos(yaw);
+  s.sin_yaw = std::sin(yaw);
+  s.yaw = yaw;
+  return Classify(polytope, s, MakeBodyModel(body), options);
+}
+
 bool SampleInPolytope(const CorridorPolytope& polytope, const Eigen::Vector3d& position,
                       const Eigen::Vector3d& acceleration, double yaw, const BodyShape& body,
                       const HierarchicalCheckOptions& options) {
-  if (polytope.type == SegmentType::kPositionOnly) {
-    return PosCollisionCheck(polytope.polytope, position, options.pos_safe_distance_m);
-  }
-  const auto rotation = AttitudeFromFlatOutput(acceleration, yaw, options.flatness);
-  if (!rotation) return false;
-  return AttCollisionCheck(polytope.polytope, position, *rotation, body);
+  return ClassifySample(polytope, position, acceleration, yaw, body, options) !=
+         SampleCheck::kFailed;
 }
 
 CorridorSegmentCheck CheckSegmentInCorridor(const Corridor& corridor,
                                             const SegmentPolynomial& segment,
                                             std::size_t start_polytope, std::size_t max_polytope,
-                                            double start_yaw, const BodyShape& body,
+                                            double fallback_yaw, const BodyShape& body,
                                             const HierarchicalCheckOptions& options,
-                                            bool check_start_sample) {
+                                            bool check_start_sample, bool end_must_reach_max) {
   CorridorSegmentCheck out;
   const auto& polytopes = corridor.polytopes;
   if (start_polytope >= polytopes.size()) return out;
   if (max_polytope >= polytopes.size()) max_polytope = polytopes.size() - 1;
+  if (max_polytope < start_polytope) max_polytope = start_polytope;
+  const BodyModel model = MakeBodyModel(body);
+  const double cos_fallback = std::cos(fallback_yaw), sin_fallback = std::sin(fallback_yaw);
+  auto sample_at = [&](double t) {
+    return MakeSample(segment, t, fallback_yaw, cos_fallback, sin_fallback,
+                      options.min_heading_speed_mps);  // sec. 3.1
+  };
+  // Early exit: the end sample must pass the check of a polytope it may be attributed to.
+  {
+    const Sample end = sample_at(segment.duration_s);
+    out.end_yaw = SampleYaw(end);
+    bool possible = Classify(polytopes[max_polytope], end, model, options) != SampleCheck::kFailed;
+    if (!possible && !end_must_reach_max) {
+      // Any polytope in between could hold the end; scan them (usually just the start one).
+      for (std::size_t i = start_polytope; i < max_polytope && !possible; ++i) {
+        possible = Classify(polytopes[i], end, model, options) != SampleCheck::kFailed;
+      }
+    }
+    if (!possible) {
+      out.samples_checked = 1;
+      out.last_polytope = start_polytope;
+      return out;
+    }
+  }
   std::size_t current = start_polytope;
-  double yaw = start_yaw;
   out.first_polytope = current;
   const std::size_t n = internal::NumSamplesAfterStart(segment.duration_s,
                                                        options.time_resolution_s);
@@ -71,26 +213,25 @@ CorridorSegmentCheck CheckSegmentInCorridor(const Corridor& corridor,
     const double t = k == 0 ? 0.0
                             : internal::SampleTime(k, n, segment.duration_s,
                                                    options.time_resolution_s);
-    const Eigen::Vector3d p = segment.Evaluate(t, 0);
-    const Eigen::Vector3d v = segment.Evaluate(t, 1);
-    const Eigen::Vector3d a = segment.Evaluate(t, 2);
-    yaw = YawFollowingHeading(v, a, yaw, options.min_heading_speed_mps).yaw;  // sec. 3.1
+    const Sample sample = sample_at(t);
     ++out.samples_checked;
     // Entering the next polytope takes precedence: the corridor is traversed in order.
-    if (current < max_polytope &&
-        SampleInPolytope(polytopes[current + 1], p, a, yaw, body, options)) {
-      ++current;
-    } else if (!SampleInPolytope(polytopes[current], p, a, yaw, body, options)) {
+    SampleCheck check = SampleCheck::kFailed;
+    if (current < max_polytope) {
+      check = Classify(polytopes[current + 1], sample, model, options);
+      if (check != SampleCheck::kFailed) ++current;
+    }
+    if (check == SampleCheck::kFailed) check = Classify(polytopes[current], sample, model, options);
+    if (check == SampleCheck::kFailed) {
       out.last_polytope = current;
-      out.end_yaw = yaw;
+      out.end_yaw = SampleYaw(sample);
       return out;
     }
     if (out.samples_checked == 1) out.first_polytope = current;
-    out.attitude_aware |= polytopes[current].type == SegmentType::kAttitudeAware;
+    out.attitude_aware |= check == SampleCheck::kVertices;
   }
   out.collision_free = true;
   out.last_polytope = current;
-  out.end_yaw = yaw;
   return out;
 }
 

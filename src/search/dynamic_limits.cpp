@@ -80,4 +80,22 @@ DynamicLimitViolation CheckDynamicLimits(const SegmentPolynomial& segment, const
   return DynamicLimitViolation::kNone;
 }
 
+DynamicLimitViolation CheckConstantAcceleration(const Eigen::Vector3d& acceleration,
+                                                const VehicleLimits& limits) {
+  if ((acceleration.cwiseAbs().array() > limits.max_acceleration_mps2 + kLimitSlack).any()) {
+    return DynamicLimitViolation::kAcceleration;
+  }
+  const Eigen::Vector3d thrust = acceleration + Eigen::Vector3d(0.0, 0.0, kGravity);  // Eq. 3
+  if (thrust.z() < limits.min_thrust_acc_mps2 - kLimitSlack) return DynamicLimitViolation::kMinThrust;
+  const double c_max = limits.max_thrust_acc_mps2;
+  if (thrust.squaredNorm() > c_max * c_max + kLimitSlack) return DynamicLimitViolation::kMaxThrust;
+  if (limits.max_tilt_rad < 0.5 * M_PI) {
+    const double cos_sq = std::cos(limits.max_tilt_rad) * std::cos(limits.max_tilt_rad);
+    if (thrust.z() * thrust.z() - cos_sq * thrust.squaredNorm() < -kLimitSlack) {
+      return DynamicLimitViolation::kTilt;
+    }
+  }
+  return DynamicLimitViolation::kNone;
+}
+
 }  // namespace needle

@@ -30,13 +30,16 @@ double ElapsedMs(Clock::time_point since) {
 
 struct NodeKey {
   std::uint32_t region = 0;
+  std::uint32_t lattice = 0;  // 1: attitude-aware lattice cells (a different grid)
   std::array<std::int32_t, kMaxKeyCells> cells{};
-  bool operator==(const NodeKey& o) const { return region == o.region && cells == o.cells; }
+  bool operator==(const NodeKey& o) const {
+    return region == o.region && lattice == o.lattice && cells == o.cells;
+  }
 };
 
 std::uint64_t Hash(const NodeKey& key) {
   // splitmix64-style mixing of every field: cells of neighbouring states differ by one.
-  std::uint64_t h = 0x9E3779B97F4A7C15ull ^ key.region;
+  std::uint64_t h = 0x9E3779B97F4A7C15ull ^ (key.region * 2u + key.lattice);
   for (std::int32_t c : key.cells) {
     h ^= static_cast<std::uint64_t>(static_cast<std::uint32_t>(c)) + 0x9E3779B97F4A7C15ull +
          (h << 6) + (h >> 2);
@@ -52,6 +55,7 @@ struct Node {
   double g = 0.0;
   std::uint32_t parent = kNoNode;
   Eigen::Vector3d input = Eigen::Vector3d::Zero();
+  double duration_s = 0.0;  // of the primitive that reached the node
   std::uint32_t region = 0;
   SegmentType type = SegmentType::kPositionOnly;
   bool closed = false;
@@ -73,15 +77,53 @@ struct HeapAfter {
 
 }  // namespace
 
+// One input lattice with what the expansion needs per input, computed once per query
+// configuration: Eq. 19's cost, and for s = 2 the acceleration-only limits (per-axis |a|,
+// thrust, tilt are constant along the primitive; only the velocity, linear in t, depends
+// on the node).
+struct Lattice {
+  std::vector<Eigen::Vector3d> inputs;
+  std::vector<double> cost;
+  std::vector<char> feasible;
+  double u_max = 0.0;
+  int r = 0;
+  double tau = 0.0;
+  double rho = 0.0;
+  int order = 0;
+  VehicleLimits limits;
+
+  bool Matches(double u, int rr, double t, double rh, int o, const VehicleLimits& l) const {
+    return !inputs.empty() && u_max == u && r == rr && tau == t && rho == rh && order == o &&
+           limits.max_acceleration_mps2 == l.max_acceleration_mps2 &&
+           limits.min_thrust_acc_mps2 == l.min_thrust_acc_mps2 &&
+           limits.max_thrust_acc_mps2 == l.max_thrust_acc_mps2 &&
+           limits.max_tilt_rad == l.max_tilt_rad;
+  }
+  void Build(double u, int rr, double t, double rh, int o, const VehicleLimits& l) {
+    inputs = InputLattice(u, rr);
+    cost.resize(inputs.size());
+    feasible.resize(inputs.size());
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+      cost[i] = PrimitiveCost(inputs[i], rh, t);  // Eq. 19
+      feasible[i] = o != 2 || CheckConstantAcceleration(inputs[i], l) == DynamicLimitViolation::kNone;
+    }
+    u_max = u;
+    r = rr;
+    tau = t;
+    rho = rh;
+    order = o;
+    limits = l;
+  }
+};
+
 struct SearchWorkspace::Impl {
   std::vector<Node> nodes;
   std::vector<HeapEntry> heap;
   std::vector<std::uint32_t> table;  // open addressing, node indices
-  std::vector<Eigen::Vector3d> inputs;
+  Lattice coarse;  // the paper's lattice
+  Lattice fine;    // the attitude-aware lattice (SearchOptions::att_*)
   std::vector<Eigen::Vector3d> point_buffer;  // KD-tree query scratch (Base-A)
   std::vector<std::uint32_t> path;
-  double inputs_max = 0.0;
-  int inputs_r = 0;
 
   void Reset() {
     nodes.clear();
@@ -156,13 +198,20 @@ std::string SearchOptions::Validate() const {
   }
   if (!positive(shot_duration_step)) return "shot_duration_step must be finite and > 0";
   if (max_shot_duration_steps < 0) return "max_shot_duration_steps must be >= 0";
+  if (att_input_samples_per_side < 1) return "att_input_samples_per_side must be >= 1";
+  if (!positive(att_primitive_duration_s)) return "att_primitive_duration_s must be finite and > 0";
+  if (!positive(att_position_cell_m)) return "att_position_cell_m must be finite and > 0";
+  if (!positive(att_velocity_cell_mps)) return "att_velocity_cell_mps must be finite and > 0";
   return "";
 }
 
 SearchOptions BaseAOptions() {
   SearchOptions o;
   o.integrator_order = kJerkControlOrder;
-  return o;  // u_max = j_max, r = 2, tau = 0.2 s and rho = 4 u_max^2 follow from the defaults
+  o.att_lattice_enabled = false;  // Base-A has no attitude-aware regions: one lattice
+  o.primitive_duration_s = 0.2;   // the paper's tau (sec. 5.2)
+  o.heuristic_weight = 1.0;       // plain A* with the LQMT heuristic (Liu et al. 2018)
+  return o;  // u_max = j_max, r = 2 and rho = 4 u_max^2 follow from the defaults
 }
 
 namespace {
@@ -172,17 +221,21 @@ bool StateFinite(const State& s) {
          std::isfinite(s.yaw);
 }
 
-NodeKey MakeKey(std::size_t region, const State& s, int order, const SearchOptions& o) {
+NodeKey MakeKey(std::size_t region, bool fine, const State& s, int order,
+                const SearchOptions& o) {
   NodeKey key;
   key.region = static_cast<std::uint32_t>(region);
+  key.lattice = fine ? 1u : 0u;
+  const double position_cell = fine ? o.att_position_cell_m : o.position_cell_m;
+  const double velocity_cell = fine ? o.att_velocity_cell_mps : o.velocity_cell_mps;
   auto cell = [](double x, double size) {
     const double c = std::floor(x / size);
     constexpr double kLimit = 1e9;  // far beyond any map; keeps the cast defined
     return static_cast<std::int32_t>(std::clamp(c, -kLimit, kLimit));
   };
   for (int i = 0; i < 3; ++i) {
-    key.cells[i] = cell(s.position(i), o.position_cell_m);
-    key.cells[3 + i] = cell(s.velocity(i), o.velocity_cell_mps);
+    key.cells[i] = cell(s.position(i), position_cell);
+    key.cells[3 + i] = cell(s.velocity(i), velocity_cell);
     key.cells[6 + i] = order == 3 ? cell(s.acceleration(i), o.acceleration_cell_mps2) : 0;
   }
   return key;
@@ -229,15 +282,21 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
   const double u_max = options.max_input.value_or(order == 2 ? limits.max_acceleration_mps2
                                                              : limits.max_jerk_mps3);
   const double rho = options.time_penalty.value_or(4.0 * u_max * u_max);  // sec. 5.2
-  const double tau = options.primitive_duration_s;
   const double w = options.heuristic_weight;
+  const double fallback_yaw = start.yaw;  // heading fallback throughout (verifier's model)
   // Jerk is bounded inside every segment too (zero in s = 2 primitives, constant in the
   // s = 2 shot), so the output passes the same limits the verifier applies.
   const bool check_jerk = true;
-  if (ws.inputs.empty() || ws.inputs_max != u_max || ws.inputs_r != options.input_samples_per_side) {
-    ws.inputs = InputLattice(u_max, options.input_samples_per_side);
-    ws.inputs_max = u_max;
-    ws.inputs_r = options.input_samples_per_side;
+  if (!ws.coarse.Matches(u_max, options.input_samples_per_side, options.primitive_duration_s,
+                         rho, order, limits)) {
+    ws.coarse.Build(u_max, options.input_samples_per_side, options.primitive_duration_s, rho,
+                    order, limits);
+  }
+  const bool use_fine = options.att_lattice_enabled;
+  if (use_fine && !ws.fine.Matches(u_max, options.att_input_samples_per_side,
+                                   options.att_primitive_duration_s, rho, order, limits)) {
+    ws.fine.Build(u_max, options.att_input_samples_per_side, options.att_primitive_duration_s,
+                  rho, order, limits);
   }
   ws.Reset();
   auto& stats = result.stats;
@@ -246,7 +305,7 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
     Node root;
     root.state = start;
     root.yaw = start.yaw;
-    root.key = MakeKey(0, start, order, options);
+    root.key = MakeKey(0, use_fine && validator.AttitudeCritical(start, 0), start, order, options);
     ws.nodes.push_back(root);
     ws.Insert(0);
     ws.heap.push_back({w * SolveLqmt(order, start, goal, rho).cost, 0.0, 0});
@@ -256,6 +315,7 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
   std::uint32_t final_node = kNoNode;
   SegmentPolynomial shot;
   PrimitiveVerdict shot_verdict;
+  SegmentPolynomial primitive;
   while (!ws.heap.empty()) {
     if (ElapsedMs(t0) > options.time_budget_ms) {
       return Fail(std::move(result), Status::kTimeout, "time budget exhausted", t0);
@@ -281,7 +341,7 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
         const double T = lqmt.duration_s * (1.0 + k * options.shot_duration_step);
         shot = LqmtSegment(order, current.state, goal, T);
         if (CheckDynamicLimits(shot, limits, check_jerk) != DynamicLimitViolation::kNone) continue;
-        shot_verdict = validator.Check(shot, current.region, current.yaw, SegmentRole::kShot);
+        shot_verdict = validator.Check(shot, current.region, fallback_yaw, SegmentRole::kShot);
         stats.samples_checked += shot_verdict.samples_checked;
         accepted = shot_verdict.collision_free;
         shot_cost = LqmtCost(order, current.state, goal, rho, T);
@@ -295,18 +355,36 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
       }
     }
 
-    for (const Eigen::Vector3d& u : ws.inputs) {
-      const SegmentPolynomial primitive = PrimitiveSegment(current.state, u, order, tau);
-      if (CheckDynamicLimits(primitive, limits, check_jerk) != DynamicLimitViolation::kNone) continue;
+    const bool fine = use_fine && validator.AttitudeCritical(current.state, current.region);
+    stats.att_expansions += fine;
+    const Lattice& lattice = fine ? ws.fine : ws.coarse;
+    const double tau = lattice.tau;
+    const Eigen::Vector3d& v0 = current.state.velocity;
+    const double v_max = limits.max_velocity_mps + 1e-9;  // slack as CheckDynamicLimits
+    for (std::size_t i = 0; i < lattice.inputs.size(); ++i) {
+      const Eigen::Vector3d& u = lattice.inputs[i];
+      if (order == 2) {
+        // s = 2: a = u is constant (checked once per input); v is linear, so it is extreme
+        // at the end points, and v0 is the parent's accepted end velocity.
+        if (!lattice.feasible[i]) continue;
+        if (((v0 + u * tau).cwiseAbs().array() > v_max).any()) continue;
+        primitive = PrimitiveSegment(current.state, u, order, tau);
+      } else {
+        primitive = PrimitiveSegment(current.state, u, order, tau);
+        if (CheckDynamicLimits(primitive, limits, check_jerk) != DynamicLimitViolation::kNone) {
+          continue;
+        }
+      }
       ++stats.primitives_checked;
       const PrimitiveVerdict verdict =
-          validator.Check(primitive, current.region, current.yaw, SegmentRole::kPrimitive);
+          validator.Check(primitive, current.region, fallback_yaw, SegmentRole::kPrimitive);
       stats.samples_checked += verdict.samples_checked;
       if (!verdict.collision_free) continue;
       State end = PrimitiveEndState(current.state, u, order, tau);
       end.yaw = verdict.end_yaw;
-      const NodeKey key = MakeKey(verdict.end_region, end, order, options);
-      const double g = current.g + PrimitiveCost(u, rho, tau);  // Eq. 19
+      const bool end_fine = use_fine && validator.AttitudeCritical(end, verdict.end_region);
+      const NodeKey key = MakeKey(verdict.end_region, end_fine, end, order, options);
+      const double g = current.g + lattice.cost[i];  // Eq. 19
       std::uint32_t index = ws.Find(key);
       if (index != kNoNode) {
         Node& existing = ws.nodes[index];
@@ -326,8 +404,10 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
       n.g = g;
       n.parent = entry.node;
       n.input = u;
+      n.duration_s = tau;
       n.region = static_cast<std::uint32_t>(verdict.end_region);
       n.type = verdict.type;
+      stats.max_region_reached = std::max(stats.max_region_reached, verdict.end_region);
       ws.heap.push_back({g + w * SolveLqmt(order, end, goal, rho).cost, g, index});
       std::push_heap(ws.heap.begin(), ws.heap.end(), HeapAfter{});
       ++stats.nodes_generated;
@@ -339,7 +419,7 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
                 "open list exhausted: no primitive sequence reaches the goal", t0);
   }
 
-  // Walk back to the root; primitives of duration tau, then the shot (Eq. 20-21).
+  // Walk back to the root; primitives, then the shot (Eq. 20-21).
   ws.path.clear();
   for (std::uint32_t n = final_node; n != kNoNode; n = ws.nodes[n].parent) ws.path.push_back(n);
   std::reverse(ws.path.begin(), ws.path.end());
@@ -350,7 +430,7 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
     const Node& parent = ws.nodes[ws.path[i - 1]];
     const Node& node = ws.nodes[ws.path[i]];
     segments.push_back(PolynomialSegment::FromConstantInput(
-        parent.state, node.input, order, tau, node.type,
+        parent.state, node.input, order, node.duration_s, node.type,
         indexed ? std::optional<std::size_t>(node.region) : std::nullopt));
   }
   segments.push_back(indexed ? shot.ToSegment(shot_verdict.type, shot_verdict.end_region)

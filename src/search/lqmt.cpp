@@ -1,6 +1,7 @@
 #include "needle/search/lqmt.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -58,7 +59,98 @@ double LqmtCost(int order, const State& from, const State& to, double rho, doubl
   return Evaluate(CostTerms(order, from, to), 2 * order - 1, rho, duration_s);
 }
 
+namespace {
+
+// Real roots of y^3 + p y + q = 0 (Cardano / trigonometric form); returns the largest.
+double LargestCubicRoot(double p, double q) {
+  const double half_q = 0.5 * q;
+  const double third_p = p / 3.0;
+  const double disc = half_q * half_q + third_p * third_p * third_p;
+  if (disc >= 0.0) {
+    const double r = std::sqrt(disc);
+    return std::cbrt(-half_q + r) + std::cbrt(-half_q - r);
+  }
+  // Three real roots (p < 0): the k = 0 one of the trigonometric form is the largest.
+  const double amplitude = 2.0 * std::sqrt(-third_p);
+  const double arg = std::clamp(3.0 * q / (2.0 * p) * std::sqrt(-3.0 / p), -1.0, 1.0);
+  return amplitude * std::cos(std::acos(arg) / 3.0);
+}
+
+// s = 2 in closed form (no eigen-solve: this is the heuristic of every generated node).
+// dJ/dT = 0 <=> T^4 + P T^2 + Q T + R = 0 with P = -C1/rho, Q = -2 C2/rho, R = -3 C3/rho
+// (C1, C3 >= 0, so P, R <= 0). Ferrari: with m > 0 a root of the resolvent cubic
+// m^3 + P m^2 + (P^2/4 - R) m - Q^2/8 = 0, the quartic splits into
+// T^2 -+ sqrt(2m) T + (P/2 + m +- Q / (2 sqrt(2m))) = 0. Every positive root is polished by
+// Newton steps on the quartic and J is compared over all of them, as the general solver
+// does; the result is exact to rounding (tests/search/lqmt_test.cpp compares the two).
+constexpr int kPolishSteps = 2;
+constexpr double kDegenerateResolvent = 1e-12;
+
+bool SolveDoubleIntegratorLqmt(const std::array<double, kMaxCostTerms + 1>& c, double rho,
+                               LqmtSolution* best) {
+  const double P = -c[1] / rho, Q = -2.0 * c[2] / rho, R = -3.0 * c[3] / rho;
+  std::array<double, 4> roots{};
+  int count = 0;
+  auto quadratic = [&](double b, double k) {  // T^2 + b T + k = 0
+    const double disc = b * b - 4.0 * k;
+    if (disc < 0.0) return;
+    const double sq = std::sqrt(disc);
+    const double q = -0.5 * (b + std::copysign(sq, b));
+    if (q != 0.0) roots[count++] = k / q;
+    roots[count++] = q;
+  };
+  // Resolvent in depressed form (m = y - P/3).
+  const double a = P, b = 0.25 * P * P - R, d = -0.125 * Q * Q;
+  const double p = b - a * a / 3.0;
+  const double q = 2.0 * a * a * a / 27.0 - a * b / 3.0 + d;
+  double m = LargestCubicRoot(p, q) - a / 3.0;
+  for (int i = 0; i < kPolishSteps; ++i) {
+    const double f = ((m + a) * m + b) * m + d;
+    const double df = (3.0 * m + 2.0 * a) * m + b;
+    if (df != 0.0) m -= f / df;
+  }
+  if (!(m > kDegenerateResolvent * (1.0 + std::abs(P)))) {
+    // Q ~ 0: biquadratic, T^2 = (-P + sqrt(P^2 - 4R)) / 2 (R <= 0).
+    const double t2 = 0.5 * (-P + std::sqrt(std::max(0.0, P * P - 4.0 * R)));
+    if (t2 > 0.0) roots[count++] = std::sqrt(t2);
+  } else {
+    const double s = std::sqrt(2.0 * m);
+    quadratic(-s, 0.5 * P + m + Q / (2.0 * s));
+    quadratic(s, 0.5 * P + m - Q / (2.0 * s));
+  }
+  bool found = false;
+  for (int i = 0; i < count; ++i) {
+    double T = roots[i];
+    if (!(T > 0.0)) continue;
+    for (int k = 0; k < kPolishSteps; ++k) {
+      const double f = ((T * T + P) * T + Q) * T + R;
+      const double df = (4.0 * T * T + 2.0 * P) * T + Q;
+      if (df != 0.0) T -= f / df;
+    }
+    if (!(T > 0.0) || !std::isfinite(T)) continue;
+    const double cost = Evaluate(c, 3, rho, T);
+    if (!found || cost < best->cost) {
+      best->cost = cost;
+      best->duration_s = T;
+      best->valid = true;
+      found = true;
+    }
+  }
+  return found;
+}
+
+}  // namespace
+
 LqmtSolution SolveLqmt(int order, const State& from, const State& to, double rho) {
+  CheckOrder(order);
+  if (order == 2) {
+    LqmtSolution best;
+    if (SolveDoubleIntegratorLqmt(CostTerms(order, from, to), rho, &best)) return best;
+  }
+  return SolveLqmtCompanion(order, from, to, rho);
+}
+
+LqmtSolution SolveLqmtCompanion(int order, const State& from, const State& to, double rho) {
   CheckOrder(order);
   const auto c = CostTerms(order, from, to);
   const int terms = 2 * order - 1;  // m

@@ -24,14 +24,31 @@ bool CorridorValidator::GoalValid(const State& goal) {
                           body_, options_);
 }
 
+bool CorridorValidator::AttitudeCritical(const State& state, std::size_t region) const {
+  const auto& polytopes = corridor_.polytopes;
+  if (region >= polytopes.size()) return false;
+  if (polytopes[region].type == SegmentType::kAttitudeAware) return true;
+  // A Pos-SFC node about to enter the next, attitude-aware polytope: its centre is already
+  // inside it and lacks d_safe in its own (the body is near the passage's entrance).
+  return region + 1 < polytopes.size() &&
+         polytopes[region + 1].type == SegmentType::kAttitudeAware &&
+         polytopes[region + 1].polytope.Contains(state.position) &&
+         !polytopes[region].polytope.Contains(state.position, options_.pos_safe_distance_m);
+}
+
+// t = 0 is checked too: under acceleration control (s = 2) the acceleration, and with it
+// the attitude, jumps at every node, so the node's position must also be whole-body safe
+// with the new segment's attitude (the verifier checks both sides of such a jump).
 PrimitiveVerdict CorridorValidator::Check(const SegmentPolynomial& segment, std::size_t region,
-                                          double start_yaw, SegmentRole role) {
+                                          double fallback_yaw, SegmentRole role) {
   const std::size_t last = corridor_.polytopes.size() - 1;
   // A primitive stays in its polytope or moves into the next; the shot may cross any
   // later ones but has to end in the goal's polytope.
-  const std::size_t max_region = role == SegmentRole::kShot ? last : region + 1;
-  const CorridorSegmentCheck c =
-      CheckSegmentInCorridor(corridor_, segment, region, max_region, start_yaw, body_, options_);
+  const bool shot = role == SegmentRole::kShot;
+  const std::size_t max_region = shot ? last : region + 1;
+  const CorridorSegmentCheck c = CheckSegmentInCorridor(
+      corridor_, segment, region, max_region, fallback_yaw, body_, options_,
+      /*check_start_sample=*/true, /*end_must_reach_max=*/shot);
   PrimitiveVerdict v;
   v.collision_free = c.collision_free && (role != SegmentRole::kShot || c.last_polytope == last);
   v.end_region = c.last_polytope;
@@ -66,10 +83,10 @@ bool EllipsoidMapValidator::StartValid(const State& start) { return StateValid(s
 bool EllipsoidMapValidator::GoalValid(const State& goal) { return StateValid(goal); }
 
 PrimitiveVerdict EllipsoidMapValidator::Check(const SegmentPolynomial& segment,
-                                              std::size_t /*region*/, double start_yaw,
+                                              std::size_t /*region*/, double fallback_yaw,
                                               SegmentRole /*role*/) {
   const EllipsoidSegmentCheck c =
-      CheckSegmentAgainstMap(map_, segment, start_yaw, semi_axes_, options_, buffer_);
+      CheckSegmentAgainstMap(map_, segment, fallback_yaw, semi_axes_, options_, buffer_);
   PrimitiveVerdict v;
   v.collision_free = c.collision_free;
   v.end_region = 0;

@@ -149,7 +149,12 @@ TEST(CheckSegmentInCorridor, EndPointIsAlwaysChecked) {
   const auto r =
       CheckSegmentInCorridor(corridor, StraightX(1.0, 3.05, 1.0), 1, 1, 0.0, body, options);
   EXPECT_FALSE(r.collision_free);
-  EXPECT_EQ(r.samples_checked, 4u);  // 0.3, 0.6, 0.9, 1.0
+  EXPECT_EQ(r.samples_checked, 1u);  // the end point is tested first (the early exit)
+  // The same segment ending inside is sampled at 0.3, 0.6, 0.9 and 1.0 (the end twice).
+  const auto inside =
+      CheckSegmentInCorridor(corridor, StraightX(1.0, 2.8, 1.0), 1, 1, 0.0, body, options);
+  EXPECT_TRUE(inside.collision_free);
+  EXPECT_EQ(inside.samples_checked, 4u);
 }
 
 TEST(CheckSegmentInCorridor, AttitudeAwareSlabTypesTheSegment) {
@@ -189,6 +194,41 @@ TEST(HierarchicalCheckOptions, ValidateNamesTheField) {
   o = {};
   o.pos_safe_distance_m = -1.0;
   EXPECT_NE(o.Validate().find("pos_safe_distance_m"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace needle
+
+namespace needle {
+namespace {
+
+// The Pos-SFC vertex fallback: a level body 0.4 m from a face (less than r_s ~0.5 m) is
+// accepted by its vertices, exactly as an Att-SFC would; 0.3 m (less than its half-length)
+// is not; the option off restores the paper's Eq. 11 alone.
+TEST(ClassifySample, PosFallbackChecksTheVerticesWithoutDSafe) {
+  CorridorPolytope box;
+  box.polytope = HPolytope::FromBox(
+      Eigen::AlignedBox3d(Eigen::Vector3d(-2, -2, -2), Eigen::Vector3d(2, 2, 2)));
+  box.type = SegmentType::kPositionOnly;
+  const BodyShape body;
+  HierarchicalCheckOptions options;
+  options.pos_safe_distance_m = body.bounding_radius();
+  const Eigen::Vector3d level = Eigen::Vector3d::Zero();
+  EXPECT_EQ(ClassifySample(box, Eigen::Vector3d(0, 0, 0), level, 0.0, body, options),
+            SampleCheck::kPosition);
+  EXPECT_EQ(ClassifySample(box, Eigen::Vector3d(1.6, 0, 0), level, 0.0, body, options),
+            SampleCheck::kVertices);
+  EXPECT_EQ(ClassifySample(box, Eigen::Vector3d(1.7, 0, 0), level, 0.0, body, options),
+            SampleCheck::kFailed);
+  // Rolled 45 deg about x the body's y-extent is 0.35 cos + 0.075 sin = 0.30 < 0.35.
+  const Eigen::Vector3d rolled(0, -9.81, 0);  // a_y = -g: roll 45 deg
+  EXPECT_EQ(ClassifySample(box, Eigen::Vector3d(0, 1.68, 0), rolled, 0.0, body, options),
+            SampleCheck::kVertices);
+  EXPECT_EQ(ClassifySample(box, Eigen::Vector3d(0, 1.68, 0), level, 0.0, body, options),
+            SampleCheck::kFailed);
+  options.pos_vertex_fallback = false;
+  EXPECT_EQ(ClassifySample(box, Eigen::Vector3d(1.6, 0, 0), level, 0.0, body, options),
+            SampleCheck::kFailed);
 }
 
 }  // namespace

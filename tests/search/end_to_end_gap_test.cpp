@@ -1,5 +1,6 @@
-// Guide -> corridor -> hierarchical search on the generated gap scenario, verified
-// against the scenario's ground truth.
+// Guide -> corridor -> hierarchical search on the generated gap scenario with the default
+// options, verified against the scenario's ground truth (whole body, limits), at both of
+// the paper's time resolutions.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,44 +14,85 @@
 namespace needle {
 namespace {
 
-SearchResult PlanGap(double width, const SearchOptions& options, Scenario* scenario,
-                     double* yaw) {
-  ScenarioParameters parameters;
-  parameters.gap_width_m = width;
-  *scenario = GenerateScenario("gap", parameters);
-  const ObstacleMap map(scenario->cloud, scenario->bounds, scenario->resolution_m);
-  const GuideResult guide = PlanGuidePath(map, scenario->start, scenario->goal);
+// The lead's planner starts facing the first guide leg: +y in these scenes.
+constexpr double kStartYaw = 1.57079632679489661923;
+
+struct Planned {
+  Scenario scenario;
+  CorridorResult corridor;
+  SearchResult search;
+};
+
+Planned PlanScene(const std::string& name, const ScenarioParameters& parameters,
+                  const SearchOptions& options) {
+  Planned out;
+  out.scenario = GenerateScenario(name, parameters);
+  const Scenario& s = out.scenario;
+  const ObstacleMap map(s.cloud, s.bounds, s.resolution_m);
+  const GuideResult guide = PlanGuidePath(map, s.start, s.goal);
   EXPECT_EQ(guide.status, Status::kSuccess) << guide.message;
-  const CorridorResult corridor = BuildCorridor(map, guide.path, BodyShape());
-  EXPECT_EQ(corridor.status, Status::kSuccess) << corridor.message;
-  EXPECT_GT(corridor.corridor.count(SegmentType::kAttitudeAware), 0u);
-  const Eigen::Vector3d d = scenario->goal - scenario->start;
-  *yaw = std::atan2(d.y(), d.x());
+  out.corridor = BuildCorridor(map, guide.path, BodyShape());
+  EXPECT_EQ(out.corridor.status, Status::kSuccess) << out.corridor.message;
   State start, goal;
-  start.position = scenario->start;
-  goal.position = scenario->goal;
-  start.yaw = goal.yaw = *yaw;
-  return SearchHierarchical(corridor.corridor, start, goal, BodyShape(), VehicleLimits(), options);
+  start.position = s.start;
+  goal.position = s.goal;
+  start.yaw = goal.yaw = kStartYaw;
+  out.search = SearchHierarchical(out.corridor.corridor, start, goal, BodyShape(),
+                                  VehicleLimits(), options);
+  return out;
 }
 
-TEST(EndToEndGap, PlansAndVerifies080And065) {
-  for (double width : {0.80, 0.65}) {
-    SearchOptions options;
-    if (width < 0.7) {  // narrower than the span: as in the slot test, tau 0.1 s and w = 2
-      options.primitive_duration_s = 0.1;
-      options.heuristic_weight = 2.0;
+VerifyResult Verify(const Planned& p) {
+  VerifyOptions verify;
+  verify.yaw_fallback_rad = kStartYaw;
+  return VerifyTrajectory(p.search.trajectory, BodyShape(), p.scenario.ground_truth, verify);
+}
+
+TEST(EndToEndGap, AllPaperWidthsPlanAndVerifyAtBothResolutions) {
+  for (double res : {0.02, 0.05}) {
+    for (double width : {0.80, 0.65, 0.50}) {
+      ScenarioParameters parameters;
+      parameters.gap_width_m = width;
+      SearchOptions options;
+      options.time_resolution_s = res;
+      const Planned p = PlanScene("gap", parameters, options);
+      EXPECT_GT(p.corridor.corridor.count(SegmentType::kAttitudeAware), 0u);
+      ASSERT_EQ(p.search.status, Status::kSuccess)
+          << "gap " << width << " res " << res << ": " << p.search.message;
+      const VerifyResult v = Verify(p);
+      EXPECT_TRUE(v.ok()) << "gap " << width << " res " << res << " clearance "
+                          << v.min_clearance_m << " limits " << v.limits_ok;
+      // Narrower than the 0.70 m span: some segment must have been checked whole-body.
+      if (width < 0.7) {
+        std::size_t att = 0;
+        for (const auto& seg : p.search.trajectory.segments()) {
+          att += seg.type() == SegmentType::kAttitudeAware;
+        }
+        EXPECT_GT(att, 0u) << "gap " << width;
+      }
+      std::printf("[ gap %.2f res %.2f ] expanded %zu (att %zu) search %.2f ms clearance %.3f m\n",
+                  width, res, p.search.stats.nodes_expanded, p.search.stats.att_expansions,
+                  p.search.stats.time_ms, v.min_clearance_m);
     }
-    Scenario scenario;
-    double yaw = 0.0;
-    const SearchResult r = PlanGap(width, options, &scenario, &yaw);
-    ASSERT_EQ(r.status, Status::kSuccess) << "gap " << width << ": " << r.message;
-    VerifyOptions verify;
-    verify.yaw_fallback_rad = yaw;
-    const VerifyResult v = VerifyTrajectory(r.trajectory, BodyShape(), scenario.ground_truth, verify);
-    EXPECT_TRUE(v.ok()) << "gap " << width << " clearance " << v.min_clearance_m;
-    std::printf("[ gap %.2f ] expanded %zu time %.2f ms clearance %.3f m\n", width,
-                r.stats.nodes_expanded, r.stats.time_ms, v.min_clearance_m);
   }
+}
+
+// The 0.50 m gap shows as 0.40 m in the 0.1 m voxel cloud, so the body must roll past
+// ~70 deg (tan phi = a_x / (a_z + g), a_z + g near the minimum thrust): check that the
+// trajectory really does, while the body overlaps the wall.
+TEST(EndToEndGap, HalfMetreGapIsFlownSteeplyRolled) {
+  ScenarioParameters parameters;
+  parameters.gap_width_m = 0.50;
+  const Planned p = PlanScene("gap", parameters, SearchOptions());
+  ASSERT_EQ(p.search.status, Status::kSuccess) << p.search.message;
+  double max_tilt = 0.0;
+  for (double t = 0.0; t <= p.search.trajectory.duration(); t += 1e-3) {
+    const State s = p.search.trajectory.StateAt(t);
+    if (std::abs(s.position.y() - 4.0) > 0.1) continue;  // centre inside the wall
+    const Eigen::Vector3d thrust = s.acceleration + Eigen::Vector3d(0, 0, 9.81);
+    max_tilt = std::max(max_tilt, std::atan2(thrust.head<2>().norm(), thrust.z()));
+  }
+  EXPECT_GT(max_tilt, 70.0 * M_PI / 180.0);
 }
 
 }  // namespace

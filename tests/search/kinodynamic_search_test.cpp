@@ -51,7 +51,8 @@ void ExpectWellFormed(const SearchResult& r, const State& start, const State& go
   EXPECT_LT((traj.Evaluate(traj.duration()) - goal.position).norm(), 1e-9);
   EXPECT_LT(traj.Evaluate(traj.duration(), 1).norm(), 1e-9);
   for (std::size_t i = 0; i + 1 < traj.size(); ++i) {
-    EXPECT_DOUBLE_EQ(traj.segment(i).duration(), options.primitive_duration_s);  // Eq. 21
+    const double d = traj.segment(i).duration();  // Eq. 21: tau, or the attitude-aware tau
+    EXPECT_TRUE(d == options.primitive_duration_s || d == options.att_primitive_duration_s) << d;
   }
   // The LQMT heuristic at the start never exceeds the cost of the found path.
   EXPECT_LE(SolveLqmt(options.integrator_order, start, goal, rho).cost, r.cost * (1 + 1e-12));
@@ -94,8 +95,15 @@ TEST(SearchHierarchical, ThreadsA65cmSlotRolledAndVerified) {
 TEST(SearchHierarchical, SlotThinnerThanTheBodyIsNoPath) {
   // 0.12 m < 0.15 m, the body's thinnest cross-section: no attitude fits.
   const test::SlotScene scene = test::HorizontalSlot(0.12);
+  // Proving "no path" means exhausting the lattice in the approach box; the paper's coarse
+  // lattice alone (no attitude-aware lattice, which would only refine the same dead end)
+  // does that in a few seconds.
+  SearchOptions exhaustive;
+  exhaustive.att_lattice_enabled = false;
+  exhaustive.primitive_duration_s = 0.2;
+  exhaustive.time_budget_ms = 30000.0;
   const SearchResult r = SearchHierarchical(scene.corridor, At(scene.start), At(scene.goal),
-                                            BodyShape(), VehicleLimits(), SearchOptions());
+                                            BodyShape(), VehicleLimits(), exhaustive);
   EXPECT_EQ(r.status, Status::kNoPath) << r.message;
   EXPECT_TRUE(r.trajectory.empty());
   EXPECT_GT(r.stats.nodes_expanded, 10u);

@@ -188,3 +188,30 @@ TEST(Lqmt, SameStateHasNoShot) {
 
 }  // namespace
 }  // namespace needle
+
+namespace needle {
+namespace {
+
+// The s = 2 closed form (Ferrari) against the companion-matrix reference: the same optimum
+// on many random pairs, including near-degenerate ones (equal positions or velocities).
+TEST(Lqmt, ClosedFormMatchesCompanionSolver) {
+  std::mt19937 rng(20260514);
+  std::uniform_int_distribution<int> kind(0, 3);
+  for (int trial = 0; trial < 20000; ++trial) {
+    State a = RandomState(rng, 5.0), b = RandomState(rng, 5.0);
+    const int k = kind(rng);
+    if (k == 1) b.position = a.position;
+    if (k == 2) b.velocity = -a.velocity;  // v0 + v1 = 0: the biquadratic branch
+    if (k == 3) b.velocity.setZero();
+    const double rho = 400.0;
+    const LqmtSolution fast = SolveLqmt(2, a, b, rho);
+    const LqmtSolution ref = SolveLqmtCompanion(2, a, b, rho);
+    ASSERT_EQ(fast.valid, ref.valid) << trial;
+    if (!ref.valid) continue;
+    EXPECT_NEAR(fast.cost, ref.cost, 1e-9 * std::max(1.0, ref.cost)) << trial;
+    EXPECT_NEAR(LqmtCost(2, a, b, rho, fast.duration_s), fast.cost, 1e-9 * std::max(1.0, fast.cost));
+  }
+}
+
+}  // namespace
+}  // namespace needle

@@ -51,9 +51,10 @@ struct EllipsoidSegmentCheck {
   std::size_t samples_checked = 0;
 };
 
-// Samples as CheckSegmentInCorridor does (res spacing, end point always).
+// Samples as CheckSegmentInCorridor does (res spacing, end point always); yaw follows the
+// heading with `fallback_yaw` (the trajectory's initial yaw) below the heading speed.
 EllipsoidSegmentCheck CheckSegmentAgainstMap(const ObstacleMap& map,
-                                             const SegmentPolynomial& segment, double start_yaw,
+                                             const SegmentPolynomial& segment, double fallback_yaw,
                                              const Eigen::Vector3d& semi_axes,
                                              const EllipsoidCheckOptions& options,
                                              std::vector<Eigen::Vector3d>* buffer,

@@ -32,6 +32,15 @@ struct HierarchicalCheckOptions {
   // d_safe of Eq. 11 for samples attributed to a Pos-SFC. The search defaults it to the
   // body's bounding radius, which makes a position-only check whole-body safe.
   double pos_safe_distance_m = 0.1;
+  // Departure from the paper (sec. 3.2.2 checks Pos-SFCs with Eq. 11 only): a Pos-SFC
+  // sample whose centre lacks the d_safe clearance is not rejected outright but checked
+  // with the body's vertices against the same Pos-SFC (Eq. 14), which is exact for a convex
+  // body in a convex polytope, so whole-body safety is unchanged. Why: with d_safe = r_s the
+  // Pos-SFC ends r_s (~0.5 m) before a wall, while a level body only needs its half-length
+  // (~0.35 m); the stretch that must be flown rolled through a narrow gap becomes the
+  // physical minimum (body length + wall thickness) instead of 2 r_s + wall. The cheap
+  // Eq. 11 test still decides every sample that has the clearance (the hierarchy).
+  bool pos_vertex_fallback = true;
   // Yaw follows the heading (sec. 3.1); below this horizontal speed the previous yaw holds.
   double min_heading_speed_mps = 0.1;
   FlatnessOptions flatness;
@@ -46,11 +55,24 @@ bool SampleInPolytope(const CorridorPolytope& polytope, const Eigen::Vector3d& p
                       const Eigen::Vector3d& acceleration, double yaw, const BodyShape& body,
                       const HierarchicalCheckOptions& options);
 
+// How a sample passed SampleInPolytope.
+enum class SampleCheck {
+  kFailed,
+  kPosition,  // Eq. 11: the centre has d_safe clearance (a Pos-SFC)
+  kVertices,  // Eq. 14: every rotated body vertex is inside (an Att-SFC, or the fallback)
+};
+SampleCheck ClassifySample(const CorridorPolytope& polytope, const Eigen::Vector3d& position,
+                           const Eigen::Vector3d& acceleration, double yaw, const BodyShape& body,
+                           const HierarchicalCheckOptions& options);
+
 struct CorridorSegmentCheck {
   bool collision_free = false;
   std::size_t first_polytope = 0;  // polytope the first checked sample was attributed to
   std::size_t last_polytope = 0;   // polytope the end sample was attributed to
-  bool attitude_aware = false;     // some sample was attributed to an Att-SFC
+  // Some sample was attributed to an Att-SFC or passed by the vertex fallback (its centre
+  // lacks d_safe): the segment is whole-body checked with its attitude and must be kept
+  // as it is (refinement re-optimises only position-only segments with d_safe clearance).
+  bool attitude_aware = false;
   double end_yaw = 0.0;            // heading yaw at the end sample
   std::size_t samples_checked = 0;
 };
@@ -61,13 +83,17 @@ struct CorridorSegmentCheck {
 // current polytope until one sample passes the type check of the next polytope; from then
 // on the samples belong to that one. The corridor is never walked backwards and never
 // beyond `max_polytope`. A sample that passes neither the current nor the next polytope's
-// check rejects the segment. Yaw follows the heading sample by sample, starting from
-// `start_yaw`.
+// check rejects the segment. Yaw follows the heading (sec. 3.1) with `fallback_yaw` below
+// min_heading_speed_mps, exactly as VerifyTrajectory's yaw model with yaw_fallback_rad
+// (pass the trajectory's initial yaw). `end_must_reach_max`: the end sample must be
+// attributed to max_polytope (the shot's rule). The end sample is tested first against the
+// polytopes it may end in, a cheap rejection of most misses before the sequential pass.
 CorridorSegmentCheck CheckSegmentInCorridor(const Corridor& corridor,
                                             const SegmentPolynomial& segment,
                                             std::size_t start_polytope, std::size_t max_polytope,
-                                            double start_yaw, const BodyShape& body,
+                                            double fallback_yaw, const BodyShape& body,
                                             const HierarchicalCheckOptions& options,
-                                            bool check_start_sample = false);
+                                            bool check_start_sample = false,
+                                            bool end_must_reach_max = false);
 
 }  // namespace needle

@@ -3,6 +3,7 @@
 // the input lies in U = [-u_max, u_max]^3; sec. 5.2: v_max, a_max, j_max per axis) and
 // the thrust model of sec. 2.1 (c = |a + g e3|, tilt = angle(z_b, e3)). Everything is
 // checked over the whole interval through the polynomials' interior extrema.
+#include <Eigen/Core>
 #include <string_view>
 
 #include "needle/collision/segment_polynomial.hpp"
@@ -37,5 +38,11 @@ constexpr std::string_view ToString(DynamicLimitViolation v) {
 // input (s = 3); for s = 2 the search's acceleration steps are instantaneous anyway.
 DynamicLimitViolation CheckDynamicLimits(const SegmentPolynomial& segment, const VehicleLimits& limits,
                                   bool check_jerk);
+
+// The acceleration-dependent limits (per-axis |a|, thrust, tilt) of a constant acceleration:
+// the whole of an s = 2 primitive's check except its velocity, which is linear in t and so
+// extreme at the end points (the search precomputes this once per lattice input).
+DynamicLimitViolation CheckConstantAcceleration(const Eigen::Vector3d& acceleration,
+                                                const VehicleLimits& limits);
 
 }  // namespace needle

@@ -28,12 +28,20 @@ struct SearchOptions {
   // u_max of Eq. 15; unset: limits.max_acceleration_mps2 (s = 2) or max_jerk_mps3 (s = 3).
   std::optional<double> max_input;
   int input_samples_per_side = 2;       // r: (2r + 1)^3 inputs on a lattice of u_max / r
-  double primitive_duration_s = 0.2;    // tau
+  // tau. Departure from the paper (0.2 s): 0.1 s. Why: the 0.2 s lattice places the
+  // approach to a narrow gap 0.1 m apart at the entrance speed and the search does not
+  // find the few-cm window of centre positions a rolled body needs (gap 0.50 m: ~7000
+  // expansions at 0.2 s, 23 at 0.1 s). BaseAOptions() keeps the paper's 0.2 s.
+  double primitive_duration_s = 0.1;
   std::optional<double> time_penalty;   // rho of Eq. 19; unset: 4 u_max^2 (sec. 5.2)
   double time_resolution_s = 0.02;      // res: collision-check sampling (0.02 / 0.05 s)
   // f = g + w h. w = 1 keeps the LQMT heuristic admissible (optimal w.r.t. the lattice);
-  // w > 1 trades optimality for fewer expansions.
-  double heuristic_weight = 1.0;
+  // w > 1 trades optimality for fewer expansions. Departure from the paper (which does
+  // not state a weight): 2. Why: the LQMT heuristic ignores the obstacles and the need to
+  // roll, so with w = 1 the search fills the whole lattice ahead of a narrow passage
+  // (gap 0.65 m: no path within 1 s at w = 1; ~10 expansions at w = 2). BaseAOptions()
+  // keeps w = 1.
+  double heuristic_weight = 2.0;
   // Duplicate detection: nodes are the same when region, position cell, velocity cell
   // (and acceleration cell for s = 3) agree.
   double position_cell_m = 0.1;
@@ -55,6 +63,22 @@ struct SearchOptions {
   double shot_duration_step = 0.25;
   int max_shot_duration_steps = 8;
 
+  // The attitude-aware lattice. Departure from the paper (one lattice, r = 2, tau = 0.2 s,
+  // everywhere): the successors of a node the validator calls attitude-critical (in an
+  // Att-SFC, or with the centre already inside the Att-SFC that comes next) use a finer
+  // input lattice, shorter primitives and finer duplicate cells; everywhere else the
+  // paper's lattice. Why: a gap narrower than the span needs roll phi with
+  // tan phi = a_x / (a_z + g) held for the whole traversal (body length + wall thickness);
+  // the 0.50 m gap needs ~72 deg, i.e. a_z + g near the minimum thrust, which the r = 2
+  // lattice (a_z in {0, -5, ...}) cannot express (a_z = -7.5 needs u_max / 4), and the
+  // rolled body accelerates sideways at a_x, so the centre's window (a few cm) is missed by
+  // a 0.2 s / 0.1 m lattice. Off: the paper's single lattice.
+  bool att_lattice_enabled = true;
+  int att_input_samples_per_side = 4;     // r in attitude-critical nodes
+  double att_primitive_duration_s = 0.1;  // tau in attitude-critical nodes
+  double att_position_cell_m = 0.05;
+  double att_velocity_cell_mps = 0.25;
+
   std::string Validate() const;  // "" or the offending field and constraint
 };
 
@@ -65,11 +89,13 @@ SearchOptions BaseAOptions();
 struct SearchResult {
   Status status = Status::kInvalidInput;
   std::string message;
-  // Primitives of duration tau then the LQMT shot of duration t_opt (Eq. 20-21). Each
+  // Primitives of duration tau (att_primitive_duration_s where the attitude-aware lattice
+  // was used) then the LQMT shot of duration t_opt (Eq. 20-21). Each
   // segment carries the type it was checked with (att if any sample was attributed to an
   // Att-SFC) and, for the corridor search, the polytope its end point was attributed to.
   // Base-A segments are typed kAttitudeAware (whole body checked everywhere), no index.
-  // Yaw is not stored: it follows the heading, from the start yaw where speed is low.
+  // Yaw is not stored: it follows the heading, with the start yaw as the fallback where
+  // the horizontal speed is low (VerifyOptions::yaw_fallback_rad = start.yaw).
   Trajectory trajectory;
   double cost = 0.0;  // sum of (||u||^2 + rho) tau plus the shot's J(t_opt)
   struct Stats {
@@ -78,6 +104,8 @@ struct SearchResult {
     std::size_t primitives_checked = 0;  // candidates that reached the collision check
     std::size_t shots_attempted = 0;
     std::size_t samples_checked = 0;     // collision samples over all segments
+    std::size_t att_expansions = 0;      // expansions with the attitude-aware lattice
+    std::size_t max_region_reached = 0;  // furthest region (corridor polytope) of a node
     double time_ms = 0.0;
     double shot_time_ms = 0.0;           // part of time_ms spent on shots
   } stats;
@@ -102,7 +130,8 @@ class SearchWorkspace {
 };
 
 // The engine: Algorithm 1 with the given validity model. The goal's velocity (and, for
-// s = 3, acceleration) is the shot's terminal state; yaw of start is the initial yaw.
+// s = 3, acceleration) is the shot's terminal state; yaw of start is the initial yaw and
+// the heading fallback throughout.
 SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start,
                                const State& goal, const VehicleLimits& limits,
                                const SearchOptions& options, SearchWorkspace* workspace);

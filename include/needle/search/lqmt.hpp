@@ -30,8 +30,12 @@ struct LqmtSolution {
 // J(T) for a fixed T > 0. order is 2 (p, v used) or 3 (p, v, a used).
 double LqmtCost(int order, const State& from, const State& to, double rho, double duration_s);
 
-// The minimum-time-and-effort optimum over T > 0.
+// The minimum-time-and-effort optimum over T > 0. s = 2 in closed form (Ferrari's quartic
+// solution), s = 3 (and any s = 2 case the closed form cannot settle) by the companion matrix.
 LqmtSolution SolveLqmt(int order, const State& from, const State& to, double rho);
+
+// The reference solver: every root of dJ/dT from the companion-matrix eigenvalues.
+LqmtSolution SolveLqmtCompanion(int order, const State& from, const State& to, double rho);
 
 // The optimal polynomial for a fixed T: a cubic (s = 2) or quintic (s = 3) that meets
 // (p, v[, a]) at both ends.

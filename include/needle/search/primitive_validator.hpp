@@ -37,10 +37,17 @@ class PrimitiveValidator {
   // A single state (start or goal), checked with the model of its region.
   virtual bool StartValid(const State& start) = 0;
   virtual bool GoalValid(const State& goal) = 0;
-  // A segment starting in `region` with heading yaw `start_yaw` (t = 0 is not re-checked:
-  // it is the end of an accepted segment or the checked start).
+  // A segment starting in `region`. Whether t = 0 is checked again is the implementation's
+  // choice: the corridor checks do (s = 2: the attitude jumps at a node), the ellipsoid
+  // checks do not (Base-A's s = 3 keeps the acceleration, hence the pose, continuous). Yaw follows the heading with `fallback_yaw` (the
+  // trajectory's initial yaw) below the heading speed: the verifier's yaw model.
   virtual PrimitiveVerdict Check(const SegmentPolynomial& segment, std::size_t region,
-                                 double start_yaw, SegmentRole role) = 0;
+                                 double fallback_yaw, SegmentRole role) = 0;
+  // True where the search should use its attitude-aware lattice (finer inputs, shorter
+  // primitives, finer duplicate cells) for the successors of a node at `state` in `region`.
+  virtual bool AttitudeCritical(const State& /*state*/, std::size_t /*region*/) const {
+    return false;
+  }
   // Regions are ordered 0..num_regions()-1; the goal lies in the last one.
   virtual std::size_t num_regions() const = 0;
   // True when regions are corridor polytopes (segments then carry a corridor_index).
@@ -55,8 +62,11 @@ class CorridorValidator final : public PrimitiveValidator {
                     const HierarchicalCheckOptions& options);
   bool StartValid(const State& start) override;
   bool GoalValid(const State& goal) override;
-  PrimitiveVerdict Check(const SegmentPolynomial& segment, std::size_t region, double start_yaw,
+  PrimitiveVerdict Check(const SegmentPolynomial& segment, std::size_t region, double fallback_yaw,
                          SegmentRole role) override;
+  // In an Att-SFC, or in a Pos-SFC at the entrance of the next, attitude-aware one (the
+  // centre inside that one and without d_safe clearance in its own).
+  bool AttitudeCritical(const State& state, std::size_t region) const override;
   std::size_t num_regions() const override { return corridor_.polytopes.size(); }
   bool indexes_corridor() const override { return true; }
 
@@ -76,7 +86,7 @@ class EllipsoidMapValidator final : public PrimitiveValidator {
                         std::vector<Eigen::Vector3d>* buffer);
   bool StartValid(const State& start) override;
   bool GoalValid(const State& goal) override;
-  PrimitiveVerdict Check(const SegmentPolynomial& segment, std::size_t region, double start_yaw,
+  PrimitiveVerdict Check(const SegmentPolynomial& segment, std::size_t region, double fallback_yaw,
                          SegmentRole role) override;
   std::size_t num_regions() const override { return 1; }
   bool indexes_corridor() const override { return false; }
