@@ -1,67 +1,111 @@
-// needle (hierarchical corridor search, s = 2) vs Base-A (ellipsoid vs KD-tree, s = 3) on
-// the same hand-built narrow-slot scene, at res 0.02 and 0.05 s. Counters: planning
-// time per query (ms), expanded nodes, success (1/0).
+// needle (guide -> corridor -> hierarchical search, s = 2) vs Base-A (ellipsoid vs KD-tree,
+// s = 3, no corridor) on identical inputs, in one run: the gap scene at 0.65 m (res 0.02
+// and 0.05 s) and forest seeds 1..5 (res 0.02 s). Counters: total_ms (needle: JPS +
+// corridor + search; Base-A: search), expanded nodes, success (1/0, and only if the
+// independent verifier passes), te_s, jerk_cost. Base-A gets its normal 1 s budget (arg
+// budget_ms selects 5 s once for the table).
 #include <benchmark/benchmark.h>
 
-#include "../tests/search/slot_scene.hpp"
+#include <chrono>
+#include <cmath>
+
+#include "needle/corridor/build_corridor.hpp"
+#include "needle/guide/guide_path.hpp"
+#include "needle/scenario/generators.hpp"
 #include "needle/search/kinodynamic_search.hpp"
+#include "needle/verify/verifier.hpp"
 
 namespace needle {
 namespace {
 
-constexpr double kSlotWidth = 0.65;
-constexpr double kResolution = 0.1;
+constexpr double kHalfPi = 1.57079632679489661923;
 
-State At(const Eigen::Vector3d& p) {
-  State s;
-  s.position = p;
-  s.yaw = test::kHalfPi;
-  return s;
+Scenario Scene(int which) {
+  ScenarioParameters p;
+  if (which == 0) {
+    p.gap_width_m = 0.65;
+    return GenerateScenario("gap", p);
+  }
+  p.seed = static_cast<std::uint64_t>(which);
+  return GenerateScenario("forest", p);
 }
 
-void Report(benchmark::State& state, const SearchResult& r) {
+double StartYaw(const Scenario& s, const std::vector<Eigen::Vector3d>& guide) {
+  for (const auto& q : guide) {
+    const Eigen::Vector2d d = (q - s.start).head<2>();
+    if (d.norm() > 0.05) return std::atan2(d.y(), d.x());
+  }
+  return kHalfPi;
+}
+
+void Report(benchmark::State& state, const SearchResult& r, const Scenario& s, double yaw,
+            double total_ms) {
+  bool ok = r.status == Status::kSuccess;
+  if (ok) {
+    VerifyOptions v;
+    v.yaw_fallback_rad = yaw;
+    ok = VerifyTrajectory(r.trajectory, BodyShape(), s.ground_truth, v).ok();
+  }
+  state.counters["total_ms"] = total_ms;
   state.counters["expanded"] = static_cast<double>(r.stats.nodes_expanded);
-  state.counters["generated"] = static_cast<double>(r.stats.nodes_generated);
-  state.counters["search_ms"] = r.stats.time_ms;
-  state.counters["success"] = r.status == Status::kSuccess ? 1.0 : 0.0;
-  state.counters["te_s"] = r.status == Status::kSuccess ? r.trajectory.duration() : 0.0;
-  state.counters["jerk_cost"] = r.status == Status::kSuccess ? r.trajectory.JerkCost() : 0.0;
+  state.counters["success"] = ok ? 1.0 : 0.0;
+  state.counters["te_s"] = ok ? r.trajectory.duration() : 0.0;
+  state.counters["jerk_cost"] = ok ? r.trajectory.JerkCost() : 0.0;
 }
 
-void BM_NeedleSlot(benchmark::State& state) {
-  const test::SlotScene scene = test::VerticalSlot(kSlotWidth);
+// args: scene (0 = gap 0.65, k = forest seed k), res in 1/100 s.
+void BM_Needle(benchmark::State& state) {
+  const Scenario s = Scene(static_cast<int>(state.range(0)));
+  const ObstacleMap map(s.cloud, s.bounds, s.resolution_m);
   SearchOptions options;
-  options.time_resolution_s = static_cast<double>(state.range(0)) / 100.0;
-  options.primitive_duration_s = 0.1;  // see tests/search: tau = 0.2 s misses the slot
-  options.heuristic_weight = 2.0;
+  options.time_resolution_s = static_cast<double>(state.range(1)) / 100.0;
   SearchWorkspace workspace;
   SearchResult r;
+  double yaw = kHalfPi, total_ms = 0.0;
   for (auto _ : state) {
-    r = SearchHierarchical(scene.corridor, At(scene.start), At(scene.goal), BodyShape(),
-                           VehicleLimits(), options, &workspace);
+    const auto t0 = std::chrono::steady_clock::now();
+    const GuideResult guide = PlanGuidePath(map, s.start, s.goal);
+    const CorridorResult corridor = BuildCorridor(map, guide.path, BodyShape());
+    yaw = StartYaw(s, guide.path);
+    State start, goal;
+    start.position = s.start;
+    goal.position = s.goal;
+    start.yaw = goal.yaw = yaw;
+    r = SearchHierarchical(corridor.corridor, start, goal, BodyShape(), VehicleLimits(), options,
+                           &workspace);
+    total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     benchmark::DoNotOptimize(r.cost);
   }
-  Report(state, r);
+  Report(state, r, s, yaw, total_ms);
 }
 
-void BM_BaseASlot(benchmark::State& state) {
-  const test::SlotScene scene = test::VerticalSlot(kSlotWidth);
-  const ObstacleMap map(test::VoxelCloud(scene.truth, scene.bounds, kResolution), scene.bounds,
-                        kResolution);
+// args: scene, res in 1/100 s, budget in ms.
+void BM_BaseA(benchmark::State& state) {
+  const Scenario s = Scene(static_cast<int>(state.range(0)));
+  const ObstacleMap map(s.cloud, s.bounds, s.resolution_m);
   SearchOptions options = BaseAOptions();
-  options.time_resolution_s = static_cast<double>(state.range(0)) / 100.0;
+  options.time_resolution_s = static_cast<double>(state.range(1)) / 100.0;
+  options.time_budget_ms = static_cast<double>(state.range(2));
+  const Eigen::Vector2d d = (s.goal - s.start).head<2>();
+  const double yaw = std::atan2(d.y(), d.x());
+  State start, goal;
+  start.position = s.start;
+  goal.position = s.goal;
+  start.yaw = goal.yaw = yaw;
   SearchWorkspace workspace;
   SearchResult r;
   for (auto _ : state) {
-    r = SearchBaseA(map, At(scene.start), At(scene.goal), BodyShape(), VehicleLimits(), options,
-                    &workspace);
+    r = SearchBaseA(map, start, goal, BodyShape(), VehicleLimits(), options, &workspace);
     benchmark::DoNotOptimize(r.cost);
   }
-  Report(state, r);
+  Report(state, r, s, yaw, r.stats.time_ms);
 }
 
-BENCHMARK(BM_NeedleSlot)->Arg(2)->Arg(5)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_BaseASlot)->Arg(2)->Arg(5)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_Needle)->Args({0, 2})->Args({0, 5})->Args({1, 2})->Args({2, 2})->Args({3, 2})
+    ->Args({4, 2})->Args({5, 2})->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK(BM_BaseA)->Args({0, 2, 1000})->Args({0, 5, 1000})->Args({0, 2, 5000})
+    ->Args({1, 2, 1000})->Args({2, 2, 1000})->Args({3, 2, 1000})->Args({4, 2, 1000})
+    ->Args({5, 2, 1000})->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 }  // namespace needle
