@@ -93,11 +93,11 @@ Problem MakeProblem(const std::string& scenario, const ScenarioParameters& p, co
 // Plans `repeats` times (for a median time) and verifies the last trajectory.
 CaseResult RunCase(const Problem& problem, const PlannerOptions& options, int repeats) {
   const Scenario& s = problem.scenario;
-  PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide);
+  PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide, problem.body);
   State start, goal;
   start.position = s.start;
   goal.position = s.goal;
-  SearchWorkspace workspace;
+  PlannerWorkspace workspace;
   CaseResult result;
   std::vector<double> times;
   for (int i = 0; i < std::max(1, repeats); ++i) {

@@ -2,6 +2,7 @@
 #include <fmt/core.h>
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <cstdio>
 
 #include "cli_common.hpp"
@@ -80,7 +81,7 @@ int RunPlan(const PlanArgs& args) {
   const Problem problem = ResolveProblem(args.problem);
   const PlannerOptions options = ResolvePlannerOptions(args.planner, problem);
   const Scenario& s = problem.scenario;
-  PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide);
+  PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide, problem.body);
   State start, goal;
   start.position = s.start;
   goal.position = s.goal;
@@ -115,10 +116,12 @@ int RunCorridor(const CorridorArgs& args) {
   const Problem problem = ResolveProblem(args.problem);
   const Scenario& s = problem.scenario;
   PlannerOptions options;
-  PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide);
+  PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide, problem.body);
   PlanResult plan;  // only the guide and corridor stages run
-  plan.guide = PlanGuidePathOnGrid(map.guide_grid(), s.start, s.goal, options.guide);
-  plan.timing.guide_ms = plan.guide.time_ms;
+  const auto guide_start = std::chrono::steady_clock::now();
+  plan.guide = PlanGuide(map, s.start, s.goal, options);
+  plan.timing.guide_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - guide_start).count();
   plan.status = plan.guide.status;
   plan.message = plan.guide.message;
   if (plan.guide.status == Status::kSuccess) {

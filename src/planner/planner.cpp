@@ -82,16 +82,29 @@ std::string PlannerOptions::Validate() const {
   return {};
 }
 
-PlanningMap::PlanningMap(ObstacleMap map, const GuideOptions& guide_options) : map_(std::move(map)) {
+PlanningMap::PlanningMap(ObstacleMap map, const GuideOptions& guide_options, const BodyShape& body)
+    : map_(std::move(map)) {
   const auto start = Clock::now();
-  guide_inflation_radius_m_ = GuideInflationRadius(guide_options, map_.resolution());
-  guide_grid_ = map_.occupancy().Inflated(guide_inflation_radius_m_);
+  guide_grid_ = GuideGrid(map_.occupancy().Inflated(GuideInflationRadius(guide_options, map_.resolution())));
+  GuideOptions body_clear = guide_options;
+  body_clear.centre_clearance_m = std::max(guide_options.centre_clearance_m, body.bounding_radius());
+  body_clear_guide_grid_ = GuideGrid(map_.occupancy().Inflated(GuideInflationRadius(body_clear, map_.resolution())));
   build_ms_ = MillisecondsSince(start);
+}
+
+GuideResult PlanGuide(const PlanningMap& map, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
+                      const PlannerOptions& options, PlannerWorkspace* workspace) {
+  GuideWorkspace* guide_workspace = workspace ? &workspace->guide : nullptr;
+  if (options.guide_prefers_body_clearance) {
+    GuideResult clear = PlanGuidePathOnGrid(map.body_clear_guide_grid(), start, goal, options.guide, guide_workspace);
+    if (clear.status == Status::kSuccess) return clear;
+  }
+  return PlanGuidePathOnGrid(map.guide_grid(), start, goal, options.guide, guide_workspace);
 }
 
 PlanResult PlanTrajectory(const PlanningMap& planning_map, const State& start, const State& goal,
                           const BodyShape& body, const VehicleLimits& limits,
-                          const PlannerOptions& options, SearchWorkspace* workspace) {
+                          const PlannerOptions& options, PlannerWorkspace* workspace) {
   const auto t0 = Clock::now();
   PlanResult result;
   result.method = options.method;
@@ -117,7 +130,8 @@ PlanResult PlanTrajectory(const PlanningMap& planning_map, const State& start, c
     SearchOptions search_options = options.search;
     search_options.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, search_options.time_budget_ms);
     const auto ts = Clock::now();
-    SearchResult search = SearchBaseA(map, start_state, goal_state, body, limits, search_options, workspace);
+    SearchResult search = SearchBaseA(map, start_state, goal_state, body, limits, search_options,
+                                      workspace ? &workspace->search : nullptr);
     result.timing.search_ms = MillisecondsSince(ts);
     result.search = search.stats;
     result.timing.total_ms = MillisecondsSince(t0);
@@ -128,11 +142,11 @@ PlanResult PlanTrajectory(const PlanningMap& planning_map, const State& start, c
     return result;
   }
 
-  // 1. Guide path for the vehicle centre (sec. 3.2.1).
-  GuideOptions guide_options = options.guide;
-  guide_options.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, guide_options.time_budget_ms);
+  // 1. Guide path (sec. 3.2.1).
+  PlannerOptions guide_stage = options;
+  guide_stage.guide.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, options.guide.time_budget_ms);
   const auto tg = Clock::now();
-  result.guide = PlanGuidePathOnGrid(planning_map.guide_grid(), start.position, goal.position, guide_options);
+  result.guide = PlanGuide(planning_map, start.position, goal.position, guide_stage, workspace);
   result.timing.guide_ms = MillisecondsSince(tg);
   if (result.guide.status != Status::kSuccess) {
     result.timing.total_ms = MillisecondsSince(t0);
@@ -156,7 +170,7 @@ PlanResult PlanTrajectory(const PlanningMap& planning_map, const State& start, c
   search_options.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, search_options.time_budget_ms);
   const auto ts = Clock::now();
   SearchResult search = SearchHierarchical(result.corridor.corridor, start_state, goal_state, body,
-                                           limits, search_options, workspace);
+                                           limits, search_options, workspace ? &workspace->search : nullptr);
   result.timing.search_ms = MillisecondsSince(ts);
   result.search = search.stats;
   if (search.status != Status::kSuccess) {

@@ -24,7 +24,7 @@ Planned PlanScenario(const std::string& name, const ScenarioParameters& paramete
   Planned out;
   out.scenario = GenerateScenario(name, parameters);
   const Scenario& s = out.scenario;
-  const PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide);
+  const PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide, body);
   State start, goal;
   start.position = s.start;
   goal.position = s.goal;
@@ -76,7 +76,7 @@ TEST(Planner, WideGapNeedsNoAttitudeWithASmallBody) {
   const Planned r = PlanScenario("gap", p, PlannerOptions::ForMethod(PlannerMethod::kNeedle), small);
   ASSERT_EQ(r.plan.status, Status::kSuccess) << r.plan.message;
   EXPECT_EQ(r.plan.corridor.corridor.count(SegmentType::kAttitudeAware), 0u);
-  EXPECT_EQ(Count(r.plan.trajectory, SegmentType::kAttitudeAware), 0u);
+  EXPECT_EQ(r.plan.corridor.stats.attitude_points, 0u);
   EXPECT_TRUE(r.verify.ok()) << r.verify.message;
 }
 

@@ -15,6 +15,7 @@
 #include "needle/core/trajectory.hpp"
 #include "needle/core/vehicle_limits.hpp"
 #include "needle/corridor/build_corridor.hpp"
+#include "needle/guide/guide_grid.hpp"
 #include "needle/guide/guide_path.hpp"
 #include "needle/map/obstacle_map.hpp"
 #include "needle/refine/refine.hpp"
@@ -37,6 +38,12 @@ struct PlannerOptions {
   SearchOptions search;  // for kBaseA, start from BaseAOptions()
   RefineOptions refine;
   bool refine_enabled = true;  // needle only: false returns the searched trajectory
+  // Look for a guide path that keeps the body's bounding sphere clear first, and only when
+  // there is none fall back to the centre-only guide of sec. 3.2.1. The shortest
+  // centre-feasible path hugs every obstacle, which makes the bounding-sphere test (Eq. 23)
+  // flag spacious regions as narrow; a sphere-clear path leaves the attitude-aware search
+  // to the passages that really need it.
+  bool guide_prefers_body_clearance = true;
   // Time for the whole plan; each stage gets what is left of it (0 = stages' own budgets).
   double time_budget_ms = 0.0;
 
@@ -49,16 +56,19 @@ struct PlannerOptions {
 // (the guide's inflated grid), so that replanning on the same map repeats no work.
 class PlanningMap {
  public:
-  PlanningMap(ObstacleMap map, const GuideOptions& guide_options);
+  // `body` sets the clearance of the preferred (sphere-clear) guide grid.
+  PlanningMap(ObstacleMap map, const GuideOptions& guide_options, const BodyShape& body = BodyShape());
   const ObstacleMap& map() const { return map_; }
-  const VoxelGrid& guide_grid() const { return guide_grid_; }
-  double guide_inflation_radius_m() const { return guide_inflation_radius_m_; }
+  // Inflated for the vehicle centre (GuideOptions::centre_clearance_m).
+  const GuideGrid& guide_grid() const { return guide_grid_; }
+  // Inflated so that the body's bounding sphere stays clear of every voxel.
+  const GuideGrid& body_clear_guide_grid() const { return body_clear_guide_grid_; }
   double build_ms() const { return build_ms_; }
 
  private:
   ObstacleMap map_;
-  VoxelGrid guide_grid_;
-  double guide_inflation_radius_m_ = 0.0;
+  GuideGrid guide_grid_;
+  GuideGrid body_clear_guide_grid_;
   double build_ms_ = 0.0;
 };
 
@@ -84,10 +94,21 @@ struct PlanResult {
   } timing;
 };
 
+// What replanning reuses between queries (open lists, node pools): one per thread.
+struct PlannerWorkspace {
+  GuideWorkspace guide;
+  SearchWorkspace search;
+};
+
+// Stage 1 as the planner runs it: the sphere-clear guide when preferred and found, else the
+// centre-only guide. The budget is options.guide.time_budget_ms for each attempt.
+GuideResult PlanGuide(const PlanningMap& map, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
+                      const PlannerOptions& options, PlannerWorkspace* workspace = nullptr);
+
 // Plans from start to goal (both at rest unless their velocity is set). Invalid options
 // or states outside the map give kInvalidInput; other failures the stage's own status.
 PlanResult PlanTrajectory(const PlanningMap& map, const State& start, const State& goal,
                           const BodyShape& body, const VehicleLimits& limits,
-                          const PlannerOptions& options, SearchWorkspace* workspace = nullptr);
+                          const PlannerOptions& options, PlannerWorkspace* workspace = nullptr);
 
 }  // namespace needle
