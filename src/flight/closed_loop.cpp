@@ -166,8 +166,11 @@ FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajecto
   const double ticks_per_period = period_s * vehicle.rate_controller.rate_hz;
   if (std::abs(ticks_per_period - std::round(ticks_per_period)) > kTickToleranceFraction ||
       std::round(ticks_per_period) < 1.0) {
-    result.message = "control_rate_hz must divide the vehicle's rate-loop rate (" +
-                     std::to_string(vehicle.rate_controller.rate_hz) + " Hz)";
+    std::ostringstream m;
+    m << "control_rate_hz (" << options.control_rate_hz
+      << ") must divide the vehicle's rate-loop rate (" << vehicle.rate_controller.rate_hz
+      << " Hz)";
+    result.message = m.str();
     return result;
   }
 
@@ -200,16 +203,20 @@ FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajecto
     x.yaw = estimate.yaw();
     switch (options.acceleration_feedback) {
       case AccelerationFeedback::kThrustDirection:
-        x.acceleration = commanded_thrust * estimate.rotation().col(2) -
-                         kGravity * Eigen::Vector3d::UnitZ();
+        x.acceleration =
+            commanded_thrust * estimate.rotation().col(2) - kGravity * Eigen::Vector3d::UnitZ();
         if (options.drag_feedforward) {  // the drag the thrust was asked to cancel
-          x.acceleration += DragOf(vehicle, estimate.rotation().col(2), x.velocity,
-                                   Eigen::Vector3d::Zero())
-                                .acceleration;
+          x.acceleration +=
+              DragOf(vehicle, estimate.rotation().col(2), x.velocity, Eigen::Vector3d::Zero())
+                  .acceleration;
         }
         break;
-      case AccelerationFeedback::kMeasured: x.acceleration = estimate.acceleration_mps2; break;
-      case AccelerationFeedback::kPredicted: x.acceleration = predicted_acceleration; break;
+      case AccelerationFeedback::kMeasured:
+        x.acceleration = estimate.acceleration_mps2;
+        break;
+      case AccelerationFeedback::kPredicted:
+        x.acceleration = predicted_acceleration;
+        break;
     }
     const auto samples = sampler.Sample(t, x.yaw);
     const auto solve_start = std::chrono::steady_clock::now();
@@ -259,8 +266,8 @@ FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajecto
 
     if ((truth.position_m - s.reference_position_m).norm() > options.divergence_error_m) {
       result.status = Status::kNoPath;
-      result.message = "diverged: position error above divergence_error_m at t = " +
-                       std::to_string(t) + " s";
+      result.message =
+          "diverged: position error above divergence_error_m at t = " + std::to_string(t) + " s";
       break;
     }
     BodyRateCommand issued;
@@ -321,11 +328,11 @@ FlightResult FlyScenario(const Scenario& scenario, const Trajectory& reference,
 }
 
 std::vector<std::string> FlightCsvColumns() {
-  return {"t",      "ref_px", "ref_py", "ref_pz", "ref_vx", "ref_vy", "ref_vz", "ref_ax",
-          "ref_ay", "ref_az", "ref_yaw", "px",   "py",     "pz",     "vx",     "vy",
-          "vz",     "ax",     "ay",     "az",    "qw",     "qx",     "qy",     "qz",
-          "wx",     "wy",     "wz",     "cmd_thrust", "cmd_wx", "cmd_wy", "cmd_wz",
-          "solve_us", "slack"};
+  return {"t",      "ref_px", "ref_py", "ref_pz",   "ref_vx", "ref_vy", "ref_vz",
+          "ref_ax", "ref_ay", "ref_az", "ref_yaw",  "px",     "py",     "pz",
+          "vx",     "vy",     "vz",     "ax",       "ay",     "az",     "qw",
+          "qx",     "qy",     "qz",     "wx",       "wy",     "wz",     "cmd_thrust",
+          "cmd_wx", "cmd_wy", "cmd_wz", "solve_us", "slack"};
 }
 
 std::string FlightCsv(const FlightResult& result) {

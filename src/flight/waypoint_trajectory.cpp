@@ -81,7 +81,8 @@ Spline SolveSpline(const std::vector<Eigen::Vector3d>& w, const std::vector<doub
   }
   for (int i = 0; i < pieces; ++i) {
     const Eigen::MatrixXd c = spline.coefficients.middleRows(m * i, m);
-    spline.cost += std::pow(T[static_cast<std::size_t>(i)], 1 - 2 * r) * (c.transpose() * H * c).trace();
+    spline.cost +=
+        std::pow(T[static_cast<std::size_t>(i)], 1 - 2 * r) * (c.transpose() * H * c).trace();
   }
   spline.ok = std::isfinite(spline.cost);
   return spline;
@@ -93,8 +94,8 @@ Trajectory ToTrajectory(const Spline& spline, const std::vector<double>& T, int 
   for (std::size_t i = 0; i < T.size(); ++i) {
     Eigen::Matrix3Xd c(3, m);
     for (int k = 0; k < m; ++k) {  // q(t / T) = sum c_k t^k / T^k
-      c.col(k) = spline.coefficients.row(m * static_cast<int>(i) + k).transpose() /
-                 std::pow(T[i], k);
+      c.col(k) =
+          spline.coefficients.row(m * static_cast<int>(i) + k).transpose() / std::pow(T[i], k);
     }
     trajectory.Append(PolynomialSegment(c, T[i]));
   }
@@ -119,7 +120,6 @@ void ProjectDurations(std::vector<double>* T, const std::vector<double>& floor, 
     }
   }
 }
-
 
 // Projected gradient descent on the durations with their sum fixed (Mellinger-Kumar): the
 // gradient by finite differences, projected onto sum(dT) = 0, a backtracking step.
@@ -211,7 +211,8 @@ int MinimisePeakUse(const std::vector<Eigen::Vector3d>& waypoints, double total,
   const double min_step = options.min_pattern_step_fraction * total;
   int accepted = 0;
   int evaluations = 0;
-  const int max_evaluations = options.max_allocation_iterations * static_cast<int>(T.size() * T.size());
+  const int max_evaluations =
+      options.max_allocation_iterations * static_cast<int>(T.size() * T.size());
   while (step >= min_step && evaluations < max_evaluations) {
     bool improved = false;
     for (std::size_t i = 0; i < T.size(); ++i) {
@@ -285,8 +286,8 @@ WaypointTrajectoryResult WaypointTrajectory(const std::vector<Eigen::Vector3d>& 
     if (i == 0) continue;
     distance[i - 1] = (waypoints[i] - waypoints[i - 1]).norm();
     if (distance[i - 1] < kMinWaypointSeparationM) {
-      result.message = "waypoints " + std::to_string(i - 1) + " and " + std::to_string(i) +
-                       " coincide";
+      result.message =
+          "waypoints " + std::to_string(i - 1) + " and " + std::to_string(i) + " coincide";
       return result;
     }
   }
@@ -303,7 +304,8 @@ WaypointTrajectoryResult WaypointTrajectory(const std::vector<Eigen::Vector3d>& 
     return result;
   }
   if (options.allocation != TimeAllocation::kProportionalToDistance && T.size() > 1) {
-    result.allocation_iterations += MinimiseCost(waypoints, total_duration_s, floor, r, options, &T, &best);
+    result.allocation_iterations +=
+        MinimiseCost(waypoints, total_duration_s, floor, r, options, &T, &best);
   }
   if (options.allocation == TimeAllocation::kMinimumPeakLimitUse && T.size() > 1) {
     result.allocation_iterations +=

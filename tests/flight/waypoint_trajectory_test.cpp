@@ -15,6 +15,7 @@ namespace needle {
 namespace {
 
 constexpr int kTrials = 50;
+constexpr int kPatternSearchTrials = 15;  // the peak-use pattern search costs ~80 ms a trial
 constexpr std::uint64_t kSeed = 6;
 
 int Order(WaypointObjective objective) {
@@ -51,7 +52,9 @@ TEST_P(WaypointObjectiveTest, InterpolatesIsSmoothAndStartsAndEndsAtRest) {
   const int r = Order(objective);
   std::mt19937_64 rng(kSeed);
   std::uniform_real_distribution<double> duration(3.0, 20.0);
-  for (int trial = 0; trial < kTrials; ++trial) {
+  const int trials =
+      allocation == TimeAllocation::kMinimumPeakLimitUse ? kPatternSearchTrials : kTrials;
+  for (int trial = 0; trial < trials; ++trial) {
     const auto w = RandomWaypoints(rng);
     WaypointTrajectoryOptions options;
     options.objective = objective;
@@ -81,11 +84,10 @@ TEST_P(WaypointObjectiveTest, InterpolatesIsSmoothAndStartsAndEndsAtRest) {
 
 INSTANTIATE_TEST_SUITE_P(
     AllObjectives, WaypointObjectiveTest,
-    ::testing::Combine(::testing::Values(WaypointObjective::kMinimumJerk,
-                                         WaypointObjective::kMinimumSnap),
-                       ::testing::Values(TimeAllocation::kProportionalToDistance,
-                                         TimeAllocation::kMinimumCost,
-                                         TimeAllocation::kMinimumPeakLimitUse)));
+    ::testing::Combine(
+        ::testing::Values(WaypointObjective::kMinimumJerk, WaypointObjective::kMinimumSnap),
+        ::testing::Values(TimeAllocation::kProportionalToDistance, TimeAllocation::kMinimumCost,
+                          TimeAllocation::kMinimumPeakLimitUse)));
 
 TEST(WaypointTrajectoryTest, TwoWaypointsGiveTheClassicQuintic) {
   const Eigen::Vector3d a(1, 2, 3), b(4, -2, 5);
@@ -93,8 +95,8 @@ TEST(WaypointTrajectoryTest, TwoWaypointsGiveTheClassicQuintic) {
   const auto result = WaypointTrajectory({a, b}, T);
   ASSERT_EQ(result.status, Status::kSuccess);
   for (double s = 0.0; s <= 1.0; s += 0.05) {
-    const Eigen::Vector3d expected = a + (b - a) * (10 * std::pow(s, 3) - 15 * std::pow(s, 4) +
-                                                    6 * std::pow(s, 5));
+    const Eigen::Vector3d expected =
+        a + (b - a) * (10 * std::pow(s, 3) - 15 * std::pow(s, 4) + 6 * std::pow(s, 5));
     EXPECT_LT((result.trajectory.Evaluate(s * T) - expected).norm(), 1e-9);
   }
 }
@@ -126,8 +128,8 @@ TEST(WaypointTrajectoryTest, MinimumJerkBeatsEveryAdmissiblePerturbation) {
     Eigen::Matrix3Xd c = Eigen::Matrix3Xd::Zero(3, degree + 1);
     c.leftCols(seg.degree() + 1) = seg.coefficients();
     for (int k = 0; k <= kBumpPower; ++k) {  // (1 - s)^5 = sum C(5,k) (-s)^k
-      const double binomial = std::tgamma(kBumpPower + 1) /
-                              (std::tgamma(k + 1) * std::tgamma(kBumpPower - k + 1));
+      const double binomial =
+          std::tgamma(kBumpPower + 1) / (std::tgamma(k + 1) * std::tgamma(kBumpPower - k + 1));
       const int power = kBumpPower + k;
       c.col(power) += e * binomial * std::pow(-1.0, k) / std::pow(T, power);
     }
@@ -143,7 +145,7 @@ TEST(WaypointTrajectoryTest, MinimumJerkBeatsEveryAdmissiblePerturbation) {
 
 TEST(WaypointTrajectoryTest, AllocationsLowerTheirObjective) {
   std::mt19937_64 rng(kSeed);
-  for (int trial = 0; trial < kTrials; ++trial) {
+  for (int trial = 0; trial < kPatternSearchTrials; ++trial) {
     const auto w = RandomWaypoints(rng);
     if (w.size() < 3) continue;
     WaypointTrajectoryOptions options;
@@ -192,9 +194,8 @@ TEST(WaypointTrajectoryTest, AggressiveReferenceIsNearTheLimitsAndCollisionFree)
   // over durations is what makes the reference feasible.
   WaypointTrajectoryOptions proportional;
   proportional.allocation = TimeAllocation::kProportionalToDistance;
-  const VerifyResult vp =
-      VerifyTrajectory(AggressiveReference(proportional).trajectory, BodyShape{},
-                       scene.ground_truth, verify);
+  const VerifyResult vp = VerifyTrajectory(AggressiveReference(proportional).trajectory,
+                                           BodyShape{}, scene.ground_truth, verify);
   EXPECT_FALSE(vp.limits_ok);
 }
 

@@ -78,7 +78,7 @@ struct FlightSample {
   double reference_yaw_rad = 0.0;
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();  // truth
   Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();
-  Eigen::Vector3d acceleration_mps2 = Eigen::Vector3d::Zero();  // gravity not included
+  Eigen::Vector3d acceleration_mps2 = Eigen::Vector3d::Zero();   // gravity not included
   Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();  // world from body
   Eigen::Vector3d body_rates_radps = Eigen::Vector3d::Zero();
   double thrust_command_mps2 = 0.0;  // mass-normalised collective thrust (Eq. 32)
@@ -149,9 +149,9 @@ FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajecto
 // What FlyScenario needs to build the simulated world.
 struct ScenarioFlightOptions {
   FlightOptions flight;
-  VehicleParams vehicle;           // vehicles/default.yaml's values; noise and wind off
-  double physics_step_s = 1e-3;    // SimOptions::physics_step_s
-  std::uint64_t random_seed = 1;   // estimate noise and wind gusts
+  VehicleParams vehicle;          // vehicles/default.yaml's values; noise and wind off
+  double physics_step_s = 1e-3;   // SimOptions::physics_step_s
+  std::uint64_t random_seed = 1;  // estimate noise and wind gusts
   // A ground plane at the bounds' floor (scenarios carry no floor primitive).
   bool ground_plane = true;
   // Point-cloud-only scenarios: voxels within this of the reference become obstacles.

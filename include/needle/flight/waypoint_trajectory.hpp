@@ -62,10 +62,10 @@ struct WaypointTrajectoryOptions {
 struct WaypointTrajectoryResult {
   Status status = Status::kInvalidInput;
   std::string message;
-  Trajectory trajectory;                 // one piece per waypoint interval
+  Trajectory trajectory;  // one piece per waypoint interval
   std::vector<double> piece_durations_s;
-  double cost = 0.0;                     // integral ||p^(r)||^2 over the whole trajectory
-  int allocation_iterations = 0;         // accepted allocation steps
+  double cost = 0.0;              // integral ||p^(r)||^2 over the whole trajectory
+  int allocation_iterations = 0;  // accepted allocation steps
   // Sampled peaks over the whole trajectory, per axis.
   Eigen::Vector3d peak_velocity_mps = Eigen::Vector3d::Zero();
   Eigen::Vector3d peak_acceleration_mps2 = Eigen::Vector3d::Zero();
