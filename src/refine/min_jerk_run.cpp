@@ -88,7 +88,7 @@ void MinJerkRunSolver::ForEachCandidate(const Eigen::VectorXd& x, F&& f) const {
     }
     if (!limit_rows_) continue;
     for (int order = 1; order <= kOrders; ++order) {
-      for (int ax = 0; ax < kAxes; ++ax) f(id++, values(order, ax), -limit_[order], limit_[order]);
+      for (int ax = 0; ax < kAxes; ++ax) f(id++, values(order, ax), LowerLimit(order, ax), limit_[order]);
     }
   }
 }
@@ -127,7 +127,7 @@ MinJerkRunSolver::Row MinJerkRunSolver::MakeRow(std::size_t id) const {
     const int ax = static_cast<int>(local) % kAxes;
     row.left.segment<3>(kOrders * ax) = B.row(order).head<3>().transpose();
     row.right.segment<3>(kOrders * ax) = B.row(order).tail<3>().transpose();
-    row.lower = -limit_[order];
+    row.lower = LowerLimit(order, ax);
     row.upper = limit_[order];
   }
   // Fold the fixed end states (Eq. 25b-d) into the bounds.
@@ -156,6 +156,8 @@ void MinJerkRunSolver::Setup(const RunProblem& problem, const RunSettings& setti
                                       settings.limits.max_acceleration_mps2,
                                       settings.limits.max_jerk_mps3};
   for (int d = 1; d <= kOrders; ++d) limit_[d] = limits[d] * std::pow(time_scale_s_, d);
+  acc_z_lower_ = std::max(-limits[2], settings.min_vertical_acceleration_mps2) *
+                 time_scale_s_ * time_scale_s_;
 
   std::vector<JunctionState> fixed{problem.start, problem.goal};
   const Eigen::VectorXd fixed_scaled = ScaledFromStates(fixed);
@@ -415,6 +417,9 @@ RunSolution MinJerkRunSolver::Solve(const RunProblem& problem, const RunSettings
       out.infeasible = true;
       break;
     }
+    // A round that ran out of iterations is not refined further by more rows: the run is
+    // reported unsolved (and retimed or kept as searched), which bounds the cost of failing.
+    if (!converged_) break;
     const std::size_t before = rows_.size();
     ForEachCandidate(x_, [&](std::size_t id, double v, double lo, double hi) {
       if (!in_working_[id] && (v > hi || v < lo)) AddWorkingRow(id);

@@ -39,6 +39,9 @@ struct RunSettings {
   double admm_alpha = 1.6;
   int admm_check_interval = 25;
   bool limit_rows = true;  // impose the per-axis v, a, j limits in the QP
+  // Lower bound of the vertical acceleration when the limits are imposed (>= -a_max): with
+  // a_z >= min_thrust - g the thrust |a + g e3| >= a_z + g cannot fall below its minimum.
+  double min_vertical_acceleration_mps2 = -10.0;
 };
 
 struct RunSolution {
@@ -81,6 +84,9 @@ class MinJerkRunSolver {
   template <class F>
   void ForEachCandidate(const Eigen::VectorXd& x, F&& f) const;
   Row MakeRow(std::size_t id) const;
+  double LowerLimit(int order, int axis) const {
+    return order == 2 && axis == 2 ? acc_z_lower_ : -limit_[order];
+  }
   double RowValue(const Row& row, const Eigen::VectorXd& x) const;
   void AddRowTranspose(const Row& row, double weight, Eigen::VectorXd& out) const;
   bool AddWorkingRow(std::size_t id);  // false if the row touches no free variable
@@ -94,6 +100,7 @@ class MinJerkRunSolver {
   const RunProblem* problem_ = nullptr;
   double clearance_m_ = 0.0;
   double limit_[4] = {0.0, 0.0, 0.0, 0.0};  // scaled v, a, j limits by derivative order
+  double acc_z_lower_ = 0.0;                // scaled lower bound of a_z
   bool limit_rows_ = true;
   std::size_t pieces_ = 0;
   std::size_t blocks_ = 0;

@@ -6,6 +6,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "needle/core/constants.hpp"
+
 namespace needle {
 namespace {
 
@@ -186,6 +188,39 @@ DerivativeBounds ComputeDerivativeBounds(const PolynomialSegment& segment) {
         std::max(bounds.max_abs_jerk_mps3, MaxAbs(f, degree, segment.duration()));
   }
   return bounds;
+}
+
+ThrustBounds ComputeThrustBounds(const PolynomialSegment& segment, double max_tilt_rad) {
+  const int acc_degree = std::max(segment.degree() - 2, 0);
+  if (2 * acc_degree > kMaxPolynomialDegree) {
+    throw std::invalid_argument("ComputeThrustBounds: segment degree too high for c^2");
+  }
+  Coefficients acc[3];
+  for (int axis = 0; axis < 3; ++axis) AxisDerivative(segment, axis, 2, acc[axis]);
+  acc[2][0] += kGravity;  // a + g e3
+  auto square = [&](const Coefficients& f, double weight, Coefficients& out) {
+    for (int i = 0; i <= acc_degree; ++i) {
+      for (int j = 0; j <= acc_degree; ++j) out[i + j] += weight * f[i] * f[j];
+    }
+  };
+  const int degree = 2 * acc_degree;
+  const double T = segment.duration();
+  ThrustBounds b;
+  Coefficients c2{}, neg{};
+  for (const Coefficients& f : acc) square(f, 1.0, c2);
+  for (int k = 0; k <= degree; ++k) neg[k] = -c2[k];
+  b.max_thrust_acc_mps2 = std::sqrt(std::max(Maximize(c2, degree, 0.0, T).value, 0.0));
+  b.min_thrust_acc_mps2 = std::sqrt(std::max(-Maximize(neg, degree, 0.0, T).value, 0.0));
+  Coefficients w{};
+  for (int k = 0; k <= acc_degree; ++k) w[k] = -acc[2][k];
+  b.min_vertical_thrust_acc_mps2 = -Maximize(w, acc_degree, 0.0, T).value;
+  const double tan_tilt = std::tan(max_tilt_rad);
+  Coefficients h{};
+  square(acc[0], 1.0, h);
+  square(acc[1], 1.0, h);
+  square(acc[2], -tan_tilt * tan_tilt, h);
+  b.max_tilt_excess = Maximize(h, degree, 0.0, T).value;
+  return b;
 }
 
 }  // namespace needle

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "needle/core/constants.hpp"
 #include "needle/refine/polynomial_bounds.hpp"
 #include "refine/min_jerk_run.hpp"
 #include "refine/quintic_hermite.hpp"
@@ -21,6 +22,10 @@ using refine_internal::JunctionState;
 constexpr double kCertificateTolerance = 1e-9;
 // Sample counts double on every retry; more doublings than this is never useful.
 constexpr int kMaxSampleDoublings = 8;
+// Relative slack when comparing retiming scales (the schedule ends exactly at the maximum).
+constexpr double kScaleEps = 1e-9;
+// Upper bound of max_retime_scale: beyond it the run is so slow that fallback is the answer.
+constexpr double kMaxRetimeScaleBound = 100.0;
 
 JunctionState StateOf(const PolynomialSegment& segment, double t) {
   JunctionState s;
@@ -119,6 +124,13 @@ std::string RefineOptions::Validate() const {
   if (!pos(admm_sigma)) return "admm_sigma must be finite and > 0";
   if (!(admm_alpha > 0.0 && admm_alpha < 2.0)) return "admm_alpha must be in (0, 2)";
   if (admm_check_interval < 1) return "admm_check_interval must be >= 1";
+  if (!(std::isfinite(retime_scale_growth) && retime_scale_growth > 1.0)) {
+    return "retime_scale_growth must be finite and > 1";
+  }
+  if (retime_admm_max_iterations < 1) return "retime_admm_max_iterations must be >= 1";
+  if (!(max_retime_scale >= 1.0 && max_retime_scale <= kMaxRetimeScaleBound)) {
+    return "max_retime_scale must be in [1, " + std::to_string(kMaxRetimeScaleBound) + "]";
+  }
   return {};
 }
 
@@ -193,17 +205,31 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
   settings.limit_rows = options.limit_policy == LimitPolicy::kEnforce;
   const bool enforce_limits = settings.limit_rows;
 
+  settings.min_vertical_acceleration_mps2 = options.limits.min_thrust_acc_mps2 - kGravity;
+
+  // The retiming schedule (Eq. 20-21: the searched durations are the initial allocation):
+  // 1, g, g^2, ... below max_retime_scale, then max_retime_scale itself.
+  std::vector<double> scales{1.0};
+  if (options.retime_enabled) {
+    for (double s = options.retime_scale_growth; s < options.max_retime_scale * (1.0 - kScaleEps);
+         s *= options.retime_scale_growth) {
+      scales.push_back(s);
+    }
+    if (options.max_retime_scale > 1.0) scales.push_back(options.max_retime_scale);
+  }
+
   refine_internal::MinJerkRunSolver solver;
   std::string fallbacks;
+  std::vector<PolynomialSegment> pieces;
   for (const Run& run : runs) {
     refine_internal::RunProblem problem;
     std::vector<std::vector<std::size_t>> candidates;
     for (std::size_t k = run.begin; k < run.end; ++k) {
-      problem.durations_s.push_back(searched.segment(k).duration());
       candidates.push_back(CandidatePolytopes(searched, corridor, k));
     }
     // Eq. 25b-d: the run's ends are the global start/goal or the fixed attitude-aware
-    // segments' boundary states.
+    // segments' boundary states; these do not change with the retiming, so the fixed
+    // segments stay bit-identical and C2-joined.
     if (run.begin == 0) {
       problem.start = StateOf(searched.segment(0), 0.0);
       if (options.start_acceleration == BoundaryAcceleration::kZero) problem.start.col(2).setZero();
@@ -219,12 +245,122 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
       problem.goal = StateOf(searched.segment(run.end), 0.0);
     }
     // The searched junction states; the acceleration jumps there, so take the mean.
+    std::vector<JunctionState> searched_junctions;
     for (std::size_t k = run.begin + 1; k < run.end; ++k) {
       const PolynomialSegment& a = searched.segment(k - 1);
-      problem.initial_junctions.push_back(0.5 * (StateOf(a, a.duration()) +
-                                                 StateOf(searched.segment(k), 0.0)));
+      searched_junctions.push_back(0.5 * (StateOf(a, a.duration()) + StateOf(searched.segment(k), 0.0)));
     }
+
+    // One attempt at a uniform time scale: the QP with the durations scaled, then the exact
+    // certificate. Returns "" on success (pieces filled) or the reason of the failure.
+    auto attempt = [&](double scale) -> std::string {
+      problem.durations_s.clear();
+      for (std::size_t k = run.begin; k < run.end; ++k) {
+        problem.durations_s.push_back(searched.segment(k).duration() * scale);
+      }
+      // The solver's start: the searched junctions, traversed 1/scale as fast.
+      problem.initial_junctions = searched_junctions;
+      for (JunctionState& j : problem.initial_junctions) {
+        j.col(1) /= scale;
+        j.col(2) /= scale * scale;
+      }
+      std::string reason;
+      for (int doubling = 0; doubling <= options.max_sample_doublings; ++doubling) {
+        const int factor = 1 << doubling;
+        // Each piece's sub-intervals get the polytope holding the searched segment over the
+        // same fraction of its duration (the retimed piece is parametrised alike).
+        std::vector<std::vector<std::size_t>> zones;
+        problem.interval_polytopes.clear();
+        for (std::size_t k = run.begin; k < run.end; ++k) {
+          const PolynomialSegment& seg = searched.segment(k);
+          const int n = SampleCount(seg.duration() * scale, options.samples_per_piece * factor,
+                                    options.max_sample_interval_s / factor);
+          zones.push_back(IntervalPolytopes(seg, corridor, candidates[k - run.begin], n, options.d_safe_m));
+          problem.interval_polytopes.emplace_back();
+          for (std::size_t z : zones.back()) {
+            problem.interval_polytopes.back().push_back(&corridor.polytopes[z].polytope);
+          }
+        }
+        refine_internal::RunSettings attempt_settings = settings;
+        if (scale > 1.0) {
+          attempt_settings.admm_max_iterations =
+              std::min(settings.admm_max_iterations, options.retime_admm_max_iterations);
+        }
+        const refine_internal::RunSolution sol = solver.Solve(problem, attempt_settings);
+        result.stats.qp_iterations += sol.iterations;
+        result.stats.qp_rows = std::max(result.stats.qp_rows, sol.working_rows);
+        bool finite = true;
+        for (const auto& s : sol.junctions) finite = finite && s.allFinite();
+        if (!finite) return "the QP diverged";
+        if (sol.infeasible) return "the QP is infeasible at the samples";
+        pieces.clear();
+        reason.clear();
+        for (std::size_t k = run.begin; k < run.end && reason.empty(); ++k) {
+          const PolynomialSegment& seg = searched.segment(k);
+          const double T = problem.durations_s[k - run.begin];
+          PolynomialSegment piece = QuinticPiece(sol.junctions[k - run.begin],
+                                                 sol.junctions[k - run.begin + 1], T, seg.type(),
+                                                 seg.corridor_index());
+          // The hard guarantee (Eq. 25f with d_safe at all times, and the limits), exact,
+          // over each stretch of the piece assigned to one polytope.
+          const std::vector<std::size_t>& zone = zones[k - run.begin];
+          const int n = static_cast<int>(zone.size());
+          ContainmentCertificate cert{-std::numeric_limits<double>::infinity(), 0, 0.0};
+          for (int j = 0; j < n;) {
+            int e = j + 1;
+            while (e < n && zone[e] == zone[j]) ++e;
+            const double t0 = T * j / n;
+            const double t1 = e == n ? T : T * e / n;
+            const ContainmentCertificate c = CertifyContainment(
+                piece, corridor.polytopes[zone[j]].polytope, options.d_safe_m, t0, t1);
+            if (c.max_violation_m > cert.max_violation_m) cert = c;
+            j = e;
+          }
+          if (cert.max_violation_m > kCertificateTolerance) {
+            reason = "segment " + std::to_string(k) + " leaves its Pos-SFC by " +
+                     std::to_string(cert.max_violation_m) + " m";
+          } else if (enforce_limits &&
+                     !ComputeDerivativeBounds(piece).Within(options.limits, kCertificateTolerance)) {
+            reason = "segment " + std::to_string(k) + " exceeds the v/a/j limits";
+          } else if (enforce_limits && !ComputeThrustBounds(piece, options.limits.max_tilt_rad)
+                                             .Within(options.limits, kCertificateTolerance)) {
+            reason = "segment " + std::to_string(k) + " exceeds the thrust/tilt limits";
+          } else {
+            pieces.push_back(std::move(piece));
+          }
+        }
+        if (reason.empty()) return reason;
+        pieces.clear();
+        // More samples only help a QP solution that met every sample but not the exact
+        // check; a single piece has no freedom at all.
+        if (!sol.solved || run.end - run.begin == 1) {
+          return reason + (sol.iterations > 0 && !sol.solved ? " (QP not converged)" : "");
+        }
+      }
+      return reason;
+    };
+
+    std::string reason;
+    double used_scale = 1.0;
+    for (double scale : scales) {
+      used_scale = scale;
+      reason = attempt(scale);
+      if (reason.empty()) break;
+    }
+
+    if (!reason.empty()) {
+      ++result.stats.runs_fallback;
+      fallbacks += (fallbacks.empty() ? "" : "; ") + RunName(run) + " kept as searched (" + reason +
+                   (scales.size() > 1 ? ", also retimed up to x" + std::to_string(scales.back()) : "") +
+                   ")";
+      continue;
+    }
+    ++result.stats.runs_refined;
+    if (used_scale > 1.0) ++result.stats.runs_retimed;
+    result.stats.max_retime_scale = std::max(result.stats.max_retime_scale, used_scale);
+    result.stats.pieces += pieces.size();
     {
+      // Stats::jerk_cost_before: the solver's starting point at the returned durations.
       std::vector<JunctionState> guess{problem.start};
       guess.insert(guess.end(), problem.initial_junctions.begin(), problem.initial_junctions.end());
       guess.push_back(problem.goal);
@@ -235,91 +371,9 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
                                    std::nullopt)
                           .JerkCost();
       }
-      // Stats::jerk_cost_before counts the solver's starting point for a refined run (reset
-      // to the searched cost below if the run falls back).
       cost_before[run.begin] = guess_cost;
       for (std::size_t k = run.begin + 1; k < run.end; ++k) cost_before[k] = 0.0;
     }
-
-    std::string reason;
-    std::vector<PolynomialSegment> pieces;
-    for (int attempt = 0; attempt <= options.max_sample_doublings; ++attempt) {
-      const int factor = 1 << attempt;
-      std::vector<std::vector<std::size_t>> zones;
-      problem.interval_polytopes.clear();
-      for (std::size_t k = run.begin; k < run.end; ++k) {
-        const PolynomialSegment& seg = searched.segment(k);
-        const int n = SampleCount(seg.duration(), options.samples_per_piece * factor,
-                                  options.max_sample_interval_s / factor);
-        zones.push_back(IntervalPolytopes(seg, corridor, candidates[k - run.begin], n, options.d_safe_m));
-        problem.interval_polytopes.emplace_back();
-        for (std::size_t z : zones.back()) problem.interval_polytopes.back().push_back(&corridor.polytopes[z].polytope);
-      }
-      const refine_internal::RunSolution sol = solver.Solve(problem, settings);
-      result.stats.qp_iterations += sol.iterations;
-      result.stats.qp_rows = std::max(result.stats.qp_rows, sol.working_rows);
-      bool finite = true;
-      for (const auto& s : sol.junctions) finite = finite && s.allFinite();
-      if (!finite) {
-        reason = "the QP diverged";
-        break;
-      }
-      if (sol.infeasible) {
-        reason = "the QP is infeasible at the samples";
-        break;
-      }
-      pieces.clear();
-      bool ok = true;
-      for (std::size_t k = run.begin; k < run.end && ok; ++k) {
-        const PolynomialSegment& seg = searched.segment(k);
-        PolynomialSegment piece = QuinticPiece(sol.junctions[k - run.begin],
-                                               sol.junctions[k - run.begin + 1], seg.duration(),
-                                               seg.type(), seg.corridor_index());
-        // The hard guarantee (Eq. 25f with d_safe at all times, and the limits), exact, over
-        // each stretch of the piece assigned to one polytope.
-        const std::vector<std::size_t>& zone = zones[k - run.begin];
-        const int n = static_cast<int>(zone.size());
-        ContainmentCertificate cert{-std::numeric_limits<double>::infinity(), 0, 0.0};
-        for (int j = 0; j < n;) {
-          int e = j + 1;
-          while (e < n && zone[e] == zone[j]) ++e;
-          const double t0 = seg.duration() * j / n;
-          const double t1 = e == n ? seg.duration() : seg.duration() * e / n;
-          const ContainmentCertificate c =
-              CertifyContainment(piece, corridor.polytopes[zone[j]].polytope, options.d_safe_m, t0, t1);
-          if (c.max_violation_m > cert.max_violation_m) cert = c;
-          j = e;
-        }
-        if (cert.max_violation_m > kCertificateTolerance) {
-          ok = false;
-          reason = "segment " + std::to_string(k) + " leaves its Pos-SFC by " +
-                   std::to_string(cert.max_violation_m) + " m";
-        } else if (enforce_limits &&
-                   !ComputeDerivativeBounds(piece).Within(options.limits, kCertificateTolerance)) {
-          ok = false;
-          reason = "segment " + std::to_string(k) + " exceeds the v/a/j limits";
-        } else {
-          pieces.push_back(std::move(piece));
-        }
-      }
-      if (ok) break;
-      pieces.clear();
-      // More samples only help a QP solution that met every sample but not the exact check;
-      // a single piece has no freedom at all.
-      if (!sol.solved || run.end - run.begin == 1) {
-        reason += sol.iterations > 0 ? " (QP not converged)" : "";
-        break;
-      }
-    }
-
-    if (pieces.empty()) {
-      ++result.stats.runs_fallback;
-      for (std::size_t k = run.begin; k < run.end; ++k) cost_before[k] = searched.segment(k).JerkCost();
-      fallbacks += (fallbacks.empty() ? "" : "; ") + RunName(run) + " kept as searched (" + reason + ")";
-      continue;
-    }
-    ++result.stats.runs_refined;
-    result.stats.pieces += pieces.size();
     for (const PolynomialSegment& piece : pieces) {
       const DerivativeBounds b = ComputeDerivativeBounds(piece);
       result.stats.max_velocity_mps = std::max(result.stats.max_velocity_mps, b.max_abs_velocity_mps);
@@ -335,6 +389,8 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
   }
 
   result.trajectory = Trajectory(std::move(out));
+  result.stats.duration_before_s = searched.duration();
+  result.stats.duration_after_s = result.trajectory.duration();
   for (std::size_t i = 0; i < M; ++i) result.stats.jerk_cost_before += cost_before[i];
   result.stats.jerk_cost_after = result.trajectory.JerkCost();
   for (std::size_t i = 0; i + 1 < M; ++i) {

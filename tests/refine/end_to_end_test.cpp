@@ -44,16 +44,16 @@ Planned Plan(const std::string& name, const ScenarioParameters& parameters,
   return p;
 }
 
-void RefineAndVerify(const std::string& label, const Planned& p) {
-  ASSERT_EQ(p.search.status, Status::kSuccess) << label << ": " << p.search.message;
+// Refines with the defaults (limits enforced, zero boundary acceleration) and verifies the
+// searched and the refined trajectory with the verifier's collision, clearance AND limit
+// checks. Returns the refinement for scenario-specific expectations.
+RefineResult RefineAndVerify(const std::string& label, const Planned& p) {
+  EXPECT_EQ(p.search.status, Status::kSuccess) << label << ": " << p.search.message;
   RefineOptions o;  // d_safe = r_s, as the corridor and the search use by default
-  // The search runs at the limits (bang-bang primitives at a_max); a C2 trajectory with the
-  // same boundary states and durations cannot stay within a_max and j_max, so the limits are
-  // left to the tracking MPC as in the paper (sec. 4) and only reported here.
-  o.limit_policy = LimitPolicy::kReport;
   const RefineResult r = RefineTrajectory(p.search.trajectory, p.corridor, o);
-  ASSERT_EQ(r.status, Status::kSuccess) << r.message;
-  ASSERT_EQ(r.trajectory.size(), p.search.trajectory.size());
+  EXPECT_EQ(r.status, Status::kSuccess) << r.message;
+  EXPECT_EQ(r.trajectory.size(), p.search.trajectory.size());
+  if (r.trajectory.size() != p.search.trajectory.size()) return r;
   std::size_t att = 0;
   for (std::size_t i = 0; i < r.trajectory.size(); ++i) {
     const PolynomialSegment& a = p.search.trajectory.segment(i);
@@ -62,6 +62,7 @@ void RefineAndVerify(const std::string& label, const Planned& p) {
       ++att;
       EXPECT_TRUE((a.coefficients().array() == b.coefficients().array()).all());
     } else if (b.degree() == 5) {
+      EXPECT_TRUE(ComputeDerivativeBounds(b).Within(o.limits, 1e-9)) << label << " segment " << i;
       // The search attributes samples in corridor order, so a piece may cross from the
       // polytope the previous segment ended in to its own: it must be in their union.
       const std::size_t hi = *b.corridor_index();
@@ -72,51 +73,70 @@ void RefineAndVerify(const std::string& label, const Planned& p) {
           inside = p.corridor.polytopes[k].type == SegmentType::kPositionOnly &&
                    p.corridor.polytopes[k].polytope.Contains(b.Evaluate(t), o.d_safe_m - 1e-9);
         }
-        ASSERT_TRUE(inside) << label << " segment " << i << " t " << t;
+        EXPECT_TRUE(inside) << label << " segment " << i << " t " << t;
+        if (!inside) break;
       }
     }
   }
-  EXPECT_GT(att, 0u) << label << ": the narrow passage must be attitude-aware";
-  EXPECT_GT(r.stats.runs_refined, 0u) << r.message;
+  EXPECT_EQ(r.stats.pieces_over_limits, 0u);
   EXPECT_LE(r.stats.max_acceleration_jump, 1e-6);
+  EXPECT_GE(r.stats.duration_after_s, r.stats.duration_before_s);
+  EXPECT_NEAR(r.stats.duration_before_s, p.search.trajectory.duration(), 1e-12);
+  EXPECT_NEAR(r.stats.duration_after_s, r.trajectory.duration(), 1e-12);
 
   VerifyOptions v;
-  v.yaw_fallback_rad = p.yaw;
-  v.check_limits = false;  // see limit_policy above; collision and clearance are checked
+  v.yaw_fallback_rad = p.yaw;  // limits checked too (VerifyOptions::check_limits)
   const VerifyResult before = VerifyTrajectory(p.search.trajectory, BodyShape(), p.scenario.ground_truth, v);
   const VerifyResult after = VerifyTrajectory(r.trajectory, BodyShape(), p.scenario.ground_truth, v);
   EXPECT_TRUE(before.ok()) << label << " searched clearance " << before.min_clearance_m;
   EXPECT_TRUE(after.ok()) << label << " refined clearance " << after.min_clearance_m << ", "
                           << after.violations.size() << " limit violations";
-  std::printf("[ %s ] segments %zu (att %zu) runs %zu refined %zu fallback %zu | acc jump %.3f -> "
-              "%.2g m/s^2 | refined max |a| %.1f |j| %.0f | refine %.2f ms | clearance %.3f -> %.3f m\n",
+  for (const LimitViolation& x : after.violations) {
+    ADD_FAILURE() << label << " " << x.quantity << " " << x.value << " > " << x.limit << " at t "
+                  << x.time_s;
+  }
+  std::printf("[ %s ] segments %zu (att %zu) runs %zu refined %zu (retimed %zu, max x%.2f) "
+              "fallback %zu | duration %.3f -> %.3f s | acc jump %.2f -> %.2f m/s^2 | refined max "
+              "|a| %.1f |j| %.1f | refine %.2f ms | clearance %.3f -> %.3f m\n",
               label.c_str(), r.trajectory.size(), att, r.stats.runs, r.stats.runs_refined,
-              r.stats.runs_fallback, p.search.trajectory.MaxJunctionJump(2),
-              r.trajectory.MaxJunctionJump(2), r.stats.max_acceleration_mps2, r.stats.max_jerk_mps3,
-              r.stats.time_ms, before.min_clearance_m,
-              after.min_clearance_m);
+              r.stats.runs_retimed, r.stats.max_retime_scale, r.stats.runs_fallback,
+              r.stats.duration_before_s, r.stats.duration_after_s,
+              p.search.trajectory.MaxJunctionJump(2), r.trajectory.MaxJunctionJump(2),
+              r.stats.max_acceleration_mps2, r.stats.max_jerk_mps3, r.stats.time_ms,
+              before.min_clearance_m, after.min_clearance_m);
   if (r.stats.runs_fallback > 0) std::printf("  %s\n", r.message.c_str());
+  return r;
 }
 
-TEST(RefineEndToEnd, GapScenarioRefinedAndVerified) {
+// The search's own settings (its defaults: tau = 0.1 s, attitude-aware lattice, w = 2).
+// Gap 0.65 / 0.50: the approach from hover is refined (retimed: from a = 0 to the fixed
+// segment's a = a_max needs more than the searched 0.3 s); the 0.3 s / 0.2 s run between
+// the two attitude-aware stretches cannot be C2 within the limits at any duration (it must
+// gain 2.5 m/s while its acceleration ramps from a_max to 0 within j_max, which needs more
+// than the distance it has), so it is kept as searched.
+TEST(RefineEndToEnd, Gap065RefinedWithinLimitsAndVerified) {
   ScenarioParameters parameters;
   parameters.gap_width_m = 0.65;
-  SearchOptions search;  // narrower than the span: as the search's own gap test
-  search.primitive_duration_s = 0.1;
-  search.heuristic_weight = 2.0;
-  RefineAndVerify("gap 0.65", Plan("gap", parameters, search));
+  const RefineResult r = RefineAndVerify("gap 0.65", Plan("gap", parameters));
+  EXPECT_GE(r.stats.runs_refined, 1u) << r.message;
+  EXPECT_GE(r.stats.runs_retimed, 1u) << r.message;
 }
 
-TEST(RefineEndToEnd, WindowScenarioRefinedAndVerified) {
-  SearchOptions search;
-  search.primitive_duration_s = 0.1;
-  search.heuristic_weight = 2.0;
-  const Planned p = Plan("window", ScenarioParameters{}, search);
-  if (p.search.status != Status::kSuccess) {
-    // Upstream (search stage) limitation at the time of writing, not a refinement result.
-    GTEST_SKIP() << "search found no window path: " << p.search.message;
-  }
-  RefineAndVerify("window 45", p);
+TEST(RefineEndToEnd, Gap050RefinedWithinLimitsAndVerified) {
+  ScenarioParameters parameters;
+  parameters.gap_width_m = 0.50;
+  const RefineResult r = RefineAndVerify("gap 0.50", Plan("gap", parameters));
+  EXPECT_GE(r.stats.runs_refined, 1u) << r.message;
+}
+
+// Gap 0.80: the search's first shot reaches the goal (one attitude-aware segment): nothing
+// to refine, and the trajectory is returned bit-identical.
+TEST(RefineEndToEnd, Gap080SingleShotIsUnchanged) {
+  ScenarioParameters parameters;
+  parameters.gap_width_m = 0.80;
+  const Planned p = Plan("gap", parameters);
+  const RefineResult r = RefineAndVerify("gap 0.80", p);
+  EXPECT_EQ(r.stats.runs, 0u);
 }
 
 }  // namespace

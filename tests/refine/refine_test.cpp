@@ -30,10 +30,21 @@ void ExpectValidRefinement(const Case& c, const RefineResult& r, const RefineOpt
   const Trajectory& in = c.trajectory;
   const Trajectory& out = r.trajectory;
   ASSERT_EQ(out.size(), in.size());
+  double run_scale = 0.0;  // retiming scale of the current run of refined pieces
   for (std::size_t i = 0; i < in.size(); ++i) {
     const PolynomialSegment& a = in.segment(i);
     const PolynomialSegment& b = out.segment(i);
-    EXPECT_EQ(a.duration(), b.duration());
+    if (IsRefined(b)) {
+      // Retiming scales a whole run uniformly, by at least 1 and at most the maximum.
+      const double scale = b.duration() / a.duration();
+      EXPECT_GE(scale, 1.0 - 1e-12) << "segment " << i;
+      EXPECT_LE(scale, o.max_retime_scale + 1e-12) << "segment " << i;
+      if (run_scale > 0.0) EXPECT_NEAR(scale, run_scale, 1e-12) << "segment " << i;
+      run_scale = scale;
+    } else {
+      EXPECT_EQ(a.duration(), b.duration()) << "segment " << i;
+      run_scale = 0.0;
+    }
     EXPECT_EQ(a.type(), b.type());
     EXPECT_EQ(a.corridor_index(), b.corridor_index());
     if (a.type() == SegmentType::kAttitudeAware) {
@@ -51,6 +62,8 @@ void ExpectValidRefinement(const Case& c, const RefineResult& r, const RefineOpt
     }
     if (IsRefined(b) && o.limit_policy == LimitPolicy::kEnforce) {
       EXPECT_TRUE(ComputeDerivativeBounds(b).Within(o.limits, 1e-9)) << "segment " << i;
+      EXPECT_TRUE(ComputeThrustBounds(b, o.limits.max_tilt_rad).Within(o.limits, 1e-9))
+          << "segment " << i;
     }
   }
   for (std::size_t i = 0; i + 1 < out.size(); ++i) {
@@ -232,6 +245,8 @@ TEST(RefineTrajectory, MatchesDenseKktReferenceWithoutActiveConstraints) {
   o.limits.max_jerk_mps3 = 1e5;
   o.limits.max_acceleration_mps2 = 1e4;
   o.limits.max_velocity_mps = 1e4;
+  // The reference takes the searched boundary states, accelerations included.
+  o.start_acceleration = o.goal_acceleration = BoundaryAcceleration::kSearched;
   std::uniform_int_distribution<int> pieces(2, 5);
   for (int trial = 0; trial < 30; ++trial) {
     // Two runs: [0, n1) and [n1 + 1, n1 + 1 + n2) around one fixed attitude-aware segment.

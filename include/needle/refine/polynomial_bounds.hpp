@@ -58,4 +58,23 @@ struct DerivativeBounds {
 };
 DerivativeBounds ComputeDerivativeBounds(const PolynomialSegment& segment);
 
+// Exact thrust and tilt of a segment's flatness attitude (body z along a + g e3): the
+// collective thrust c = |a + g e3| and the tilt atan2(|a_xy|, a_z + g), the quantities the
+// verifier checks besides the per-axis limits. c^2 and |a_xy|^2 - tan^2(max_tilt) (a_z + g)^2
+// are polynomials of degree 2 (degree - 2), maximised exactly like the rest of this header;
+// the tilt is within max_tilt (< pi/2) iff a_z + g > 0 and the latter is <= 0 throughout.
+// Throws std::invalid_argument for a segment of degree above (kMaxPolynomialDegree + 4) / 2.
+struct ThrustBounds {
+  double min_thrust_acc_mps2 = 0.0;
+  double max_thrust_acc_mps2 = 0.0;
+  double min_vertical_thrust_acc_mps2 = 0.0;  // min of a_z + g
+  double max_tilt_excess = 0.0;  // max of |a_xy|^2 - tan^2(max_tilt) (a_z + g)^2, m^2/s^4
+  bool Within(const VehicleLimits& limits, double tolerance) const {
+    return min_thrust_acc_mps2 >= limits.min_thrust_acc_mps2 - tolerance &&
+           max_thrust_acc_mps2 <= limits.max_thrust_acc_mps2 + tolerance &&
+           min_vertical_thrust_acc_mps2 > 0.0 && max_tilt_excess <= tolerance;
+  }
+};
+ThrustBounds ComputeThrustBounds(const PolynomialSegment& segment, double max_tilt_rad);
+
 }  // namespace needle

@@ -35,10 +35,18 @@
 // - Hard guarantee, checked after the solve: for every refined piece and every face,
 //   a^T p(t) - b + d_safe is a quintic in t; its exact maximum over [0, T] (from the real roots
 //   of its derivative, polynomial_bounds.hpp) must be <= 0, and the exact per-axis maxima of
-//   |v|, |a|, |j| must be within the limits. A run that fails is re-solved with twice the
-//   samples (up to max_sample_doublings times); if it still fails, the run falls back to its
-//   searched segments (counted in Stats::runs_fallback and named in the message). No unsafe
-//   refined piece is ever returned.
+//   |v|, |a|, |j|, the thrust range and the tilt must be within the limits (kEnforce). A run
+//   that fails is re-solved with twice the samples (up to max_sample_doublings times), then
+//   retimed (below); if it still fails, the run falls back to its searched segments (counted
+//   in Stats::runs_fallback and named in the message). No unsafe refined piece is returned.
+// - Retiming. The search joins its primitives with acceleration jumps (up to 2 a_max), so the
+//   searched durations often admit no C2 path within j_max. The durations are only the
+//   initial time allocation: a failing run is solved again with its durations scaled up
+//   uniformly (RefineOptions::retime_*), the boundary states unchanged. This helps when the
+//   run lacks time to ramp its acceleration; it cannot help when the boundary states
+//   themselves are incompatible with the limits at any duration (e.g. a short run between
+//   two fixed segments that must gain speed at a_max while its acceleration ramps between
+//   theirs): such runs fall back.
 #include <cmath>
 #include <cstddef>
 #include <string>
@@ -77,8 +85,12 @@ struct RefineOptions {
   VehicleLimits limits;  // per-axis v, a, j of the refined pieces (paper sec. 5.2)
   LimitPolicy limit_policy = LimitPolicy::kEnforce;
 
-  BoundaryAcceleration start_acceleration = BoundaryAcceleration::kSearched;
-  BoundaryAcceleration goal_acceleration = BoundaryAcceleration::kSearched;
+  // Default kZero at both ends: the vehicle starts and ends at rest, hovering (a = 0); the
+  // search's start acceleration is its first primitive's input (up to a_max while at rest),
+  // which the vehicle does not have, and its goal acceleration is whatever the shot ends
+  // with. kSearched reproduces the search's own boundary instead.
+  BoundaryAcceleration start_acceleration = BoundaryAcceleration::kZero;
+  BoundaryAcceleration goal_acceleration = BoundaryAcceleration::kZero;
 
   // Sampling of the constraints inside the QP: at least samples_per_piece per piece, and no
   // two samples further apart than max_sample_interval_s (the shot segment is long).
@@ -104,17 +116,34 @@ struct RefineOptions {
   double admm_alpha = 1.6;       // over-relaxation, in (0, 2)
   int admm_check_interval = 25;
 
+  // Retiming (Eq. 20-21 give "a natural initial time allocation", not a constraint). A run
+  // whose QP is infeasible or whose solution fails the exact check is solved again with all
+  // its durations scaled by 1, g, g^2, ... (g = retime_scale_growth) and finally
+  // max_retime_scale, the first scale that certifies winning; its boundary states (those of
+  // the fixed segments or of the start/goal) are unchanged. Off: the searched durations only.
+  // A retimed attempt gets at most retime_admm_max_iterations ADMM iterations per round: a
+  // failing attempt mostly fails by not converging, and this bounds what it costs.
+  bool retime_enabled = true;
+  double retime_scale_growth = 1.5;  // scales 1, 1.5, 2.25, 3
+  double max_retime_scale = 3.0;
+  int retime_admm_max_iterations = 1000;
+
   std::string Validate() const;
 };
 
 struct RefineResult {
   Status status = Status::kInvalidInput;
   std::string message;
-  Trajectory trajectory;  // same segment count, durations, types and corridor indices
+  // Same segment count, types and corridor indices; same durations except in retimed runs.
+  Trajectory trajectory;
   struct Stats {
     std::size_t runs = 0;           // maximal runs of position-only segments
     std::size_t runs_refined = 0;   // replaced by min-jerk quintics
     std::size_t runs_fallback = 0;  // kept as searched (corridor or limits unsatisfiable)
+    std::size_t runs_retimed = 0;   // refined with durations scaled by more than 1
+    double max_retime_scale = 1.0;  // largest scale of a refined run
+    double duration_before_s = 0.0; // searched trajectory
+    double duration_after_s = 0.0;  // returned trajectory (grows with the retiming)
     std::size_t pieces = 0;         // refined quintic pieces
     double time_ms = 0.0;
     // Largest jumps over the junctions that touch a refined piece (solver precision).
@@ -123,7 +152,9 @@ struct RefineResult {
     double max_acceleration_jump = 0.0;
     // Jerk cost (Eq. 25a summed over all segments). "before" is the C2 trajectory through the
     // searched junction states (junction acceleration = mean of the two sides), i.e. the
-    // solver's starting point, for the refined runs, plus every other segment as searched;
+    // solver's starting point, for the refined runs (at the returned durations, the junction
+    // velocities and accelerations divided by the scale and its square), plus every other
+    // segment as searched;
     // "after" is the returned trajectory's. jerk_cost_searched is the searched trajectory's
     // piecewise integral, which ignores the Dirac impulses of its acceleration jumps.
     double jerk_cost_before = 0.0;
