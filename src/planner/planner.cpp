@@ -41,6 +41,34 @@ double InitialYaw(const Eigen::Vector3d& start, const std::vector<Eigen::Vector3
   return d.norm() > kMinHorizontalLegM ? std::atan2(d.y(), d.x()) : 0.0;
 }
 
+// Labels the free voxels of a padded guide grid by 6-connected region (1, 2, ...); blocked
+// voxels, the padding included, keep 0.
+std::vector<std::uint32_t> LabelFreeRegions(const GuideGrid& grid) {
+  const std::size_t n = grid.padded_size();
+  const std::uint8_t* blocked = grid.blocked();
+  std::vector<std::uint32_t> label(n, 0);
+  const std::int64_t steps[6] = {1, -1, grid.stride_y(), -grid.stride_y(), grid.stride_z(), -grid.stride_z()};
+  std::vector<std::int64_t> stack;
+  std::uint32_t next = 0;
+  for (std::size_t seed = 0; seed < n; ++seed) {
+    if (blocked[seed] || label[seed]) continue;
+    label[seed] = ++next;
+    stack.assign(1, static_cast<std::int64_t>(seed));
+    while (!stack.empty()) {
+      const std::int64_t i = stack.back();
+      stack.pop_back();
+      for (std::int64_t step : steps) {
+        const std::int64_t j = i + step;  // the padding is blocked: j stays inside
+        if (!blocked[j] && !label[j]) {
+          label[j] = next;
+          stack.push_back(j);
+        }
+      }
+    }
+  }
+  return label;
+}
+
 PlanResult Fail(PlanResult result, Status status, std::string message) {
   result.status = status;
   result.message = std::move(message);
@@ -89,13 +117,22 @@ PlanningMap::PlanningMap(ObstacleMap map, const GuideOptions& guide_options, con
   GuideOptions body_clear = guide_options;
   body_clear.centre_clearance_m = std::max(guide_options.centre_clearance_m, body.bounding_radius());
   body_clear_guide_grid_ = GuideGrid(map_.occupancy().Inflated(GuideInflationRadius(body_clear, map_.resolution())));
+  body_clear_region_ = LabelFreeRegions(body_clear_guide_grid_);
   build_ms_ = MillisecondsSince(start);
+}
+
+bool PlanningMap::BodyClearConnected(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+  const VoxelGrid& grid = body_clear_guide_grid_.inflated();
+  const Eigen::Vector3i ia = grid.ToIndex(a), ib = grid.ToIndex(b);
+  if (!grid.InBounds(ia) || !grid.InBounds(ib)) return false;
+  const std::uint32_t ra = body_clear_region_[body_clear_guide_grid_.PaddedIndex(ia)];
+  return ra != 0 && ra == body_clear_region_[body_clear_guide_grid_.PaddedIndex(ib)];
 }
 
 GuideResult PlanGuide(const PlanningMap& map, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
                       const PlannerOptions& options, PlannerWorkspace* workspace) {
   GuideWorkspace* guide_workspace = workspace ? &workspace->guide : nullptr;
-  if (options.guide_prefers_body_clearance) {
+  if (options.guide_prefers_body_clearance && map.BodyClearConnected(start, goal)) {
     GuideResult clear = PlanGuidePathOnGrid(map.body_clear_guide_grid(), start, goal, options.guide, guide_workspace);
     if (clear.status == Status::kSuccess) return clear;
   }

@@ -5,7 +5,9 @@
 // and, for comparison on identical inputs, Base-A (jerk-controlled whole-body search
 // over the raw obstacle points, Liu et al. 2018). The stages know nothing of each other;
 // this file is the only place that wires them together.
+#include <cstdint>
 #include <memory>
+#include <vector>
 #include <optional>
 #include <string>
 
@@ -63,12 +65,18 @@ class PlanningMap {
   const GuideGrid& guide_grid() const { return guide_grid_; }
   // Inflated so that the body's bounding sphere stays clear of every voxel.
   const GuideGrid& body_clear_guide_grid() const { return body_clear_guide_grid_; }
+  // True when a and b lie in one free, 6-connected region of the body-clear grid, i.e.
+  // when the guide search on it can succeed (every grid move of the search, diagonal ones
+  // included, needs the voxels it crosses free, so its reachable set is exactly the
+  // 6-connected one). Lets the planner skip a search that would only prove "no path".
+  bool BodyClearConnected(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const;
   double build_ms() const { return build_ms_; }
 
  private:
   ObstacleMap map_;
   GuideGrid guide_grid_;
   GuideGrid body_clear_guide_grid_;
+  std::vector<std::uint32_t> body_clear_region_;  // per padded voxel; 0 = blocked
   double build_ms_ = 0.0;
 };
 
