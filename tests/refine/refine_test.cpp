@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -134,6 +135,47 @@ TEST(RefineTrajectory, EnforcedLimitsHoldOnGentleChains) {
     refined += r.stats.runs_refined;
   }
   EXPECT_GE(refined, runs * 8 / 10);
+}
+
+// Search-like input: lattice inputs (a_max = 10, Delta a = 5) over tau = 0.1 s, two fixed
+// attitude-aware segments, roomy boxes per piece. With the limits enforced, the searched
+// durations almost never admit a C2 path (jumps of 5-20 m/s^2 every 0.1 s); with the
+// retiming most runs are refined, and every refined run meets the limits exactly (checked
+// in ExpectValidRefinement), while without it nearly all fall back.
+TEST(RefineTrajectory, SearchLikeLatticeChainsAreRefinedWithinLimitsByRetiming) {
+  std::mt19937 rng(41);
+  RefineOptions o;
+  RefineOptions fixed_time = o;
+  fixed_time.retime_enabled = false;
+  std::size_t runs = 0, refined = 0, retimed = 0, refined_fixed_time = 0;
+  constexpr int kTrials = 40;
+  for (int trial = 0; trial < kTrials; ++trial) {
+    const int count = 16 + trial % 8;
+    const Case c = refine_test::LatticeChain(rng, count, {count / 3, 2 * count / 3}, o.d_safe_m,
+                                             0.0, 0.1, /*tau=*/0.1);
+    const RefineResult r = RefineTrajectory(c.trajectory, c.corridor, o);
+    ExpectValidRefinement(c, r, o);
+    EXPECT_EQ(r.stats.pieces_over_limits, 0u);
+    EXPECT_GE(r.stats.duration_after_s, r.stats.duration_before_s);
+    EXPECT_LE(r.stats.duration_after_s,
+              r.stats.duration_before_s * o.max_retime_scale + 1e-9);
+    runs += r.stats.runs;
+    refined += r.stats.runs_refined;
+    retimed += r.stats.runs_retimed;
+    const RefineResult f = RefineTrajectory(c.trajectory, c.corridor, fixed_time);
+    ExpectValidRefinement(c, f, fixed_time);
+    EXPECT_EQ(f.stats.runs_retimed, 0u);
+    EXPECT_EQ(f.stats.duration_after_s, f.stats.duration_before_s);
+    refined_fixed_time += f.stats.runs_refined;
+  }
+  std::printf("[ lattice chains ] runs %zu refined %zu (retimed %zu); without retiming %zu\n",
+              runs, refined, retimed, refined_fixed_time);
+  // Measured: 72 of 120 runs refined (68 retimed), 4 without the retiming. The rest fail
+  // mostly as "not converged / leaves its Pos-SFC" at x3: slower runs with the same boundary
+  // velocities bulge out of these per-piece boxes.
+  EXPECT_GE(refined, runs * 55 / 100);
+  EXPECT_GT(retimed, 0u);
+  EXPECT_GE(refined, 10 * refined_fixed_time);
 }
 
 TEST(RefineTrajectory, TightCorridorsStaySafeWithActiveConstraints) {

@@ -71,4 +71,46 @@ inline Case RandomChain(std::mt19937& rng, int count, const std::vector<int>& at
   return c;
 }
 
+// Like the search's output: inputs on the lattice of the acceleration-controlled search
+// (per axis {-a_max, ..., a_max} in steps of delta = a_max / r, r = 2: Delta a = 5 m/s^2 for
+// a_max = 10), primitive duration tau. Each input is the lattice point nearest to a random
+// target pulled towards a cruise velocity along +x, so the chain moves on (a few m/s) with
+// the full lattice's jumps between primitives. Each piece's polytope is a free box of
+// `free_box_m` around it (Pos-SFCs from the corridor stage are metres wide), grown to hold
+// the piece with d_safe + a slack in [slack_min, slack_max].
+inline Case LatticeChain(std::mt19937& rng, int count, const std::vector<int>& attitude_aware,
+                         double d_safe, double slack_min, double slack_max, double tau,
+                         const Eigen::Vector3d& free_box_m = Eigen::Vector3d(3.0, 2.4, 2.4),
+                         double a_max = 10.0, double delta = 5.0, double cruise_mps = 3.0) {
+  std::uniform_real_distribution<double> u(-a_max, a_max);
+  std::uniform_real_distribution<double> slack(slack_min, slack_max);
+  Case c;
+  State s;
+  s.position = Eigen::Vector3d(0, 0, 1);
+  for (int i = 0; i < count; ++i) {
+    Eigen::Vector3d target(u(rng), u(rng), u(rng));
+    target -= 2.0 * (s.velocity - Eigen::Vector3d(cruise_mps, 0, 0));
+    Eigen::Vector3d input;
+    for (int ax = 0; ax < 3; ++ax) {
+      input(ax) = std::clamp(std::round(target(ax) / delta) * delta, -a_max, a_max);
+    }
+    const bool att = std::find(attitude_aware.begin(), attitude_aware.end(), i) != attitude_aware.end();
+    const PolynomialSegment probe = PolynomialSegment::FromConstantInput(s, input, 2, tau);
+    const Eigen::AlignedBox3d tight = ExactBounds(probe);
+    const Eigen::Vector3d centre = tight.center();
+    Eigen::AlignedBox3d box(centre - 0.5 * free_box_m, centre + 0.5 * free_box_m);
+    const double grow = d_safe + slack(rng);
+    box.extend(tight.min() - Eigen::Vector3d::Constant(grow));
+    box.extend(tight.max() + Eigen::Vector3d::Constant(grow));
+    c.corridor.polytopes.push_back({HPolytope::FromBox(box),
+                                    att ? SegmentType::kAttitudeAware : SegmentType::kPositionOnly});
+    c.trajectory.Append(PolynomialSegment::FromConstantInput(
+        s, input, 2, tau, att ? SegmentType::kAttitudeAware : SegmentType::kPositionOnly,
+        c.corridor.polytopes.size() - 1));
+    s.position = probe.Evaluate(tau, 0);
+    s.velocity = probe.Evaluate(tau, 1);
+  }
+  return c;
+}
+
 }  // namespace needle::refine_test
