@@ -5,9 +5,12 @@
 //   ChannelFaces16: the same with 10 extra redundant faces per polytope, like the corridor
 //     stage's ellipsoid-decomposition polytopes.
 //   Tight: every piece in its own bounding box grown by d_safe + 0.02-0.1 m (many active rows).
+//   Forest: 32 lattice primitives of 0.1 s + shot, limits enforced with retiming (see below).
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <iterator>
 #include <cmath>
 #include <random>
 
@@ -121,12 +124,80 @@ void Run(benchmark::State& state, Kind kind) {
   if (r.stats.runs_fallback > 0) state.SetLabel(r.message);
 }
 
+// Forest: a long search-like trajectory as in the forest scene (sec. 5.2): 32 primitives of
+// tau = 0.1 s with inputs on the search's lattice (a_max = 10, Delta a = 5 m/s^2, pulled to
+// a 3 m/s cruise), two attitude-aware ones (fixed), then the cubic shot; every piece in a
+// 4 m x 3 m x 3 m free box around it (forest Pos-SFCs are metres wide). Defaults: limits
+// enforced, retiming on, zero start/goal acceleration.
+constexpr int kForestPrimitives = 32;
+constexpr double kForestTau = 0.1;
+constexpr int kForestAttitudeAware[] = {11, 22};
+
+Case MakeForest(std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-10.0, 10.0);
+  const double delta = 5.0, a_max = 10.0, cruise = 3.0;
+  std::vector<PolynomialSegment> pieces;
+  State s;
+  s.position = Eigen::Vector3d(0, 0, 1.5);
+  for (int i = 0; i < kForestPrimitives; ++i) {
+    Eigen::Vector3d target(u(rng), u(rng), u(rng));
+    target -= 2.0 * (s.velocity - Eigen::Vector3d(cruise, 0, 0));
+    Eigen::Vector3d input;
+    for (int ax = 0; ax < 3; ++ax) {
+      input(ax) = std::clamp(std::round(target(ax) / delta) * delta, -a_max, a_max);
+    }
+    pieces.push_back(PolynomialSegment::FromConstantInput(s, input, 2, kForestTau));
+    s.position = pieces.back().Evaluate(kForestTau);
+    s.velocity = pieces.back().Evaluate(kForestTau, 1);
+  }
+  pieces.push_back(Shot(s, s.position + Eigen::Vector3d(2.0, 0.2, 0.0), 2.0 * kShotDuration));
+  const RefineOptions defaults;
+  Case c;
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    const Eigen::AlignedBox3d tight = Bounds(pieces[i]);
+    const Eigen::Vector3d half(2.0, 1.5, 1.5);
+    Eigen::AlignedBox3d box(tight.center() - half, tight.center() + half);
+    box.extend(tight.min() - Eigen::Vector3d::Constant(defaults.d_safe_m + 0.1));
+    box.extend(tight.max() + Eigen::Vector3d::Constant(defaults.d_safe_m + 0.1));
+    const bool att = std::find(std::begin(kForestAttitudeAware), std::end(kForestAttitudeAware),
+                               static_cast<int>(i)) != std::end(kForestAttitudeAware);
+    const SegmentType type = att ? SegmentType::kAttitudeAware : SegmentType::kPositionOnly;
+    c.corridor.polytopes.push_back({HPolytope::FromBox(box), type});
+    c.trajectory.Append(PolynomialSegment(pieces[i].coefficients(), pieces[i].duration(), type, i));
+  }
+  return c;
+}
+
+void BM_RefineForest(benchmark::State& state) {
+  const Case c = MakeForest(static_cast<std::uint32_t>(state.range(0)));
+  RefineOptions o;
+  RefineResult r;
+  for (auto _ : state) {
+    r = RefineTrajectory(c.trajectory, c.corridor, o);
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["runs"] = static_cast<double>(r.stats.runs);
+  state.counters["runs_refined"] = static_cast<double>(r.stats.runs_refined);
+  state.counters["runs_retimed"] = static_cast<double>(r.stats.runs_retimed);
+  state.counters["runs_fallback"] = static_cast<double>(r.stats.runs_fallback);
+  state.counters["duration_before_s"] = r.stats.duration_before_s;
+  state.counters["duration_after_s"] = r.stats.duration_after_s;
+  state.counters["qp_iterations"] = static_cast<double>(r.stats.qp_iterations);
+}
+
 void BM_RefineChannel(benchmark::State& s) { Run(s, Kind::kChannel); }
 void BM_RefineChannelFaces16(benchmark::State& s) { Run(s, Kind::kChannelFaces16); }
 void BM_RefineTight(benchmark::State& s) { Run(s, Kind::kTight); }
 BENCHMARK(BM_RefineChannel)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RefineChannelFaces16)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RefineTight)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond);
+// Median over repetitions (issue 5 target: < 2 ms).
+BENCHMARK(BM_RefineForest)
+    ->DenseRange(1, 6)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace needle
