@@ -211,6 +211,8 @@ SearchOptions BaseAOptions() {
   o.att_lattice_enabled = false;  // Base-A has no attitude-aware regions: one lattice
   o.primitive_duration_s = 0.2;   // the paper's tau (sec. 5.2)
   o.heuristic_weight = 1.0;       // plain A* with the LQMT heuristic (Liu et al. 2018)
+  o.position_cell_m = 0.1;        // Base-A's cells as before (needle's are coarser)
+  o.velocity_cell_mps = 0.5;
   return o;  // u_max = j_max, r = 2 and rho = 4 u_max^2 follow from the defaults
 }
 

@@ -140,7 +140,8 @@ TEST(SearchHierarchical, BudgetsEndInTimeout) {
                               VehicleLimits(), options);
   EXPECT_EQ(r.status, Status::kTimeout);
   EXPECT_NE(r.message.find("node"), std::string::npos);
-  EXPECT_LE(r.stats.nodes_generated, 50u);
+  // Every expanded node was created (nodes_generated also counts improvements of a node).
+  EXPECT_LE(r.stats.nodes_expanded, 50u);
   options = SearchOptions();
   options.time_budget_ms = 1e-6;
   r = SearchHierarchical(scene.corridor, At(scene.start), At(scene.goal), BodyShape(),

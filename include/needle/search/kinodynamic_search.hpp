@@ -39,13 +39,18 @@ struct SearchOptions {
   // w > 1 trades optimality for fewer expansions. Departure from the paper (which does
   // not state a weight): 2. Why: the LQMT heuristic ignores the obstacles and the need to
   // roll, so with w = 1 the search fills the whole lattice ahead of a narrow passage
-  // (gap 0.65 m: no path within 1 s at w = 1; ~10 expansions at w = 2). BaseAOptions()
-  // keeps w = 1.
-  double heuristic_weight = 2.0;
+  // (gap 0.65 m: no path within 1 s at w = 1; ~10 expansions at w = 2). 5, not 2: over the
+  // forest's 40 m the w = 2 search spent its 1 s (~5000 expansions) before 1/2 of the
+  // corridor (forest seeds 2, 3: max region 12 / 9 of 24 / 28; w = 5 with the cells below:
+  // both planned in 0.3 / 0.7 s). BaseAOptions() keeps w = 1.
+  double heuristic_weight = 5.0;
   // Duplicate detection: nodes are the same when region, position cell, velocity cell
-  // (and acceleration cell for s = 3) agree.
-  double position_cell_m = 0.1;
-  double velocity_cell_mps = 0.5;
+  // (and acceleration cell for s = 3) agree. These cells apply outside attitude-critical
+  // nodes (Pos-SFCs, where d_safe already leaves room); Liu et al.'s implementation uses
+  // comparably coarse cells. 0.1 m x 0.5 m/s made a 40 m route a state space the budget
+  // cannot cover (see heuristic_weight).
+  double position_cell_m = 0.5;
+  double velocity_cell_mps = 1.0;
   double acceleration_cell_mps2 = 1.0;
   double time_budget_ms = 1000.0;
   std::size_t max_nodes = 200000;       // node budget: nodes created (memory bound)
