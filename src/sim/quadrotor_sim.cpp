@@ -261,7 +261,7 @@ void QuadrotorSim::RecordContacts(double time_s) {
     const mjContact& c = data_->contact[i];
     const int other = c.geom1 == hull ? c.geom2 : (c.geom2 == hull ? c.geom1 : -1);
     if (other < 0) continue;
-    const std::optional<ObstacleRef> obstacle = model_->obstacle_of_geom(other);
+    const std::optional<SimObstacleRef> obstacle = model_->obstacle_of_geom(other);
     if (!obstacle) continue;
     const double penetration = std::max(0.0, -c.dist);
     stats_.max_penetration_m = std::max(stats_.max_penetration_m, penetration);

@@ -45,7 +45,7 @@ std::int64_t CellKey(const Eigen::Vector3d& p, double cell) {
 
 void SimModel::MjModelDeleter::operator()(mjModel_* model) const { mj_deleteModel(model); }
 
-std::optional<ObstacleRef> SimModel::obstacle_of_geom(int geom_id) const {
+std::optional<SimObstacleRef> SimModel::obstacle_of_geom(int geom_id) const {
   if (geom_id < 0 || static_cast<std::size_t>(geom_id) >= obstacles_.size()) return std::nullopt;
   return obstacles_[static_cast<std::size_t>(geom_id)];
 }

@@ -6,9 +6,8 @@
 // state log, tracking metrics over the reference's duration, MPC solve-time statistics and
 // the contacts MuJoCo detected between the hull and the obstacles.
 //
-// This header names the simulator only by forward declaration: the command line includes it
-// next to the verifier, and needle/sim/sim_model.hpp and needle/verify/verifier.hpp both
-// define needle::ObstacleRef (a clash outside this stage; see the flight stage's report).
+// This header names the simulator only by forward declaration, so that its users do not
+// compile MuJoCo's model types.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstddef>

@@ -57,7 +57,7 @@ struct SimState {
 // The onset of a touch between the vehicle hull and one obstacle geom, as MuJoCo found it.
 struct ContactEvent {
   double time_s = 0.0;
-  ObstacleRef obstacle;
+  SimObstacleRef obstacle;
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();  // contact point, world
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();      // MuJoCo contact normal, world
   double penetration_m = 0.0;                            // >= 0 at onset

@@ -68,7 +68,7 @@ SimObstacles ObstaclesFromScenario(const Scenario& scenario, const Trajectory& r
 enum class ObstacleKind { kBox, kCylinder, kVoxel, kGround };
 // Which obstacle a MuJoCo geom stands for: index into ground_truth.boxes, .cylinders or
 // voxel_centers (0 for the ground).
-struct ObstacleRef {
+struct SimObstacleRef {
   ObstacleKind kind = ObstacleKind::kBox;
   std::size_t index = 0;
 };
@@ -84,7 +84,7 @@ class SimModel {
   const RotorMixer& mixer() const { return mixer_; }
   std::size_t obstacle_geom_count() const { return obstacles_.size(); }
   // The obstacle behind a MuJoCo geom id; nullopt for the vehicle's own geom.
-  std::optional<ObstacleRef> obstacle_of_geom(int geom_id) const;
+  std::optional<SimObstacleRef> obstacle_of_geom(int geom_id) const;
   int physics_steps_per_tick() const { return steps_per_tick_; }
 
   // MuJoCo handles, for QuadrotorSim.
@@ -102,7 +102,7 @@ class SimModel {
   SimOptions options_;
   RotorMixer mixer_;
   std::unique_ptr<mjModel_, MjModelDeleter> model_;
-  std::vector<ObstacleRef> obstacles_;  // by geom id, for ids < obstacle count
+  std::vector<SimObstacleRef> obstacles_;  // by geom id, for ids < obstacle count
   int steps_per_tick_ = 1;
   int body_id_ = -1;
   int hull_geom_id_ = -1;
