@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
@@ -24,9 +25,11 @@ std::string Slurp(const std::string& path) {
 }
 
 RunResult RunNeedle(const std::string& args) {
+  // CTest runs the cases in parallel processes: every file name carries the process id.
   const auto dir = std::filesystem::temp_directory_path();
-  const std::string out_path = (dir / "needle_cli_test_out.txt").string();
-  const std::string err_path = (dir / "needle_cli_test_err.txt").string();
+  const std::string tag = std::to_string(getpid());
+  const std::string out_path = (dir / ("needle_cli_test_out_" + tag + ".txt")).string();
+  const std::string err_path = (dir / ("needle_cli_test_err_" + tag + ".txt")).string();
   const std::string cmd = std::string(NEEDLE_BINARY_DIR) + "/needle " + args + " >" + out_path + " 2>" + err_path +
                           " </dev/null";
   const int status = std::system(cmd.c_str());
@@ -38,7 +41,7 @@ RunResult RunNeedle(const std::string& args) {
 }
 
 std::string TempFile(const std::string& name, const std::string& content) {
-  const auto path = std::filesystem::temp_directory_path() / name;
+  const auto path = std::filesystem::temp_directory_path() / (std::to_string(getpid()) + "_" + name);
   std::ofstream(path) << content;
   return path.string();
 }
@@ -62,7 +65,7 @@ TEST(Cli, ScenarioListNamesEveryGenerator) {
 }
 
 TEST(Cli, ScenarioExportWritesAReadablePcd) {
-  const std::string path = (std::filesystem::temp_directory_path() / "needle_cli_gap.pcd").string();
+  const std::string path = (std::filesystem::temp_directory_path() / (std::to_string(getpid()) + "_gap.pcd")).string();
   const RunResult r = RunNeedle("scenario export gap --gap-width 0.5 -o " + path + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
@@ -145,7 +148,7 @@ TEST(Cli, PlanJsonContract) {
 }
 
 TEST(Cli, PlannedTrajectoryFileVerifiesAndTamperedOneFails) {
-  const std::string path = (std::filesystem::temp_directory_path() / "needle_cli_traj.json").string();
+  const std::string path = (std::filesystem::temp_directory_path() / (std::to_string(getpid()) + "_traj.json")).string();
   RunResult r = RunNeedle("plan gap --gap-width 0.5 --trajectory-out " + path);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   r = RunNeedle("verify gap --gap-width 0.5 -t " + path + " --json");

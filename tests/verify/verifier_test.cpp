@@ -528,29 +528,18 @@ std::vector<Eigen::Vector3d> Voxelize(const GroundTruth& truth, double res) {
 
 // Process CPU time, ms: the machine running the tests is shared, so wall time (time_ms)
 // overstates the cost under load.
-double CpuMs() { return 1000.0 * static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
-
-TEST(VerifierSpeed, DISABLED_ForestAndVoxelCloud) {
+// The voxel world of a cloud contains the primitives it was sampled from, so the clearance
+// against it can only be smaller (up to the sampling accuracy max_step_m).
+TEST(VerifierVoxels, VoxelWorldIsConservative) {
   const Forest forest = MakeForest();
   const VerifyOptions options;
-  double cpu = CpuMs();
-  const VerifyResult r = VerifyTrajectory(forest.trajectory, kBody, forest.truth, options);
-  std::printf("forest: %zu primitives, %.1f s trajectory: %.2f ms wall, %.2f ms cpu, %zu samples, "
-              "min clearance %.3f m, ok %d\n",
-              forest.truth.boxes.size() + forest.truth.cylinders.size(), forest.trajectory.duration(),
-              r.time_ms, CpuMs() - cpu, r.samples, r.min_clearance_m, r.ok());
+  const VerifyResult exact = VerifyTrajectory(forest.trajectory, kBody, forest.truth, options);
   const GroundTruth voxels = GroundTruthFromCloud(Voxelize(forest.truth, 0.1), 0.1);
-  // The same world with a 10 ms trajectory: the cost of building the broadphase.
-  const Trajectory blip({Parabola({0, 0, 1.5}, {4, 0, 0}, Eigen::Vector3d::Zero(), 0.0, 0.01)});
-  cpu = CpuMs();
-  const VerifyResult rb = VerifyTrajectory(blip, kBody, voxels, options);
-  std::printf("voxels: %zu boxes, world build: %.2f ms wall, %.2f ms cpu\n", voxels.boxes.size(),
-              rb.time_ms, CpuMs() - cpu);
-  cpu = CpuMs();
-  const VerifyResult rv = VerifyTrajectory(forest.trajectory, kBody, voxels, options);
-  std::printf("voxels: 5 s trajectory incl. build: %.2f ms wall, %.2f ms cpu, %zu samples, "
-              "min clearance %.3f m\n",
-              rv.time_ms, CpuMs() - cpu, rv.samples, rv.min_clearance_m);
+  const VerifyResult voxel = VerifyTrajectory(forest.trajectory, kBody, voxels, options);
+  ASSERT_EQ(exact.status, Status::kSuccess);
+  ASSERT_EQ(voxel.status, Status::kSuccess);
+  EXPECT_LE(voxel.min_clearance_m, exact.min_clearance_m + options.max_step_m);
+  EXPECT_GT(voxel.samples, 0u);
 }
 
 }  // namespace
