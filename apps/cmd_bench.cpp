@@ -170,6 +170,7 @@ struct BenchArgs {
   std::string csv_dir = "out/bench";
   int repeats = 5;
   int forest_seeds = 20;
+  double base_a_budget_ms = 10000.0;  // Base-A is slow: give it room to finish
 };
 
 std::vector<Table> SuiteGap(const BenchArgs& args) {
@@ -236,6 +237,7 @@ std::vector<Table> SuiteTable1(const BenchArgs& args) {
   for (double res : {0.02, 0.05}) {
     PlannerOptions base_a = PlannerOptions::ForMethod(PlannerMethod::kBaseA);
     base_a.search.time_resolution_s = res;
+    base_a.search.time_budget_ms = args.base_a_budget_ms;
     PlannerOptions ours = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
     ours.search.time_resolution_s = res;
     const CaseResult a = RunCase(problem, base_a, args.repeats);
@@ -244,9 +246,17 @@ std::vector<Table> SuiteTable1(const BenchArgs& args) {
     progress.Step();
     t.rows.push_back(MethodRow(fmt::format("Base-A (res = {:.2f} s)", res), a));
     t.rows.push_back(MethodRow(fmt::format("Ours (res = {:.2f} s)", res), n));
-    ratio.push_back(a.median_total_ms / n.median_total_ms);
+    // A ratio is only a ratio when both planned; a Base-A timeout gives a lower bound.
+    const bool both = a.ok() && n.ok();
+    ratio.push_back(both ? a.median_total_ms / n.median_total_ms : NAN);
+    if (!a.ok() && n.ok()) {
+      t.title += fmt::format("; res {:.2f}: Base-A {} after {:.0f} ms ({:.0f}x needle's time)", res, Verdict(a),
+                             a.median_total_ms, a.median_total_ms / n.median_total_ms);
+    }
   }
-  t.title += fmt::format("; tc ratio Base-A / ours: {:.1f}x (res 0.02), {:.1f}x (res 0.05)", ratio[0], ratio[1]);
+  if (std::isfinite(ratio[0]) || std::isfinite(ratio[1])) {
+    t.title += fmt::format("; tc ratio Base-A / ours: {}x (res 0.02), {}x (res 0.05)", F(ratio[0], 1), F(ratio[1], 1));
+  }
   return {t};
 }
 
@@ -273,7 +283,9 @@ std::vector<Table> SuiteMaps(const BenchArgs& args, const std::string& scenario,
     for (int seed = 1; seed <= seeds; ++seed) {
       ScenarioParameters p;
       p.seed = seed;
-      const CaseResult r = RunCase(MakeProblem(scenario, p, BodyShape()), PlannerOptions::ForMethod(method), 1);
+      PlannerOptions options = PlannerOptions::ForMethod(method);
+      if (method == PlannerMethod::kBaseA) options.search.time_budget_ms = args.base_a_budget_ms;
+      const CaseResult r = RunCase(MakeProblem(scenario, p, BodyShape()), options, 1);
       per_seed.rows.push_back({std::string(ToString(method)), std::to_string(seed), std::string(ToString(r.plan.status)),
                                F(r.median_total_ms), r.ok() ? F(r.plan.trajectory.duration()) : "-",
                                r.ok() ? F(r.plan.trajectory.JerkCost() / 1000.0) : "-",
@@ -292,7 +304,8 @@ std::vector<Table> SuiteMaps(const BenchArgs& args, const std::string& scenario,
     t.rows.push_back({std::string(ToString(method)), fmt::format("{}/{}", success, seeds), std::to_string(unsafe),
                       F(Median(tc), 4), F(Mean(te)), F(Mean(f)), F(Median(nodes), 0)});
   }
-  t.title += fmt::format("; tc median ratio Base-A / needle: {:.1f}x", medians[0] / medians[1]);
+  t.title += fmt::format("; tc median ratio Base-A / needle: {}x (over the runs each method finished)",
+                         F(medians[0] / medians[1], 1));
   return {t, per_seed};
 }
 
@@ -373,6 +386,8 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
   bench->add_option("--csv-dir", args->csv_dir, "Folder for the CSV files")->capture_default_str();
   bench->add_option("--repeats", args->repeats, "Plans per case for the median time")->capture_default_str()->check(CLI::PositiveNumber);
   bench->add_option("--seeds", args->forest_seeds, "Forest seeds 1..N")->capture_default_str()->check(CLI::PositiveNumber);
+  bench->add_option("--base-a-budget-ms", args->base_a_budget_ms, "Base-A's search budget in table1 (ms)")
+      ->capture_default_str();
   bench->callback([args, &exit_code] { exit_code = RunGuarded(false, [&] { return RunBench(*args); }); });
 }
 
