@@ -136,10 +136,13 @@ double MaxRollNear(const Trajectory& t, double start_yaw, double wall_y, double 
   return best;
 }
 
-// Largest attitude jump (deg) and acceleration jump over the junctions of a trajectory.
+// Largest attitude jump (deg) and acceleration jump over the junctions of a trajectory,
+// split by whether a position-only segment takes part (what refinement may change) or both
+// sides are attitude-aware (kept as searched, Eq. 24).
 struct JunctionJumps {
-  double attitude_deg = 0.0;
+  double attitude_deg = 0.0;      // junctions with a position-only side
   double acceleration = 0.0;
+  double fixed_attitude_deg = 0.0;  // attitude-aware on both sides
 };
 JunctionJumps MeasureJunctions(const Trajectory& t, double start_yaw) {
   JunctionJumps j;
@@ -148,12 +151,15 @@ JunctionJumps MeasureJunctions(const Trajectory& t, double start_yaw) {
     const State a = t.segment(i).StateAt(t.segment(i).duration());
     const State b = t.segment(i + 1).StateAt(0.0);
     yaw = YawFollowingHeading(a.velocity, a.acceleration, yaw).yaw;
-    j.acceleration = std::max(j.acceleration, (a.acceleration - b.acceleration).norm());
+    const bool fixed = t.segment(i).type() == SegmentType::kAttitudeAware &&
+                       t.segment(i + 1).type() == SegmentType::kAttitudeAware;
+    if (!fixed) j.acceleration = std::max(j.acceleration, (a.acceleration - b.acceleration).norm());
     const auto Ra = AttitudeFromFlatOutput(a.acceleration, yaw);
     const auto Rb = AttitudeFromFlatOutput(b.acceleration, yaw);
     if (Ra && Rb) {
       const double c = std::clamp(((Ra->transpose() * *Rb).trace() - 1.0) / 2.0, -1.0, 1.0);
-      j.attitude_deg = std::max(j.attitude_deg, std::acos(c) * kRadToDeg);
+      double& worst = fixed ? j.fixed_attitude_deg : j.attitude_deg;
+      worst = std::max(worst, std::acos(c) * kRadToDeg);
     }
   }
   return j;
@@ -311,8 +317,8 @@ std::vector<Table> SuiteMaps(const BenchArgs& args, const std::string& scenario,
 
 std::vector<Table> SuiteAblation(const BenchArgs& args) {
   Table t{"Search only vs search + refinement (paper sec. 5.1.1, Fig. 5)",
-          {"scenario", "variant", "status", "max_att_jump_deg", "max_acc_jump", "f_1e3", "te_s", "refine_ms",
-           "runs_refined/runs", "verdict"}, {}};
+          {"scenario", "variant", "status", "att_jump_pos_junctions_deg", "acc_jump_pos_junctions",
+           "att_jump_att_junctions_deg", "f_1e3", "te_s", "refine_ms", "runs_refined/runs", "verdict"}, {}};
   struct Case {
     std::string label, scenario;
     ScenarioParameters p;
@@ -340,17 +346,18 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
     const CaseResult r = RunCase(problem, options, args.repeats);
     progress.Step();
     if (r.plan.status != Status::kSuccess) {
-      t.rows.push_back({c.label, "both", std::string(ToString(r.plan.status)), "-", "-", "-", "-", "-", "-", "-"});
+      t.rows.push_back({c.label, "both", std::string(ToString(r.plan.status)), "-", "-", "-", "-", "-", "-", "-", "-"});
       continue;
     }
     const VerifyResult searched_verify = VerifyPlan(problem, r.plan.searched, r.plan.start_yaw_rad);
     const JunctionJumps js = MeasureJunctions(r.plan.searched, r.plan.start_yaw_rad);
     const JunctionJumps jr = MeasureJunctions(r.plan.trajectory, r.plan.start_yaw_rad);
-    t.rows.push_back({c.label, "search only", "success", F(js.attitude_deg, 1), F(js.acceleration), F(r.plan.searched.JerkCost() / 1000.0),
+    t.rows.push_back({c.label, "search only", "success", F(js.attitude_deg, 1), F(js.acceleration),
+                      F(js.fixed_attitude_deg, 1), F(r.plan.searched.JerkCost() / 1000.0),
                       F(r.plan.searched.duration()), "-", "-", searched_verify.ok() ? "safe" : (searched_verify.collision_free ? "LIMITS" : "COLLISION")});
     const std::string runs = r.plan.refine ? fmt::format("{}/{}", r.plan.refine->runs_refined, r.plan.refine->runs) : "-";
     t.rows.push_back({c.label, "search + refine", "success", F(jr.attitude_deg, 1), F(jr.acceleration),
-                      F(r.plan.trajectory.JerkCost() / 1000.0), F(r.plan.trajectory.duration()), F(r.plan.timing.refine_ms, 3),
+                      F(jr.fixed_attitude_deg, 1), F(r.plan.trajectory.JerkCost() / 1000.0), F(r.plan.trajectory.duration()), F(r.plan.timing.refine_ms, 3),
                       runs, Verdict(r)});
   }
   return {t};
