@@ -13,6 +13,7 @@
 
 #include "cli_common.hpp"
 #include "needle/core/flatness.hpp"
+#include "needle/viz/svg_plot.hpp"
 
 namespace needle::cli {
 namespace {
@@ -53,6 +54,40 @@ struct Table {
     if (!out) throw CliError(Status::kInvalidInput, "cannot write '" + path + "'");
   }
 };
+
+// The table as a grouped bar chart: every column whose cells are numbers (or "-") becomes
+// a panel; the other cells name the row.
+BarTable ChartOf(const Table& t) {
+  auto number = [](const std::string& cell, double* v) {
+    char* end = nullptr;
+    *v = std::strtod(cell.c_str(), &end);
+    return !cell.empty() && end == cell.c_str() + cell.size();
+  };
+  std::vector<bool> numeric(t.columns.size(), true), any(t.columns.size(), false);
+  for (const auto& r : t.rows) {
+    for (std::size_t c = 0; c < r.size(); ++c) {
+      double v;
+      if (number(r[c], &v)) any[c] = true;
+      else if (r[c] != "-") numeric[c] = false;
+    }
+  }
+  BarTable chart;
+  chart.title = t.title;
+  for (std::size_t c = 0; c < t.columns.size(); ++c)
+    if (numeric[c] && any[c]) chart.column_labels.push_back(t.columns[c]);
+  for (const auto& r : t.rows) {
+    std::string label;
+    std::vector<double> values;
+    for (std::size_t c = 0; c < r.size(); ++c) {
+      double v;
+      if (numeric[c] && any[c]) values.push_back(number(r[c], &v) ? v : NAN);
+      else label += (label.empty() ? "" : " ") + r[c];
+    }
+    chart.row_labels.push_back(label);
+    chart.values.push_back(values);
+  }
+  return chart;
+}
 
 std::string F(double v, int digits = 2) { return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "-"; }
 
@@ -378,6 +413,17 @@ int RunBench(const BenchArgs& args) {
     const std::string path = fmt::format("{}/{}{}.csv", args.csv_dir, args.suite, i == 0 ? "" : fmt::format("_{}", i));
     tables[i].WriteCsv(path);
     spdlog::info("wrote {}", path);
+    if (i == 0) {  // the summary table as a chart (the per-run listings stay CSV)
+      SvgPlotOptions chart_options;
+      chart_options.columns = 3;
+      const SvgFigure figure = RenderBarTable(ChartOf(tables[i]), chart_options);
+      const std::string svg_path = fmt::format("{}/{}.svg", args.csv_dir, args.suite);
+      if (figure.status == Status::kSuccess && needle::WriteTextFile(svg_path, figure.svg).status == Status::kSuccess) {
+        spdlog::info("wrote {}", svg_path);
+      } else {
+        spdlog::warn("no chart for {}: {}", args.suite, figure.message);
+      }
+    }
   }
   return kExitOk;
 }
