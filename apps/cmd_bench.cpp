@@ -313,7 +313,8 @@ double Mean(const std::vector<double>& v) {
   return s / v.size();
 }
 
-std::vector<Table> SuiteMaps(const BenchArgs& args, const std::string& scenario, int seeds) {
+std::vector<Table> SuiteMaps(const BenchArgs& args, const std::string& scenario) {
+  const int seeds = scenario == "forest" ? args.forest_seeds : 1;
   Table per_seed{scenario + ": every run", {"method", "seed", "status", "tc_ms", "te_s", "f_1e3", "nodes", "verdict"}, {}};
   Table t{scenario + " (paper Table 2)", {"method", "success", "unsafe", "tc_median_s", "te_mean_s", "f_mean_1e3", "nodes_median"}, {}};
   Progress progress(scenario, 2 * seeds);
@@ -403,8 +404,8 @@ int RunBench(const BenchArgs& args) {
   if (args.suite == "gap") tables = SuiteGap(args);
   else if (args.suite == "window") tables = SuiteWindow(args);
   else if (args.suite == "table1") tables = SuiteTable1(args);
-  else if (args.suite == "forest") tables = SuiteMaps(args, "forest", args.forest_seeds);
-  else if (args.suite == "office") tables = SuiteMaps(args, "office", 1);
+  else if (args.suite == "forest") tables = SuiteMaps(args, "forest");
+  else if (args.suite == "office") tables = SuiteMaps(args, "office");
   else if (args.suite == "ablation") tables = SuiteAblation(args);
   else throw CliError(Status::kInvalidInput, "unknown bench suite '" + args.suite + "'");
   std::filesystem::create_directories(args.csv_dir);

@@ -40,7 +40,9 @@ void ExpectValidRefinement(const Case& c, const RefineResult& r, const RefineOpt
       const double scale = b.duration() / a.duration();
       EXPECT_GE(scale, 1.0 - 1e-12) << "segment " << i;
       EXPECT_LE(scale, o.max_retime_scale + 1e-12) << "segment " << i;
-      if (run_scale > 0.0) EXPECT_NEAR(scale, run_scale, 1e-12) << "segment " << i;
+      if (run_scale > 0.0) {
+        EXPECT_NEAR(scale, run_scale, 1e-12) << "segment " << i;
+      }
       run_scale = scale;
     } else {
       EXPECT_EQ(a.duration(), b.duration()) << "segment " << i;

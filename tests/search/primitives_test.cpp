@@ -171,7 +171,9 @@ TEST(DynamicLimits, AgreesWithDenseSamplingOnRandomQuintics) {
                         std::acos(std::clamp(thrust.z() / thrust.norm(), -1.0, 1.0)) -
                             limits.max_tilt_rad});
     }
-    if (worst > 1e-6) EXPECT_NE(verdict, DynamicLimitViolation::kNone) << trial;
+    if (worst > 1e-6) {
+      EXPECT_NE(verdict, DynamicLimitViolation::kNone) << trial;
+    }
     if (verdict != DynamicLimitViolation::kNone) {
       EXPECT_GT(worst, -0.05) << trial;
       ++infeasible;
