@@ -181,6 +181,7 @@ void WriteHtml(const FlyArgs& args, const Problem& problem, const Reference& ref
   scene.bounds = problem.scenario.bounds;
   scene.guide_path = ref.plan.guide.path;
   for (const auto& p : ref.plan.corridor.corridor.polytopes) scene.corridors.push_back({p.polytope, p.type});
+  scene.expect_corridors = !scene.corridors.empty() || !ref.plan.guide.path.empty();
   scene.trajectory = ref.plan.trajectory;
   scene.body = problem.body;
   scene.start = problem.scenario.start;

@@ -15,6 +15,14 @@
 namespace needle {
 namespace {
 
+// "1.5", "2.25", "3": the retiming scale as a person writes it.
+std::string FormatScale(double scale) {
+  std::string text = std::to_string(scale);
+  text.erase(text.find_last_not_of('0') + 1);
+  if (!text.empty() && text.back() == '.') text.pop_back();
+  return text;
+}
+
 using refine_internal::JunctionState;
 
 // Slack of the exact post-solve certificate: floating-point rounding only. The QP keeps
@@ -351,7 +359,7 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
     if (!reason.empty()) {
       ++result.stats.runs_fallback;
       fallbacks += (fallbacks.empty() ? "" : "; ") + RunName(run) + " kept as searched (" + reason +
-                   (scales.size() > 1 ? ", also retimed up to x" + std::to_string(scales.back()) : "") +
+                   (scales.size() > 1 ? ", also retimed up to x" + FormatScale(scales.back()) : "") +
                    ")";
       continue;
     }

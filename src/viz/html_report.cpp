@@ -329,7 +329,7 @@ HtmlReport RenderHtmlReport(const VizScene& scene, const HtmlReportOptions& opti
     }
   }
   data["polytopes"] = std::move(polytopes);
-  if (scene.corridors.empty()) {
+  if (scene.corridors.empty() && scene.expect_corridors) {
     errors.push_back("No corridors: the result holds no Pos-SFC or Att-SFC to show.");
   }
 

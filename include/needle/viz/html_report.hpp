@@ -63,6 +63,9 @@ struct VizScene {
   std::string summary_json;
   // Optional SVG figures (e.g. from svg_plot.hpp) shown in a "Plots" section of the page.
   std::vector<std::string> svg_figures;
+  // False when the trajectory comes without corridors by design (Base-A, a loaded file, a
+  // waypoint reference): their absence is then not reported as an incomplete result.
+  bool expect_corridors = true;
 };
 
 struct HtmlReportOptions {
