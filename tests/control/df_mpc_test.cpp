@@ -9,28 +9,16 @@
 #include "control/allocation_counter.hpp"
 #include "needle/core/constants.hpp"
 
+#include "reference_trajectories.hpp"
+
 namespace needle {
 namespace {
 
 constexpr double kControlPeriodS = 0.01;  // 100 Hz, as the simulator flies it
 
-// Rest-to-rest minimum-jerk segment p0 -> p1 over T (quintic 10 s^3 - 15 s^4 + 6 s^5).
-PolynomialSegment MinimumJerk(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, double T) {
-  Eigen::Matrix3Xd c = Eigen::Matrix3Xd::Zero(3, 6);
-  const Eigen::Vector3d d = p1 - p0;
-  c.col(0) = p0;
-  c.col(3) = 10.0 * d / std::pow(T, 3);
-  c.col(4) = -15.0 * d / std::pow(T, 4);
-  c.col(5) = 6.0 * d / std::pow(T, 5);
-  return PolynomialSegment(c, T);
-}
+using reference::MinimumJerk;
 
-Trajectory SmoothReference() {
-  Trajectory t;
-  t.Append(MinimumJerk({0, 0, 1}, {6, 4, 2}, 4.0));
-  t.Append(MinimumJerk({6, 4, 2}, {2, 9, 1.5}, 3.5));
-  return t;
-}
+Trajectory SmoothReference() { return reference::GentleTwoLegs(); }
 
 // Exact ZOH step of the triple integrator under constant jerk j for time h.
 State Integrate(const State& s, const Eigen::Vector3d& j, double h) {

@@ -11,26 +11,14 @@
 #include "needle/flight/waypoint_trajectory.hpp"
 #include "needle/scenario/generators.hpp"
 
+#include "reference_trajectories.hpp"
+
 namespace needle {
 namespace {
 
-// Rest-to-rest quintic p0 -> p1 over T (written out, independent of WaypointTrajectory).
-PolynomialSegment MinimumJerk(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, double T) {
-  Eigen::Matrix3Xd c = Eigen::Matrix3Xd::Zero(3, 6);
-  const Eigen::Vector3d d = p1 - p0;
-  c.col(0) = p0;
-  c.col(3) = 10.0 * d / std::pow(T, 3);
-  c.col(4) = -15.0 * d / std::pow(T, 4);
-  c.col(5) = 6.0 * d / std::pow(T, 5);
-  return PolynomialSegment(c, T);
-}
+using reference::MinimumJerk;
 
-Trajectory Gentle() {
-  Trajectory t;
-  t.Append(MinimumJerk({0, 0, 1}, {6, 4, 2}, 4.0));
-  t.Append(MinimumJerk({6, 4, 2}, {2, 9, 1.5}, 3.5));
-  return t;
-}
+Trajectory Gentle() { return reference::GentleTwoLegs(); }
 
 Scenario FreeSpace() {
   Scenario s;
