@@ -331,13 +331,27 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
   }
   ws.Reset();
   auto& stats = result.stats;
-  // The heuristic (Liu et al. 2017's LQMT; with SearchOptions::route_heuristic, at least the
-  // time penalty of flying the remaining corridor route at v_max).
+  // The heuristic (Liu et al. 2017's LQMT, admissible; with SearchOptions::route_heuristic,
+  // at least the route term: the time penalty of the remaining corridor route at v_max, and
+  // with route_heuristic_lqmt the LQMT effort of getting onto it, see the option).
   const double route_cost_per_m = rho / limits.max_velocity_mps;
+  const bool route_lqmt = options.route_heuristic && options.route_heuristic_lqmt && order == 2;
+  std::array<RouteAnchor, kMaxRouteAnchors> anchors;
   auto heuristic = [&](const State& s, std::size_t region) {
     const double lqmt = SolveLqmt(order, s, goal, rho).cost;
     if (!options.route_heuristic) return lqmt;
-    return std::max(lqmt, route_cost_per_m * validator.RemainingRouteLength(s, region));
+    if (!route_lqmt) {
+      return std::max(lqmt, route_cost_per_m * validator.RemainingRouteLength(s, region));
+    }
+    const std::size_t n = validator.RouteAnchorsAhead(region, anchors.data());
+    double route = n == 0 ? 0.0 : std::numeric_limits<double>::infinity();
+    for (std::size_t j = 0; j < n; ++j) {
+      const double to_anchor =
+          std::max(SolveLqmtFreeVelocity(s, anchors[j].position, rho).cost,
+                   route_cost_per_m * (anchors[j].position - s.position).norm());
+      route = std::min(route, to_anchor + route_cost_per_m * anchors[j].route_after_m);
+    }
+    return std::max(lqmt, route);
   };
   // Ramps (SearchOptions::att_acceleration_ramps, s = 2) from every node that is
   // attitude-critical or was reached by an attitude-aware segment: so an attitude-aware

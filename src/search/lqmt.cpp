@@ -139,21 +139,9 @@ bool SolveDoubleIntegratorLqmt(const std::array<double, kMaxCostTerms + 1>& c, d
   return found;
 }
 
-}  // namespace
-
-LqmtSolution SolveLqmt(int order, const State& from, const State& to, double rho) {
-  CheckOrder(order);
-  if (order == 2) {
-    LqmtSolution best;
-    if (SolveDoubleIntegratorLqmt(CostTerms(order, from, to), rho, &best)) return best;
-  }
-  return SolveLqmtCompanion(order, from, to, rho);
-}
-
-LqmtSolution SolveLqmtCompanion(int order, const State& from, const State& to, double rho) {
-  CheckOrder(order);
-  const auto c = CostTerms(order, from, to);
-  const int terms = 2 * order - 1;  // m
+// Every root of dJ/dT for J = rho T + sum_{k <= terms} C_k / T^k, from the companion matrix.
+LqmtSolution CompanionMinimum(const std::array<double, kMaxCostTerms + 1>& c, int terms,
+                              double rho) {
   // dJ/dT = rho - sum k C_k / T^(k+1) = 0  <=>  T^(m+1) - sum (k C_k / rho) T^(m-k) = 0.
   // Companion matrix of the monic polynomial q(T) = T^n + sum_{i<n} q_i T^i, n = m + 1.
   constexpr int kMaxDegree = 2 * 3;
@@ -186,6 +174,36 @@ LqmtSolution SolveLqmtCompanion(int order, const State& from, const State& to, d
   }
   if (!best.valid) best.cost = 0.0;  // from == to: the infimum rho T -> 0 is not attained
   return best;
+}
+
+}  // namespace
+
+LqmtSolution SolveLqmt(int order, const State& from, const State& to, double rho) {
+  CheckOrder(order);
+  if (order == 2) {
+    LqmtSolution best;
+    if (SolveDoubleIntegratorLqmt(CostTerms(order, from, to), rho, &best)) return best;
+  }
+  return SolveLqmtCompanion(order, from, to, rho);
+}
+
+LqmtSolution SolveLqmtFreeVelocity(const State& from, const Eigen::Vector3d& to_position,
+                                   double rho) {
+  const Eigen::Vector3d dp = to_position - from.position;
+  const Eigen::Vector3d& v0 = from.velocity;
+  std::array<double, kMaxCostTerms + 1> c{};
+  c[1] = 3.0 * v0.squaredNorm();
+  c[2] = -6.0 * dp.dot(v0);
+  c[3] = 3.0 * dp.squaredNorm();
+  LqmtSolution best;
+  if (!(c[3] > 0.0)) return best;  // at the position already: 0, not valid
+  if (SolveDoubleIntegratorLqmt(c, rho, &best)) return best;
+  return CompanionMinimum(c, 3, rho);
+}
+
+LqmtSolution SolveLqmtCompanion(int order, const State& from, const State& to, double rho) {
+  CheckOrder(order);
+  return CompanionMinimum(CostTerms(order, from, to), 2 * order - 1, rho);
 }
 
 SegmentPolynomial LqmtSegment(int order, const State& from, const State& to, double duration_s) {

@@ -46,11 +46,21 @@ bool CorridorValidator::AttitudeCritical(const State& state, std::size_t region)
          !polytopes[region].polytope.Contains(state.position, options_.pos_safe_distance_m);
 }
 
+std::size_t CorridorValidator::RouteAnchorsAhead(std::size_t region, RouteAnchor* out) const {
+  const auto& polytopes = corridor_.polytopes;
+  std::size_t n = 0;
+  for (std::size_t j = region; j < polytopes.size() && n < kMaxRouteAnchors; ++j, ++n) {
+    out[n].position = polytopes[j].seed_end;
+    out[n].route_after_m = route_after_[j];
+  }
+  return n;
+}
+
 double CorridorValidator::RemainingRouteLength(const State& state, std::size_t region) const {
-  constexpr std::size_t kAnchorsAhead = 3;  // smooth across a polytope's seed end
   const auto& polytopes = corridor_.polytopes;
   double best = std::numeric_limits<double>::infinity();
-  for (std::size_t j = region; j < polytopes.size() && j <= region + kAnchorsAhead; ++j) {
+  // Anchors region .. region + 3: smooth across a polytope's seed end.
+  for (std::size_t j = region; j < polytopes.size() && j < region + kMaxRouteAnchors; ++j) {
     best = std::min(best, (state.position - polytopes[j].seed_end).norm() + route_after_[j]);
   }
   return std::isfinite(best) ? best : 0.0;

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+
 #include <cmath>
 
 #include "needle/core/flatness.hpp"
@@ -156,6 +158,28 @@ TEST(CorridorValidator, RemainingRouteLengthFollowsTheSeedChain) {
   State ahead = s;
   ahead.position = 0.5 * (polytopes[0].seed_end + polytopes[1].seed_end);
   EXPECT_LT(validator.RemainingRouteLength(ahead, 0), validator.RemainingRouteLength(s, 0));
+}
+
+// The anchors of the dynamic route term are the seed ends from the node's polytope on, each
+// with the chain length after it: at an anchor, |p - e_j| + L_j is RemainingRouteLength.
+TEST(CorridorValidator, RouteAnchorsAreTheSeedEndsAhead) {
+  const test::SlotScene scene = test::VerticalSlot(0.65);
+  HierarchicalCheckOptions check;
+  check.pos_safe_distance_m = BodyShape().bounding_radius();
+  const CorridorValidator validator(scene.corridor, BodyShape(), check);
+  const auto& polytopes = scene.corridor.polytopes;
+  std::array<RouteAnchor, kMaxRouteAnchors> anchors;
+  for (std::size_t region = 0; region < polytopes.size(); ++region) {
+    const std::size_t n = validator.RouteAnchorsAhead(region, anchors.data());
+    EXPECT_EQ(n, std::min(kMaxRouteAnchors, polytopes.size() - region));
+    for (std::size_t j = 0; j < n; ++j) {
+      EXPECT_EQ(anchors[j].position, polytopes[region + j].seed_end);
+      State at;
+      at.position = anchors[j].position;
+      EXPECT_NEAR(validator.RemainingRouteLength(at, region + j), anchors[j].route_after_m, 1e-12);
+    }
+  }
+  EXPECT_EQ(anchors[0].route_after_m, 0.0);  // the last region's anchor: nothing after it
 }
 
 TEST(SearchHierarchical, BudgetsEndInTimeout) {

@@ -213,5 +213,30 @@ TEST(Lqmt, ClosedFormMatchesCompanionSolver) {
   }
 }
 
+// The free-end-velocity optimum is the fixed-end optimum minimised over the end velocity:
+// no end velocity does better (a lower bound), and the best end velocity of the fixed-end
+// problem at the optimal T, v1 = (3 dp / T - v0) / 2 per axis, attains it.
+TEST(Lqmt, FreeVelocityIsTheMinimumOverEndVelocities) {
+  std::mt19937 rng(20261213);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double rho = 400.0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    const State a = RandomState(rng, 3.0);
+    State b = RandomState(rng, 3.0);
+    const LqmtSolution free = SolveLqmtFreeVelocity(a, b.position, rho);
+    ASSERT_TRUE(free.valid) << trial;
+    ASSERT_GT(free.duration_s, 0.0);
+    for (int k = 0; k < 20; ++k) {
+      b.velocity = 10.0 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+      EXPECT_LE(free.cost, SolveLqmt(2, a, b, rho).cost + 1e-9 * free.cost) << trial;
+    }
+    const double T = free.duration_s;
+    b.velocity = 0.5 * (3.0 * (b.position - a.position) / T - a.velocity);
+    EXPECT_NEAR(LqmtCost(2, a, b, rho, T), free.cost, 1e-7 * std::max(1.0, free.cost)) << trial;
+  }
+  State at = RandomState(rng, 1.0);
+  EXPECT_FALSE(SolveLqmtFreeVelocity(at, at.position, rho).valid);
+}
+
 }  // namespace
 }  // namespace needle

@@ -52,6 +52,19 @@ struct SearchOptions {
   // it is no lower bound when the corridor allows shortcuts (the weighted search is not
   // optimal anyway). Off: LQMT only.
   bool route_heuristic = true;
+  // The route term with the dynamics (s = 2, needs route_heuristic): the L above measured
+  // from the next route anchors e_j (PrimitiveValidator::RouteAnchorsAhead), and the way
+  // to an anchor costed as the LQMT optimum to that point with the velocity there left free
+  // (SolveLqmtFreeVelocity), at least rho |e_j - p| / v_max:
+  //   h_route = min_j max(J_free(x -> e_j), rho |e_j - p| / v_max) + rho L_j / v_max.
+  // Why: the length-only term rewards speed alone (each 0.1 s at v_max lowers w h by w rho
+  // v_max tau / v_max = 5 x 40, g rises by 40), so the weighted search reaches every bend
+  // of the corridor at v_max, overshoots it, and then expands the whole basin of fast
+  // states that cannot turn (forest seed 1: ~1100 expansions behind one bend; office:
+  // 11000 at one doorway). J_free is the effort of turning the velocity towards the
+  // anchor, which a state heading past it pays in its heuristic before it is expanded.
+  // Off: the length-only term.
+  bool route_heuristic_lqmt = true;
   // Duplicate detection: nodes are the same when region, position cell, velocity cell
   // (and acceleration cell for s = 3) agree. These cells apply outside attitude-critical
   // nodes (Pos-SFCs, where d_safe already leaves room); Liu et al.'s implementation uses

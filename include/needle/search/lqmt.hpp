@@ -34,6 +34,13 @@ double LqmtCost(int order, const State& from, const State& to, double rho, doubl
 // solution), s = 3 (and any s = 2 case the closed form cannot settle) by the companion matrix.
 LqmtSolution SolveLqmt(int order, const State& from, const State& to, double rho);
 
+// The optimum over T > 0 with the end position fixed and the end velocity free (s = 2):
+// minimising J over v1 gives per axis 3 (dp - v0 T)^2 / T^3 (the costate of v vanishes at
+// T, Bryson & Ho 1975, sec. 5.2), so J(T) = rho T + 3 |v0|^2 / T - 6 dp.v0 / T^2 + 3 |dp|^2 / T^3,
+// the s = 2 form above with other coefficients, solved the same way. A lower bound on the
+// cost of any s = 2 control that passes `to_position` (whatever its velocity there).
+LqmtSolution SolveLqmtFreeVelocity(const State& from, const Eigen::Vector3d& to_position, double rho);
+
 // The reference solver: every root of dJ/dT from the companion-matrix eigenvalues.
 LqmtSolution SolveLqmtCompanion(int order, const State& from, const State& to, double rho);
 

@@ -23,6 +23,13 @@ enum class SegmentRole {
   kShot,       // the terminal LQMT shot: may cross any later regions, must end in the last
 };
 
+// A point of the route still to go and the route's length from it to the goal's region.
+struct RouteAnchor {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  double route_after_m = 0.0;
+};
+inline constexpr std::size_t kMaxRouteAnchors = 4;
+
 struct PrimitiveVerdict {
   bool collision_free = false;
   std::size_t end_region = 0;  // the region the end point belongs to (0 without regions)
@@ -54,6 +61,11 @@ class PrimitiveValidator {
   virtual double RemainingRouteLength(const State& /*state*/, std::size_t /*region*/) const {
     return 0.0;
   }
+  // The next route anchors from `region` on (at most kMaxRouteAnchors, written to `out`);
+  // 0 when the validator knows no route.
+  virtual std::size_t RouteAnchorsAhead(std::size_t /*region*/, RouteAnchor* /*out*/) const {
+    return 0;
+  }
   virtual std::size_t num_regions() const = 0;
   // True when regions are corridor polytopes (segments then carry a corridor_index).
   virtual bool indexes_corridor() const = 0;
@@ -76,6 +88,8 @@ class CorridorValidator final : public PrimitiveValidator {
   // Along the chain of seed end points: min over the next few polytopes j >= region of
   // |p - e_j| + (the chain's length from e_j to the last seed end).
   double RemainingRouteLength(const State& state, std::size_t region) const override;
+  // The seed end points of polytopes region .. region + kMaxRouteAnchors - 1.
+  std::size_t RouteAnchorsAhead(std::size_t region, RouteAnchor* out) const override;
   std::size_t num_regions() const override { return corridor_.polytopes.size(); }
   bool indexes_corridor() const override { return true; }
 
