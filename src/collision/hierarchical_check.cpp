@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "needle/core/constants.hpp"
+#include "needle/core/hpolytope_geometry.hpp"
 #include "sample_times.hpp"
 
 namespace needle {
@@ -293,6 +295,43 @@ CorridorSegmentCheck CheckSegmentInCorridor(const Corridor& corridor,
   }
   out.collision_free = true;
   out.last_polytope = current;
+  return out;
+}
+
+CorridorPassage CheckCorridorPassage(const Corridor& corridor, const BodyShape& body,
+                                     const HierarchicalCheckOptions& options,
+                                     std::size_t lookahead) {
+  CorridorPassage out;
+  const auto& polytopes = corridor.polytopes;
+  if (polytopes.empty()) return out;
+  const BodyModel model = MakeBodyModel(body);
+  const double body_ball = model.cuboid ? body.half_extents().minCoeff() : 0.0;
+  const double mixed_ball = std::min(body_ball, options.pos_safe_distance_m);
+  const std::size_t last = polytopes.size() - 1;
+  std::size_t furthest = 0;  // every polytope up to a reachable one is scanned in order
+  std::vector<char> reachable(polytopes.size(), 0);
+  reachable[0] = 1;
+  for (std::size_t a = 0; a < last; ++a) {
+    if (!reachable[a]) continue;
+    for (std::size_t b = a + 1; b <= std::min(last, a + std::max<std::size_t>(1, lookahead)); ++b) {
+      if (reachable[b]) continue;
+      const bool pos_a = polytopes[a].type == SegmentType::kPositionOnly;
+      const bool pos_b = polytopes[b].type == SegmentType::kPositionOnly;
+      // Consecutive Pos-SFCs overlap by construction (BuildCorridor); everything else is tested.
+      bool open = pos_a && pos_b && b == a + 1;
+      if (!open) {
+        ++out.pairs_tested;
+        open = Intersects(polytopes[a].polytope, polytopes[b].polytope,
+                          pos_a || pos_b ? mixed_ball : body_ball);
+      }
+      if (open) {
+        reachable[b] = 1;
+        furthest = std::max(furthest, b);
+      }
+    }
+  }
+  out.passable = reachable[last] != 0;
+  out.blocked_after = out.passable ? last : furthest;
   return out;
 }
 

@@ -555,6 +555,25 @@ SearchResult SearchHierarchical(const Corridor& corridor, const State& start, co
   check.pos_safe_distance_m = options.pos_safe_distance_m.value_or(body.bounding_radius());
   check.min_heading_speed_mps = options.min_heading_speed_mps;
   CorridorValidator validator(corridor, body, check, options.region_lookahead);
+  if (options.check_corridor_passage) {
+    // A corridor whose junctions leave no room for the body cannot be crossed by any
+    // primitive sequence: say so at once instead of spending the budget on it (start and
+    // goal in collision are still reported as such by the search).
+    const auto t0 = Clock::now();
+    const CorridorPassage passage =
+        CheckCorridorPassage(corridor, body, check, options.region_lookahead);
+    if (!passage.passable && validator.StartValid(start) && validator.GoalValid(goal)) {
+      SearchResult r;
+      r.status = Status::kNoPath;
+      r.message = "corridor: no room for the body beyond polytope " +
+                  std::to_string(passage.blocked_after) + " of " +
+                  std::to_string(corridor.polytopes.size()) +
+                  " (no pose passes the checks of two polytopes there)";
+      r.stats.max_region_reached = passage.blocked_after;
+      r.stats.time_ms = ElapsedMs(t0);
+      return r;
+    }
+  }
   const bool ramps = options.integrator_order == 2 && options.att_lattice_enabled &&
                      options.att_acceleration_ramps;
   if (!ramps) return KinodynamicSearch(validator, start, goal, limits, options, workspace);

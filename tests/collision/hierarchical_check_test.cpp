@@ -231,5 +231,66 @@ TEST(ClassifySample, PosFallbackChecksTheVerticesWithoutDSafe) {
             SampleCheck::kFailed);
 }
 
+// Two Att boxes along x that overlap in a slab of `overlap` m, then a Pos box overlapping
+// the second generously.
+Corridor TwoBoxesOverlapping(double overlap) {
+  auto box = [](double x0, double x1) {
+    return HPolytope::FromBox(Eigen::AlignedBox3d(Eigen::Vector3d(x0, -1.0, 0.0),
+                                                  Eigen::Vector3d(x1, 1.0, 2.0)));
+  };
+  Corridor c;
+  c.polytopes.push_back(Typed(box(-2.0, 0.0), SegmentType::kAttitudeAware));
+  c.polytopes.push_back(Typed(box(-overlap, 2.0), SegmentType::kAttitudeAware));
+  c.polytopes.push_back(Typed(box(1.0, 4.0), SegmentType::kPositionOnly));
+  return c;
+}
+
+// The default body is 0.15 m thick: every pose covers the ball of radius 0.075 about its
+// origin, so an overlap 0.14 m thick is blocked and one 0.16 m thick is not (the test is
+// necessary only: it does not claim the body fits there).
+TEST(CheckCorridorPassage, BlocksAnOverlapThinnerThanTheBody) {
+  HierarchicalCheckOptions options;
+  options.pos_safe_distance_m = BodyShape().bounding_radius();
+  const CorridorPassage blocked =
+      CheckCorridorPassage(TwoBoxesOverlapping(0.14), BodyShape(), options);
+  EXPECT_FALSE(blocked.passable);
+  EXPECT_EQ(blocked.blocked_after, 0u);
+  EXPECT_GE(blocked.pairs_tested, 1u);
+  const CorridorPassage open = CheckCorridorPassage(TwoBoxesOverlapping(0.16), BodyShape(), options);
+  EXPECT_TRUE(open.passable);
+  EXPECT_EQ(open.blocked_after, 2u);
+  // Skipping a polytope needs room in the overlap of the two that meet: boxes 0 and 2 are
+  // disjoint, so a lookahead of 2 does not open the thin junction either.
+  EXPECT_FALSE(CheckCorridorPassage(TwoBoxesOverlapping(0.14), BodyShape(), options, 2).passable);
+}
+
+// Consistent with the segment check: no segment crosses a junction the passage check
+// blocks, while the same random passes do cross where the overlap has room.
+TEST(CheckCorridorPassage, NoSegmentCrossesABlockedJunction) {
+  HierarchicalCheckOptions options;
+  options.pos_safe_distance_m = BodyShape().bounding_radius();
+  auto crossings = [&](double overlap) {
+    const Corridor corridor = TwoBoxesOverlapping(overlap);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    int n = 0;
+    for (int trial = 0; trial < 2000; ++trial) {
+      // From box 0 into box 1 along x, level or tilted by a random lateral acceleration.
+      SegmentPolynomial s;
+      s.duration_s = 0.4;
+      s.coefficients = SegmentPolynomial::Coefficients::Zero(3, 3);
+      s.coefficients.col(0) = Eigen::Vector3d(-0.8, 0.3 * u(rng), 1.0 + 0.3 * u(rng));
+      s.coefficients.col(1) = Eigen::Vector3d(4.0 + u(rng), u(rng), u(rng));
+      s.coefficients.col(2) = Eigen::Vector3d(0.0, 3.0 * u(rng), 3.0 * u(rng));
+      const CorridorSegmentCheck c =
+          CheckSegmentInCorridor(corridor, s, 0, 1, 0.0, BodyShape(), options, true);
+      n += c.collision_free && c.last_polytope == 1;
+    }
+    return n;
+  };
+  EXPECT_EQ(crossings(0.14), 0);
+  EXPECT_GT(crossings(1.0), 0);  // longer than the body: room to move on level
+}
+
 }  // namespace
 }  // namespace needle

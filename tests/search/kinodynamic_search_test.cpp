@@ -105,11 +105,19 @@ TEST(SearchHierarchical, SlotThinnerThanTheBodyIsNoPath) {
   exhaustive.att_lattice_enabled = false;
   exhaustive.primitive_duration_s = 0.2;
   exhaustive.time_budget_ms = 30000.0;
+  exhaustive.check_corridor_passage = false;  // the search itself proves it
   const SearchResult r = SearchHierarchical(scene.corridor, At(scene.start), At(scene.goal),
                                             BodyShape(), VehicleLimits(), exhaustive);
   EXPECT_EQ(r.status, Status::kNoPath) << r.message;
   EXPECT_TRUE(r.trajectory.empty());
   EXPECT_GT(r.stats.nodes_expanded, 10u);
+  // With the passage check (default) the same verdict comes before any expansion: no pose
+  // of the body fits the overlap of the slot's polytope with its neighbours.
+  const SearchResult quick = SearchHierarchical(scene.corridor, At(scene.start), At(scene.goal),
+                                                BodyShape(), VehicleLimits(), SearchOptions());
+  EXPECT_EQ(quick.status, Status::kNoPath) << quick.message;
+  EXPECT_EQ(quick.stats.nodes_expanded, 0u);
+  EXPECT_NE(quick.message.find("no room for the body"), std::string::npos);
   // A 0.2 m slot is passable flat.
   const test::SlotScene open = test::HorizontalSlot(0.2);
   const SearchResult ok = SearchHierarchical(open.corridor, At(open.start), At(open.goal),

@@ -108,4 +108,23 @@ CorridorSegmentCheck CheckSegmentInCorridor(const Corridor& corridor,
                                             bool end_must_reach_max = false,
                                             std::size_t lookahead = 1);
 
+// A necessary condition for any segment sequence to cross the corridor under
+// CheckSegmentInCorridor's attribution (a sample moves from polytope a on to b, a < b <=
+// a + lookahead, only while the previous sample passes the checks of both): some pose must
+// pass both checks, so both must hold the ball about the body origin that every pose
+// covers, of radius min_half_extent for a cuboid centred on its origin (the paper's Eq. 17
+// body; 0, i.e. only non-empty, for other bodies), min(it, d_safe) where a Pos-SFC is one of
+// the two (Eq. 11 passes the d_safe ball), tested by the Chebyshev radius of the pair's
+// intersection; consecutive Pos-SFCs, whose overlap the corridor builds for d_safe, are
+// assumed open. `blocked_after`: with passable false, the furthest
+// polytope reachable from the first; the corridor gives the body no way beyond it.
+struct CorridorPassage {
+  bool passable = true;
+  std::size_t blocked_after = 0;
+  std::size_t pairs_tested = 0;
+};
+CorridorPassage CheckCorridorPassage(const Corridor& corridor, const BodyShape& body,
+                                     const HierarchicalCheckOptions& options,
+                                     std::size_t lookahead = 1);
+
 }  // namespace needle

@@ -87,6 +87,13 @@ struct SearchOptions {
   // so a primitive may pass a polytope too thin to hold the centre with d_safe (short seeds
   // between close guide vertices give such slivers). 1: the paper's rule.
   std::size_t region_lookahead = 3;
+  // SearchHierarchical: before searching, CheckCorridorPassage (necessary condition: every
+  // junction the search must cross holds the ball every body pose covers); a corridor that
+  // fails it gives kNoPath at once, naming the last polytope the body can reach. Why: the
+  // office's corridor has a doorway (Att-SFCs 35/36) whose two polytopes overlap in a
+  // 0.13 m sliver, which no pose of the 0.15 m thick body fits; the search spent its whole
+  // budget before it. Off: search regardless.
+  bool check_corridor_passage = true;
   // The shot: the LQMT optimum t_opt ignores the limits and, with rho = 4 u_max^2, is
   // mostly too aggressive for them. The shot therefore tries T = t_opt (1 + k step),
   // k = 0..max_shot_duration_steps, and keeps the first T whose minimum-effort polynomial
