@@ -1,6 +1,7 @@
 #include "needle/collision/hierarchical_check.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -203,6 +204,22 @@ bool SampleInPolytope(const CorridorPolytope& polytope, const Eigen::Vector3d& p
          SampleCheck::kFailed;
 }
 
+namespace {
+
+// Classify() results of one sample against polytopes base .. base + kMemoSize - 1.
+constexpr std::size_t kMemoSize = 8;
+constexpr signed char kUnknown = -1;
+struct Memo {
+  std::size_t base = 0;
+  std::array<signed char, kMemoSize> check{};
+  void Reset(std::size_t b) {
+    base = b;
+    check.fill(kUnknown);
+  }
+};
+
+}  // namespace
+
 CorridorSegmentCheck CheckSegmentInCorridor(const Corridor& corridor,
                                             const SegmentPolynomial& segment,
                                             std::size_t start_polytope, std::size_t max_polytope,
@@ -232,9 +249,9 @@ CorridorSegmentCheck CheckSegmentInCorridor(const Corridor& corridor,
     return s;
   };
   // Early exit: the end sample must pass the check of a polytope it may be attributed to.
+  // Its yaw (an atan2) is computed only for a segment that passes.
+  const Sample end = sample_at(segment.duration_s);
   {
-    const Sample end = sample_at(segment.duration_s);
-    out.end_yaw = SampleYaw(end);
     bool possible = Classify(polytopes[max_polytope], end, model, options) != SampleCheck::kFailed;
     if (!possible && !end_must_reach_max) {
       // Any polytope in between could hold the end; scan them (usually just the start one).
@@ -250,6 +267,20 @@ CorridorSegmentCheck CheckSegmentInCorridor(const Corridor& corridor,
   }
   std::size_t current = start_polytope;
   out.first_polytope = current;
+  // Classify() of the current and the previous sample against polytopes base .. base +
+  // kMemoSize - 1 (base = the current polytope when the sample was taken): entering a
+  // polytope needs both samples to pass it, and the previous sample's verdict is usually
+  // known from its own step, so it is looked up instead of recomputed (same results).
+  Memo memo_current, memo_previous;
+  auto classify = [&](std::size_t polytope, const Sample& s, Memo& memo) {
+    const bool cached = polytope >= memo.base && polytope - memo.base < kMemoSize;
+    if (cached && memo.check[polytope - memo.base] != kUnknown) {
+      return static_cast<SampleCheck>(memo.check[polytope - memo.base]);
+    }
+    const SampleCheck c = Classify(polytopes[polytope], s, model, options);
+    if (cached) memo.check[polytope - memo.base] = static_cast<signed char>(c);
+    return c;
+  };
   Sample previous;
   bool has_previous = false;
   const std::size_t n = internal::NumSamplesAfterStart(segment.duration_s,
@@ -258,17 +289,17 @@ CorridorSegmentCheck CheckSegmentInCorridor(const Corridor& corridor,
     const double t = k == 0 ? 0.0
                             : internal::SampleTime(k, n, segment.duration_s,
                                                    options.time_resolution_s);
-    const Sample sample = sample_at(t);
+    const Sample sample = k == n ? end : sample_at(t);
+    memo_current.Reset(current);
     ++out.samples_checked;
     // A sample may move on to a later polytope only if the previous sample passes that
     // polytope's check too: the step between them is then covered by one convex polytope
     // (the union of two is not convex, so a step across the seam could leave both).
     auto enters = [&](std::size_t polytope) {
-      const SampleCheck c = Classify(polytopes[polytope], sample, model, options);
-      if (c == SampleCheck::kFailed || !has_previous) return c;
-      return Classify(polytopes[polytope], previous, model, options) == SampleCheck::kFailed
-                 ? SampleCheck::kFailed
-                 : c;
+      if (has_previous && classify(polytope, previous, memo_previous) == SampleCheck::kFailed) {
+        return SampleCheck::kFailed;
+      }
+      return classify(polytope, sample, memo_current);
     };
     // Entering the next polytope takes precedence: the corridor is traversed in order.
     SampleCheck check = SampleCheck::kFailed;
@@ -276,7 +307,7 @@ CorridorSegmentCheck CheckSegmentInCorridor(const Corridor& corridor,
       check = enters(current + 1);
       if (check != SampleCheck::kFailed) ++current;
     }
-    if (check == SampleCheck::kFailed) check = Classify(polytopes[current], sample, model, options);
+    if (check == SampleCheck::kFailed) check = classify(current, sample, memo_current);
     // Neither: a polytope further on may hold the sample (a thin polytope in between).
     for (std::size_t later = current + 2;
          check == SampleCheck::kFailed && later <= std::min(max_polytope, current + lookahead); ++later) {
@@ -285,14 +316,15 @@ CorridorSegmentCheck CheckSegmentInCorridor(const Corridor& corridor,
     }
     if (check == SampleCheck::kFailed) {
       out.last_polytope = current;
-      out.end_yaw = SampleYaw(sample);
       return out;
     }
     previous = sample;
     has_previous = true;
+    std::swap(memo_previous, memo_current);
     if (out.samples_checked == 1) out.first_polytope = current;
     out.attitude_aware |= check == SampleCheck::kVertices;
   }
+  out.end_yaw = SampleYaw(end);
   out.collision_free = true;
   out.last_polytope = current;
   return out;

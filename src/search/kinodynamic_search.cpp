@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 
 #include "needle/search/dynamic_limits.hpp"
 #include "needle/search/lqmt.hpp"
@@ -337,6 +338,7 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
   const double route_cost_per_m = rho / limits.max_velocity_mps;
   const bool route_lqmt = options.route_heuristic && options.route_heuristic_lqmt && order == 2;
   std::array<RouteAnchor, kMaxRouteAnchors> anchors;
+  std::array<std::pair<double, std::size_t>, kMaxRouteAnchors> anchor_bound;
   auto heuristic = [&](const State& s, std::size_t region) {
     const double lqmt = SolveLqmt(order, s, goal, rho).cost;
     if (!options.route_heuristic) return lqmt;
@@ -344,12 +346,21 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
       return std::max(lqmt, route_cost_per_m * validator.RemainingRouteLength(s, region));
     }
     const std::size_t n = validator.RouteAnchorsAhead(region, anchors.data());
-    double route = n == 0 ? 0.0 : std::numeric_limits<double>::infinity();
+    if (n == 0) return lqmt;
+    // Anchor j's term is at least its length-only bound rho (|e_j - p| + L_j) / v_max; the
+    // LQMT solves go in the order of that bound and stop once it cannot beat the best.
     for (std::size_t j = 0; j < n; ++j) {
-      const double to_anchor =
-          std::max(SolveLqmtFreeVelocity(s, anchors[j].position, rho).cost,
-                   route_cost_per_m * (anchors[j].position - s.position).norm());
-      route = std::min(route, to_anchor + route_cost_per_m * anchors[j].route_after_m);
+      anchor_bound[j] = {route_cost_per_m * ((anchors[j].position - s.position).norm() +
+                                             anchors[j].route_after_m),
+                         j};
+    }
+    std::sort(anchor_bound.begin(), anchor_bound.begin() + static_cast<std::ptrdiff_t>(n));
+    double route = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < n && anchor_bound[k].first < route; ++k) {
+      const RouteAnchor& a = anchors[anchor_bound[k].second];
+      const double to_anchor = std::max(SolveLqmtFreeVelocity(s, a.position, rho).cost,
+                                        route_cost_per_m * (a.position - s.position).norm());
+      route = std::min(route, to_anchor + route_cost_per_m * a.route_after_m);
     }
     return std::max(lqmt, route);
   };

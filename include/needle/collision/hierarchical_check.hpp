@@ -82,7 +82,7 @@ struct CorridorSegmentCheck {
   // lacks d_safe): the segment is whole-body checked with its attitude and must be kept
   // as it is (refinement re-optimises only position-only segments with d_safe clearance).
   bool attitude_aware = false;
-  double end_yaw = 0.0;            // heading yaw at the end sample
+  double end_yaw = 0.0;            // heading yaw at the end sample (of a passing segment)
   std::size_t samples_checked = 0;
 };
 
