@@ -42,8 +42,11 @@ struct SearchOptions {
   // (gap 0.65 m: no path within 1 s at w = 1; ~10 expansions at w = 2). 5, not 2: over the
   // forest's 40 m the w = 2 search spent its 1 s (~5000 expansions) before 1/2 of the
   // corridor (forest seeds 2, 3: max region 12 / 9 of 24 / 28; w = 5 with the cells below:
-  // both planned in 0.3 / 0.7 s). BaseAOptions() keeps w = 1.
-  double heuristic_weight = 5.0;
+  // both planned in 0.3 / 0.7 s). 10, not 5, with route_heuristic_lqmt: that term already
+  // charges the turns ahead, and w = 10 halves the expansions where w = 5 still piled up
+  // (forest seeds 1..20, all verified: median 3332 -> 2651, max 16350 -> 5819, te median
+  // 6.35 -> 6.34 s; gap 0.65: 99 -> 64; window 45: 86 -> 47). BaseAOptions() keeps w = 1.
+  double heuristic_weight = 10.0;
   // Route term of the heuristic: h = max(LQMT to the goal, rho L / v_max), L the length of
   // the corridor route still to go (PrimitiveValidator::RemainingRouteLength). Departure
   // from the paper (LQMT alone): the LQMT heuristic pulls straight at the goal, so where the
