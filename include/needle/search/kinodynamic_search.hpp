@@ -72,8 +72,14 @@ struct SearchOptions {
   // (and acceleration cell for s = 3) agree. These cells apply outside attitude-critical
   // nodes (Pos-SFCs, where d_safe already leaves room); Liu et al.'s implementation uses
   // comparably coarse cells. 0.1 m x 0.5 m/s made a 40 m route a state space the budget
-  // cannot cover (see heuristic_weight).
-  double position_cell_m = 0.5;
+  // cannot cover (see heuristic_weight). 0.75, not 0.5, with the dynamic route term and
+  // w = 10 (forest seeds 1..20, all verified: median expansions 2651 -> 1778, max 5819 ->
+  // 4632, te median 6.34 -> 6.36 s; held-out seeds 21..30: median 1420 -> 1106, max 13070
+  // -> 10565; gap and window scenes unchanged within +-1 expansion). A velocity cell wider
+  // than one primitive's largest velocity change (u_max tau = 1 m/s) makes the successors
+  // of a node duplicates of their closed parent: velocity_cell_mps 1.5 leaves the forest
+  // with "no path" after 27 expansions.
+  double position_cell_m = 0.75;
   double velocity_cell_mps = 1.0;
   double acceleration_cell_mps2 = 1.0;
   double time_budget_ms = 1000.0;
