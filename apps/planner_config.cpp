@@ -81,6 +81,8 @@ std::vector<Field<SearchOptions>> SearchFields() {
       {"time_resolution_s", &S::time_resolution_s},
       {"heuristic_weight", &S::heuristic_weight},
       {"route_heuristic", &S::route_heuristic},
+      {"route_heuristic_lqmt", &S::route_heuristic_lqmt},
+      {"check_corridor_passage", &S::check_corridor_passage},
       {"position_cell_m", &S::position_cell_m},
       {"velocity_cell_mps", &S::velocity_cell_mps},
       {"acceleration_cell_mps2", &S::acceleration_cell_mps2},

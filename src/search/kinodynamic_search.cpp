@@ -16,6 +16,9 @@
 namespace needle {
 namespace {
 
+// Relative slack of the velocity-cell check (a cell equal to u_max tau is fine).
+constexpr double kCellSlack = 1e-9;
+
 using Clock = std::chrono::steady_clock;
 
 constexpr std::uint32_t kNoNode = std::numeric_limits<std::uint32_t>::max();
@@ -313,6 +316,30 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
   const int order = options.integrator_order;
   const double u_max = options.max_input.value_or(order == 2 ? limits.max_acceleration_mps2
                                                              : limits.max_jerk_mps3);
+  // A velocity cell wider than one primitive's largest velocity change (s = 2: u_max tau)
+  // makes every successor of a node at rest a duplicate of its closed parent (the position
+  // moves by u_max tau^2 / 2, far less than a cell): the search would report "no path" for
+  // any start at rest. Say so instead.
+  if (order == 2) {
+    auto too_coarse = [&](double cell, double tau) { return cell > u_max * tau * (1.0 + kCellSlack); };
+    if (too_coarse(options.velocity_cell_mps, options.primitive_duration_s)) {
+      return Fail(std::move(result), Status::kInvalidInput,
+                  "SearchOptions: velocity_cell_mps " + std::to_string(options.velocity_cell_mps) +
+                      " exceeds one primitive's largest velocity change u_max * primitive_duration_s = " +
+                      std::to_string(u_max * options.primitive_duration_s) +
+                      " (successors would be duplicates of their parent)",
+                  t0);
+    }
+    if (options.att_lattice_enabled &&
+        too_coarse(options.att_velocity_cell_mps, options.att_primitive_duration_s)) {
+      return Fail(std::move(result), Status::kInvalidInput,
+                  "SearchOptions: att_velocity_cell_mps " + std::to_string(options.att_velocity_cell_mps) +
+                      " exceeds u_max * att_primitive_duration_s = " +
+                      std::to_string(u_max * options.att_primitive_duration_s) +
+                      " (successors would be duplicates of their parent)",
+                  t0);
+    }
+  }
   const double rho = options.time_penalty.value_or(4.0 * u_max * u_max);  // sec. 5.2
   const double w = options.heuristic_weight;
   const double fallback_yaw = start.yaw;  // heading fallback throughout (verifier's model)

@@ -208,6 +208,30 @@ TEST(SearchHierarchical, BudgetsEndInTimeout) {
   EXPECT_NE(r.message.find("time"), std::string::npos);
 }
 
+// A velocity cell wider than one primitive's velocity change would make every successor of
+// the resting start a duplicate of it ("no path" for any scene): the search says why.
+TEST(SearchHierarchical, VelocityCellWiderThanAPrimitiveStepIsAnError) {
+  const test::SlotScene scene = test::VerticalSlot(0.65);
+  SearchOptions options;
+  options.max_input = 9.0;  // u_max tau = 0.9 m/s < velocity_cell_mps = 1.0
+  auto r = SearchHierarchical(scene.corridor, At(scene.start), At(scene.goal), BodyShape(),
+                              VehicleLimits(), options);
+  EXPECT_EQ(r.status, Status::kInvalidInput);
+  EXPECT_NE(r.message.find("velocity_cell_mps"), std::string::npos) << r.message;
+  EXPECT_EQ(r.stats.nodes_expanded, 0u);
+  options.velocity_cell_mps = 0.9;  // the cell now matches the step: the slot is threaded
+  r = SearchHierarchical(scene.corridor, At(scene.start), At(scene.goal), BodyShape(),
+                         VehicleLimits(), options);
+  ASSERT_EQ(r.status, Status::kSuccess) << r.message;
+  EXPECT_TRUE(Verify(r.trajectory, scene.truth, kHalfPi).ok());
+  options = SearchOptions();
+  options.att_velocity_cell_mps = 1.5;  // > u_max att_primitive_duration_s = 1.0
+  r = SearchHierarchical(scene.corridor, At(scene.start), At(scene.goal), BodyShape(),
+                         VehicleLimits(), options);
+  EXPECT_EQ(r.status, Status::kInvalidInput);
+  EXPECT_NE(r.message.find("att_velocity_cell_mps"), std::string::npos) << r.message;
+}
+
 TEST(SearchBaseA, FindsAVerifiedPathAroundAPillar) {
   GroundTruth truth;
   truth.boxes.push_back(test::Box(Eigen::Vector3d(-0.6, -0.2, 0), Eigen::Vector3d(0.4, 0.2, 3)));
