@@ -137,40 +137,6 @@ bool ChordIsClear(const ObstacleMap& map, const Eigen::Vector3d& a, const Eigen:
   }
 }
 
-// ObstacleMap::PointsInBox searches the box's circumscribed sphere, so an elongated box
-// scans several times its volume: query near-cubic pieces instead, split at voxel
-// boundaries of the map lattice (where no voxel centre lies, so no point comes twice).
-void GatherPoints(const ObstacleMap& map, const Eigen::AlignedBox3d& box,
-                  std::vector<Eigen::Vector3d>* out, std::vector<Eigen::Vector3d>* part) {
-  out->clear();
-  if (box.isEmpty()) return;
-  const Eigen::Vector3d size = box.sizes();
-  const double side = std::max(size.minCoeff(), map.resolution());
-  const Eigen::Vector3d origin = map.occupancy().origin();
-  std::array<std::vector<double>, 3> cuts;
-  for (int axis = 0; axis < 3; ++axis) {
-    const int pieces = std::max(1, static_cast<int>(std::floor(size(axis) / side)));
-    cuts[axis].push_back(box.min()(axis));
-    for (int k = 1; k < pieces; ++k) {
-      const double x = box.min()(axis) + size(axis) * k / pieces;
-      cuts[axis].push_back(origin(axis) +
-                           std::round((x - origin(axis)) / map.resolution()) * map.resolution());
-    }
-    cuts[axis].push_back(box.max()(axis));
-  }
-  for (std::size_t i = 0; i + 1 < cuts[0].size(); ++i) {
-    for (std::size_t j = 0; j + 1 < cuts[1].size(); ++j) {
-      for (std::size_t k = 0; k + 1 < cuts[2].size(); ++k) {
-        const Eigen::AlignedBox3d piece(Eigen::Vector3d(cuts[0][i], cuts[1][j], cuts[2][k]),
-                                        Eigen::Vector3d(cuts[0][i + 1], cuts[1][j + 1],
-                                                        cuts[2][k + 1]));
-        map.PointsInBox(piece, part);
-        out->insert(out->end(), part->begin(), part->end());
-      }
-    }
-  }
-}
-
 // Eq. 23 with voxels: does the ball of radius r about q meet an obstacle voxel? Returns the
 // answer and a distance along which it provably stays the same (for skipping samples).
 struct SphereTest {
@@ -499,7 +465,7 @@ CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Ve
       gather.min().array() -= 0.5 * map.resolution();
       gather.max().array() += 0.5 * map.resolution();
       const auto gather_t0 = std::chrono::steady_clock::now();
-      GatherPoints(map, gather, &voxels, &scratch_voxels);
+      map.PointsInBox(gather, &voxels);
       keep_surface(gather, &voxels);
       result.stats.gather_ms += MillisecondsSince(gather_t0);
       const auto seed_error = [&] {

@@ -1,9 +1,12 @@
-// ObstacleMap: the obstacle points, a nanoflann 1.4 KD-tree over them and the voxel grid.
+// ObstacleMap: the obstacle points, a nanoflann 1.4 KD-tree over them, the voxel grid and
+// the points sorted by voxel.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <nanoflann.hpp>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "needle/map/obstacle_map.hpp"
 
@@ -16,8 +19,6 @@ constexpr int kDims = 3;
 constexpr std::size_t kLeafMaxSize = 10;
 // sqrt(3) / 2: a unit cube's circumradius.
 constexpr double kHalfSqrt3 = 0.8660254037844386;
-// Relative and absolute widening of the sphere around a query box (see PointsInBox).
-constexpr double kBoxSphereSlack = 1e-9;
 
 // nanoflann's leaf test is `dist < worstDist()`; widening the bound by one ulp makes the
 // inclusive test `dist <= r^2` reachable, which is what the header promises.
@@ -48,11 +49,10 @@ struct AnyWithinResult {
   }
 };
 
-// Result set: copies each point within the radius (or inside a box) straight into the
-// caller's vector, so a caller that reuses its vector does not allocate.
+// Result set: copies each point within the radius straight into the caller's vector, so a
+// caller that reuses its vector does not allocate.
 struct CollectResult {
   const std::vector<Eigen::Vector3d>* points;
-  const Eigen::AlignedBox3d* box;  // nullptr: radius query only
   double r2;
   double bound;
   std::vector<Eigen::Vector3d>* out;
@@ -60,8 +60,7 @@ struct CollectResult {
   bool full() const { return true; }
   bool addPoint(double d2, std::uint32_t index) {
     if (d2 > r2) return true;
-    const Eigen::Vector3d& p = (*points)[index];
-    if (box == nullptr || box->contains(p)) out->push_back(p);
+    out->push_back((*points)[index]);
     return true;
   }
 };
@@ -111,8 +110,26 @@ ObstacleMap::ObstacleMap(std::vector<Eigen::Vector3d> points, const Eigen::Align
       throw std::invalid_argument("ObstacleMap: point " + std::to_string(i) + " is not finite");
     }
   }
-  for (const Eigen::Vector3d& p : points) {
-    if (bounds_.contains(p)) grid_.SetOccupied(grid_.ToIndex(p));
+  // Linear voxel index (x fastest) of each point in the grid; the rest stay off the grid.
+  const Eigen::Vector3i& dims = grid_.dims();
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> keyed;  // (voxel, point)
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3d& p = points[i];
+    const Eigen::Vector3i v = grid_.ToIndex(p);
+    if (!bounds_.contains(p) || !grid_.InBounds(v)) {
+      off_grid_points_.push_back(p);
+      continue;
+    }
+    grid_.SetOccupied(v);
+    keyed.emplace_back(static_cast<std::uint32_t>(v.x() + dims.x() * (v.y() + dims.y() * v.z())),
+                       static_cast<std::uint32_t>(i));
+  }
+  std::sort(keyed.begin(), keyed.end());
+  grid_keys_.reserve(keyed.size());
+  grid_points_.reserve(keyed.size());
+  for (const auto& [key, i] : keyed) {
+    grid_keys_.push_back(key);
+    grid_points_.push_back(points[i]);
   }
   index_ = std::make_unique<Index>(std::move(points));
 }
@@ -143,7 +160,7 @@ void ObstacleMap::PointsWithin(const Eigen::Vector3d& q, double radius_m,
   if (out == nullptr) throw std::invalid_argument("ObstacleMap::PointsWithin: out is null");
   out->clear();
   const double r2 = radius_m * radius_m;
-  CollectResult result{&index_->points, nullptr, r2, InclusiveBound(r2), out};
+  CollectResult result{&index_->points, r2, InclusiveBound(r2), out};
   index_->tree.findNeighbors(result, q.data(), nanoflann::SearchParams());
 }
 
@@ -155,12 +172,31 @@ void ObstacleMap::PointsInBox(const Eigen::AlignedBox3d& box,
   if (!box.min().allFinite() || !box.max().allFinite()) {
     throw std::invalid_argument("ObstacleMap::PointsInBox: box must be finite");
   }
-  // The box's circumscribed sphere, then the exact containment test per candidate.
-  const Eigen::Vector3d centre = box.center();
-  // The sphere is widened a little so rounding cannot drop a corner point; the box test is exact.
-  const double r2 = 0.25 * box.sizes().squaredNorm() * (1.0 + kBoxSphereSlack) + kBoxSphereSlack;
-  CollectResult result{&index_->points, &box, r2, InclusiveBound(r2), out};
-  index_->tree.findNeighbors(result, centre.data(), nanoflann::SearchParams());
+  // Flooring is monotone, so a point inside the box lies in a voxel between the voxels of
+  // the box's corners: walk those voxels' (y, z) rows, each a contiguous run of keys, and
+  // test each point found exactly.
+  const Eigen::Vector3i& dims = grid_.dims();
+  const Eigen::Vector3i lo = grid_.ToIndex(box.min()).cwiseMax(Eigen::Vector3i::Zero());
+  const Eigen::Vector3i hi =
+      grid_.ToIndex(box.max()).cwiseMin((dims - Eigen::Vector3i::Ones()).eval());
+  if ((lo.array() <= hi.array()).all()) {
+    auto from = grid_keys_.begin();
+    for (int z = lo.z(); z <= hi.z(); ++z) {
+      for (int y = lo.y(); y <= hi.y(); ++y) {
+        const auto row = static_cast<std::uint32_t>(dims.x() * (y + dims.y() * z));
+        const std::uint32_t first = row + static_cast<std::uint32_t>(lo.x());
+        const std::uint32_t last = row + static_cast<std::uint32_t>(hi.x());
+        from = std::lower_bound(from, grid_keys_.end(), first);  // rows come in key order
+        for (auto it = from; it != grid_keys_.end() && *it <= last; ++it) {
+          const Eigen::Vector3d& p = grid_points_[static_cast<std::size_t>(it - grid_keys_.begin())];
+          if (box.contains(p)) out->push_back(p);
+        }
+      }
+    }
+  }
+  for (const Eigen::Vector3d& p : off_grid_points_) {
+    if (box.contains(p)) out->push_back(p);
+  }
 }
 
 double ObstacleMap::VoxelClearance(const Eigen::Vector3d& q) const {

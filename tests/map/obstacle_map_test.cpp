@@ -118,6 +118,68 @@ TEST(ObstacleMap, GridHoldsPointsInsideBoundsOnly) {
   EXPECT_DOUBLE_EQ(map.DistanceToNearestPoint(outside), 0.0);  // kept for distances
 }
 
+// PointsInBox walks the grid voxels of the box and tests the points outside the grid
+// separately: lattice points (voxel centres), points on the voxel faces and on the bounds'
+// max faces (whose voxel index is past the grid), and points outside the bounds must all be
+// found exactly as brute force finds them, in the order the header states.
+TEST(ObstacleMap, PointsInBoxMatchesBruteForceOnAndOffTheGrid) {
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d(-1, 0, 0), Eigen::Vector3d(2, 1.5, 1));
+  const double res = 0.1;
+  std::mt19937_64 rng(11);
+  std::uniform_int_distribution<int> ix(-3, 32), iy(-3, 17), iz(-3, 12);
+  std::uniform_int_distribution<int> kind(0, 3);
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < 3000; ++i) {
+    Eigen::Vector3d p = bounds.min() + res * Eigen::Vector3d(ix(rng), iy(rng), iz(rng));
+    if (kind(rng) != 0) p.array() += 0.5 * res;  // a voxel centre, else a voxel corner
+    pts.push_back(p);
+  }
+  pts.push_back(bounds.max());
+  pts.push_back(Eigen::Vector3d(2.0, 0.75, 0.55));  // on the x max face
+  const std::vector<Eigen::Vector3d> copy = pts;
+  const ObstacleMap map(std::move(pts), bounds, res);
+  const Eigen::AlignedBox3d query_box(Eigen::Vector3d(-1.5, -0.5, -0.5), Eigen::Vector3d(2.5, 2, 1.5));
+  std::vector<Eigen::Vector3d> got;
+  std::size_t found = 0;
+  for (int q = 0; q < 300; ++q) {
+    Eigen::Vector3d lo = RandomCloud(rng, 1, query_box)[0], hi = RandomCloud(rng, 1, query_box)[0];
+    if (q % 3 == 0) {  // corners on the lattice: points exactly on the box faces
+      lo = bounds.min() + res * ((lo - bounds.min()) / res).array().round().matrix();
+      hi = bounds.min() + res * ((hi - bounds.min()) / res).array().round().matrix();
+    }
+    const Eigen::AlignedBox3d box(lo.cwiseMin(hi), lo.cwiseMax(hi));
+    std::vector<Eigen::Vector3d> in_box;
+    for (const auto& p : copy) {
+      if (box.contains(p)) in_box.push_back(p);
+    }
+    map.PointsInBox(box, &got);
+    // Grid points come in voxel order: their voxel indices never decrease.
+    const VoxelGrid& grid = map.occupancy();
+    auto key = [&](const Eigen::Vector3d& p) -> long {
+      const Eigen::Vector3i v = grid.ToIndex(p);
+      if (!bounds.contains(p) || !grid.InBounds(v)) return -1;
+      return v.x() + grid.dims().x() * (v.y() + static_cast<long>(grid.dims().y()) * v.z());
+    };
+    long last = -1;
+    bool off_grid_seen = false, ordered = true;
+    for (const auto& p : got) {
+      const long k = key(p);
+      if (k < 0) {
+        off_grid_seen = true;
+        continue;
+      }
+      ordered = ordered && !off_grid_seen && k >= last;
+      last = k;
+    }
+    EXPECT_TRUE(ordered);
+    std::sort(got.begin(), got.end(), LexLess);
+    std::sort(in_box.begin(), in_box.end(), LexLess);
+    EXPECT_EQ(got, in_box);
+    found += in_box.size();
+  }
+  EXPECT_GT(found, 1000u);  // the boxes are not all empty
+}
+
 TEST(ObstacleMap, BadInputThrows) {
   const Eigen::AlignedBox3d bounds(Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(1.0));
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -136,6 +198,7 @@ TEST(ObstacleMap, BadInputThrows) {
   const ObstacleMap map({}, bounds, 0.1);
   EXPECT_THROW(map.AnyPointWithin(Eigen::Vector3d::Zero(), -1.0), std::invalid_argument);
   EXPECT_THROW(map.PointsWithin(Eigen::Vector3d::Zero(), 1.0, nullptr), std::invalid_argument);
+  EXPECT_THROW(map.PointsInBox(bounds, nullptr), std::invalid_argument);
   EXPECT_THROW(map.occupancy().Inflated(-0.1), std::invalid_argument);
   EXPECT_THROW(map.occupancy().Inflated(nan), std::invalid_argument);
 }

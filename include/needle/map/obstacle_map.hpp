@@ -1,7 +1,8 @@
 #pragma once
 // The map model: obstacle points, each standing for an occupied voxel of edge
-// `resolution` centred on it, a voxel occupancy grid over the map bounds and a KD-tree
-// (nanoflann) over the points. Immutable after construction; queries are const and
+// `resolution` centred on it, a voxel occupancy grid over the map bounds, a KD-tree
+// (nanoflann) over the points for distance and radius queries, and the points sorted by
+// their grid voxel for box queries. Immutable after construction; queries are const and
 // thread-compatible.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -72,7 +73,10 @@ class ObstacleMap {
   bool AnyPointWithin(const Eigen::Vector3d& q, double radius_m) const;
   // Appends to `out` the obstacle points within `radius_m` of q (out is cleared first).
   void PointsWithin(const Eigen::Vector3d& q, double radius_m, std::vector<Eigen::Vector3d>* out) const;
-  // Appends to `out` the obstacle points inside `box` (out is cleared first).
+  // Appends to `out` the obstacle points inside `box` (out is cleared first), in the order
+  // of their grid voxels (x fastest, then y, then z), points off the grid last. Cost: one
+  // binary search per (y, z) row of voxels the box covers plus the points found, so it
+  // does not scan the box's circumscribed sphere.
   void PointsInBox(const Eigen::AlignedBox3d& box, std::vector<Eigen::Vector3d>* out) const;
 
   // Conservative clearance of q to the nearest obstacle voxel's surface:
@@ -85,6 +89,11 @@ class ObstacleMap {
   double resolution_;
   VoxelGrid grid_;
   std::unique_ptr<Index> index_;  // owns the points too, so the tree's references stay valid
+  // Box queries: the points whose voxel is in the grid, sorted by the voxel's linear index
+  // (x fastest), with those indices; the other points (outside the grid) are tested one by one.
+  std::vector<std::uint32_t> grid_keys_;
+  std::vector<Eigen::Vector3d> grid_points_;
+  std::vector<Eigen::Vector3d> off_grid_points_;
 };
 
 }  // namespace needle
