@@ -147,7 +147,7 @@ void Corridor(benchmark::State& state, const std::string& name) {
   const BodyShape body;
   std::size_t i = 0;
   double classify = 0, polytope = 0, pos = 0, att = 0, junction_failures = 0, repairs = 0;
-  double gather = 0, firi = 0, split = 0, splits = 0;
+  double gather = 0, firi = 0, split = 0, splits = 0, firi_rounds = 0, newton = 0;
   PerCase per_case;
   std::vector<double> classify_cpu, polytope_cpu;
   for (auto _ : state) {
@@ -162,6 +162,8 @@ void Corridor(benchmark::State& state, const std::string& name) {
     firi += r.stats.firi_ms;
     split += r.stats.pos_split_ms;
     splits += static_cast<double>(r.stats.pos_seed_splits);
+    firi_rounds += static_cast<double>(r.stats.firi_iterations);
+    newton += static_cast<double>(r.stats.firi_newton_steps);
     classify += r.stats.classify_ms;
     polytope += r.stats.polytope_ms;
     pos += static_cast<double>(r.stats.pos_count);
@@ -181,6 +183,8 @@ void Corridor(benchmark::State& state, const std::string& name) {
   state.counters["firi_ms"] = Counter(firi, Counter::kAvgIterations);
   state.counters["split_ms"] = Counter(split, Counter::kAvgIterations);
   state.counters["splits"] = Counter(splits, Counter::kAvgIterations);
+  state.counters["firi_rounds"] = Counter(firi_rounds, Counter::kAvgIterations);
+  state.counters["newton_steps"] = Counter(newton, Counter::kAvgIterations);
   per_case.Report(state);
 }
 

@@ -28,8 +28,7 @@ constexpr double kRepairGrowth = 2.0;              // extension factor per repai
 constexpr double kBodyRoomTolerance = 1e-4;
 constexpr int kBisectionSteps = 40;                // 1e-12 of the chord in the parameter
 constexpr double kMinPieceParameter = 1e-9;        // shorter pieces (of the chord) are dropped
-constexpr double kLatticeTolerance = 1e-6;
-constexpr double kMinChordStepVoxels = 0.25;       // ChordIsClear's shortest step (voxels)         // a point this close (in voxels) is on a centre
+constexpr double kMinChordStepVoxels = 0.25;       // ChordIsClear's shortest step (voxels)
 
 // Parameter intervals of the chord [a, b] closer than `clear` to some voxel (merged, sorted).
 // Each interval is widened to the bisection bracket's outer points, so the points outside
@@ -376,50 +375,12 @@ CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Ve
     return true;
   };
   const Eigen::AlignedBox3d& bounds = map.bounds();
-  // Interior voxels of a solid can only be reached through its surface voxels (the face
-  // neighbour on the way in is an obstacle voxel as close or closer), so only voxels
-  // without all 6 face neighbours among the gathered points need planes. Marked on a small
-  // byte grid over the gather box; points off the map grid's lattice are always kept.
-  const Eigen::Vector3d grid_origin = map.occupancy().origin();
-  const double res = map.resolution();
-  std::vector<std::uint8_t> marks;
-  auto keep_surface = [&](const Eigen::AlignedBox3d& gather, std::vector<Eigen::Vector3d>* pts) {
-    const Eigen::Vector3d lo_f = ((gather.min() - grid_origin) / res).array().floor() - 1.0;
-    const Eigen::Vector3d hi_f = ((gather.max() - grid_origin) / res).array().floor() + 1.0;
-    const Eigen::Vector3i lo = lo_f.cast<int>();
-    const Eigen::Vector3i dims = (hi_f - lo_f).cast<int>() + Eigen::Vector3i::Ones();
-    marks.assign(static_cast<std::size_t>(dims.prod()), 0);
-    auto cell = [&](const Eigen::Vector3d& p, Eigen::Vector3i* index) {
-      const Eigen::Vector3d f = ((p - grid_origin) / res).array().floor();
-      const Eigen::Vector3d centre = grid_origin + (f.array() + 0.5).matrix() * res;
-      *index = f.cast<int>() - lo;
-      return ((p - centre).cwiseAbs().array() <= kLatticeTolerance * res).all() &&
-             (index->array() >= 1).all() && (index->array() < dims.array() - 1).all();
-    };
-    auto linear = [&](const Eigen::Vector3i& i) {
-      return static_cast<std::size_t>(i.x() + dims.x() * (i.y() + dims.y() * i.z()));
-    };
-    Eigen::Vector3i index;
-    for (const auto& p : *pts) {
-      if (cell(p, &index)) marks[linear(index)] = 1;
-    }
-    const std::size_t sx = 1, sy = static_cast<std::size_t>(dims.x()),
-                      sz = static_cast<std::size_t>(dims.x()) * static_cast<std::size_t>(dims.y());
-    pts->erase(std::remove_if(pts->begin(), pts->end(),
-                              [&](const Eigen::Vector3d& p) {
-                                if (!cell(p, &index)) return false;
-                                const std::size_t l = linear(index);
-                                return marks[l - sx] && marks[l + sx] && marks[l - sy] &&
-                                       marks[l + sy] && marks[l - sz] && marks[l + sz];
-                              }),
-               pts->end());
-  };
-
   for (int round = 0;; ++round) {
     seeds.clear();
     result.corridor.polytopes.clear();
     result.stats.fallback_planes = 0;
     result.stats.firi_iterations = 0;
+    result.stats.firi_newton_steps = 0;
     result.stats.pos_seed_splits = 0;
     result.stats.gather_ms = result.stats.firi_ms = result.stats.pos_split_ms = 0.0;
     // Seeds in guide order: Pos before each core, the core's Att seed(s), ..., Pos after.
@@ -465,8 +426,8 @@ CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Ve
       gather.min().array() -= 0.5 * map.resolution();
       gather.max().array() += 0.5 * map.resolution();
       const auto gather_t0 = std::chrono::steady_clock::now();
-      map.PointsInBox(gather, &voxels);
-      keep_surface(gather, &voxels);
+      // Only surface voxels need planes (see ObstacleMap::SurfacePointsInBox).
+      map.SurfacePointsInBox(gather, &voxels);
       result.stats.gather_ms += MillisecondsSince(gather_t0);
       const auto seed_error = [&] {
         return fail(Status::kInvalidInput, "seed from arc length " + std::to_string(seed.s0) +
@@ -492,6 +453,7 @@ CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Ve
         if (!grown.ok) return seed_error();
         result.stats.fallback_planes += grown.fallback_planes;
         result.stats.firi_iterations += static_cast<std::size_t>(grown.iterations);
+        result.stats.firi_newton_steps += grown.newton_steps;
         push(seed, std::move(grown.polytope));
         continue;
       }

@@ -132,18 +132,18 @@ GrowResult GrowPolytope(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
   // E^-1 = R diag(1/axes^2) R^T: the gradient of the ellipsoid's quadratic form.
   const Eigen::Matrix3d inverse_shape =
       e.rotation * e.axes.cwiseAbs2().cwiseInverse().asDiagonal() * e.rotation.transpose();
+  // Liu 2017 sec. III-B: the obstacle nearest in the ellipsoid metric, repeatedly. The
+  // ellipsoid is fixed, so each voxel's metric distance is computed once, and each pass that
+  // drops voxels also finds the nearest one left.
   std::size_t count = remaining.size();
+  std::vector<double> keys(count);
+  std::size_t nearest = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < count; ++i) {
+    keys[i] = e.Normalised(remaining[i]).squaredNorm();
+    if (keys[i] < best) best = keys[i], nearest = i;
+  }
   while (count > 0) {
-    // Liu 2017 sec. III-B: the obstacle nearest in the ellipsoid metric.
-    std::size_t nearest = 0;
-    double best = std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < count; ++i) {
-      const double d = e.Normalised(remaining[i]).squaredNorm();
-      if (d < best) {
-        best = d;
-        nearest = i;
-      }
-    }
     const Eigen::Vector3d o = remaining[nearest];
     // Tangent plane of the ellipsoid scaled through o, pushed back by the voxel's support
     // so the whole cube is beyond it: min over the cube of n^T x = n^T o - h |n|_1.
@@ -172,13 +172,17 @@ GrowResult GrowPolytope(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
     // Drop every voxel entirely beyond the new plane; o is, by construction of the offset
     // (dropped explicitly so rounding cannot stall the loop).
     const double support_shift = h * normal.lpNorm<1>();
-    std::size_t kept = 0;
+    std::size_t kept = 0, next = 0;
+    best = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < count; ++i) {
-      if (i != nearest && normal.dot(remaining[i]) - support_shift < offset - kBeyondSlack) {
-        remaining[kept++] = remaining[i];
-      }
+      if (i == nearest || normal.dot(remaining[i]) - support_shift >= offset - kBeyondSlack) continue;
+      remaining[kept] = remaining[i];
+      keys[kept] = keys[i];
+      if (keys[kept] < best) best = keys[kept], next = kept;
+      ++kept;
     }
     count = kept;
+    nearest = next;
   }
   result.ok = true;
   result.polytope = std::move(polytope);

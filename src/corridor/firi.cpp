@@ -40,6 +40,9 @@ constexpr double kArmijo = 0.25;
 constexpr double kFullStepDecrement = 0.1;
 constexpr double kWarmStartShrink = 0.95;
 constexpr int kMaxHalvings = 60;
+// Slacks per logarithm in BarrierValue: a product of 8 slacks > 1e-38 each is a normal
+// double. (Smaller slacks would make the value +inf, i.e. reject a step: never unsafe.)
+constexpr int kSlackLogChunk = 8;
 // RsI rows for one voxel: its 8 corners and the 2 seed endpoints.
 constexpr int kPrimaryRows = 10;
 
@@ -47,6 +50,7 @@ constexpr int kPrimaryRows = 10;
 using Vector9 = Eigen::Matrix<double, 9, 1>;
 using Matrix9 = Eigen::Matrix<double, 9, 9>;
 using Matrix36 = Eigen::Matrix<double, 3, 6>;
+using Matrix6 = Eigen::Matrix<double, 6, 6>;
 
 // C from its 6 free entries (c00, c11, c22, c01, c02, c12).
 Eigen::Matrix3d Shape(const Vector9& z) {
@@ -70,23 +74,64 @@ Matrix36 ShapeJacobian(const Eigen::Vector3d& a) {
   return m;
 }
 
-// Barrier objective t (-log det C) - sum log s_i; +inf outside the domain.
-double BarrierValue(const HPolytope& p, const Vector9& z, double t) {
+// One face of the MVIE's polytope with the constant part of its barrier Hessian:
+// J^T J for J = ShapeJacobian(a), so that J^T (I - u u^T) J = J^T J - (J^T u)(J^T u)^T.
+struct MvieFace {
+  Eigen::Vector3d a;
+  double b = 0.0;
+  Matrix6 jtj;
+};
+
+std::vector<MvieFace> MvieFaces(const HPolytope& p) {
+  std::vector<MvieFace> faces(static_cast<std::size_t>(p.num_faces()));
+  for (Eigen::Index i = 0; i < p.num_faces(); ++i) {
+    MvieFace& f = faces[static_cast<std::size_t>(i)];
+    f.a = p.A().row(i).transpose();
+    f.b = p.b()(i);
+    const Matrix36 jac = ShapeJacobian(f.a);
+    f.jtj = jac.transpose() * jac;
+  }
+  return faces;
+}
+
+// Is z in the barrier's domain (C positive definite, every slack s_i > 0)?
+bool InDomain(const std::vector<MvieFace>& faces, const Vector9& z) {
+  const Eigen::Matrix3d c = Shape(z);
+  const Eigen::LLT<Eigen::Matrix3d> llt(c);
+  if (llt.info() != Eigen::Success) return false;
+  const Eigen::Matrix3d l = llt.matrixL();
+  if (!(l.diagonal().prod() > 0.0)) return false;
+  const Eigen::Vector3d d = z.tail<3>();
+  for (const MvieFace& f : faces) {
+    if (!(f.b - f.a.dot(d) - (c * f.a).norm() > 0.0)) return false;
+  }
+  return true;
+}
+
+// Barrier objective t (-log det C) - sum log s_i; +inf outside the domain. The slacks'
+// logarithms are taken of products of kSlackLogChunk slacks (fewer logarithms).
+double BarrierValue(const std::vector<MvieFace>& faces, const Vector9& z, double t) {
   const Eigen::Matrix3d c = Shape(z);
   const Eigen::LLT<Eigen::Matrix3d> llt(c);
   if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
   const Eigen::Matrix3d l = llt.matrixL();
   const double det = l.diagonal().prod();
   if (!(det > 0.0)) return std::numeric_limits<double>::infinity();
-  double value = -2.0 * t * l.diagonal().array().log().sum();
+  double value = -2.0 * t * std::log(det);
   const Eigen::Vector3d d = z.tail<3>();
-  for (Eigen::Index i = 0; i < p.num_faces(); ++i) {
-    const Eigen::Vector3d a = p.A().row(i).transpose();
-    const double s = p.b()(i) - a.dot(d) - (c * a).norm();
+  double product = 1.0;
+  int in_chunk = 0;
+  for (const MvieFace& f : faces) {
+    const double s = f.b - f.a.dot(d) - (c * f.a).norm();
     if (!(s > 0.0)) return std::numeric_limits<double>::infinity();
-    value -= std::log(s);
+    product *= s;
+    if (++in_chunk == kSlackLogChunk) {
+      value -= std::log(product);
+      product = 1.0;
+      in_chunk = 0;
+    }
   }
-  return value;
+  return value - std::log(product);
 }
 
 // Minimum-norm point of {w : g_j^T w >= h_j}, by enumerating active sets of at most 3 rows
@@ -175,9 +220,11 @@ bool Ellipsoid::Contains(const Eigen::Vector3d& x, double tolerance) const {
 
 std::optional<Ellipsoid> MaxVolumeInscribedEllipsoid(const HPolytope& polytope,
                                                      const std::optional<Ellipsoid>& start,
-                                                     const MvieOptions& options) {
+                                                     const MvieOptions& options,
+                                                     std::size_t* newton_steps) {
   const Eigen::Index m = polytope.num_faces();
   if (m < 4) return std::nullopt;  // fewer than 4 half-spaces cannot bound a 3-D region
+  const std::vector<MvieFace> faces = MvieFaces(polytope);
   Vector9 z;
   auto set = [&](const Eigen::Matrix3d& c, const Eigen::Vector3d& d) {
     z << c(0, 0), c(1, 1), c(2, 2), c(0, 1), c(0, 2), c(1, 2), d;
@@ -196,7 +243,7 @@ std::optional<Ellipsoid> MaxVolumeInscribedEllipsoid(const HPolytope& polytope,
     }
     if (inside) {
       set(kWarmStartShrink * scale * start->shape, start->centre);
-      started = std::isfinite(BarrierValue(polytope, z, kInitialBarrier));
+      started = InDomain(faces, z);
     }
   }
   if (!started) {
@@ -204,7 +251,7 @@ std::optional<Ellipsoid> MaxVolumeInscribedEllipsoid(const HPolytope& polytope,
     const auto centre = ChebyshevCenter(polytope, &radius);
     if (!centre || !(radius > 0.0) || radius >= 0.5 * kChebyshevRadiusCap) return std::nullopt;
     set(kWarmStartShrink * radius * Eigen::Matrix3d::Identity(), *centre);
-    if (!std::isfinite(BarrierValue(polytope, z, kInitialBarrier))) return std::nullopt;
+    if (!InDomain(faces, z)) return std::nullopt;
   }
 
   std::array<Eigen::Matrix3d, 6> basis;
@@ -218,14 +265,18 @@ std::optional<Ellipsoid> MaxVolumeInscribedEllipsoid(const HPolytope& polytope,
   double t = started && start ? options.warm_initial_barrier : kInitialBarrier;
   int steps = 0;
   for (;;) {
-    // Damped Newton on the barrier objective for this t.
+    // Damped Newton on the barrier objective for this t; `value` is the objective at z when
+    // known (after a backtracking step).
+    bool have_value = false;
+    double value = 0.0;
     for (;;) {
+      if (newton_steps != nullptr) ++*newton_steps;
       if (++steps > options.max_newton_steps) return std::nullopt;
       const Eigen::Matrix3d c = Shape(z);
       const Eigen::Vector3d d = z.tail<3>();
       const Eigen::Matrix3d c_inv = c.inverse();
       Vector9 grad = Vector9::Zero();
-      Matrix9 hess = Matrix9::Zero();
+      Matrix9 hess = Matrix9::Zero();  // lower triangle only (the factorisations read it)
       // -t log det C: gradient -t tr(C^-1 E_k), Hessian t tr(C^-1 E_k C^-1 E_l).
       std::array<Eigen::Matrix3d, 6> ce;
       for (int k = 0; k < 6; ++k) {
@@ -233,49 +284,66 @@ std::optional<Ellipsoid> MaxVolumeInscribedEllipsoid(const HPolytope& polytope,
         grad(k) = -t * ce[k].trace();
       }
       for (int k = 0; k < 6; ++k) {
-        for (int l = k; l < 6; ++l) {
-          hess(k, l) = hess(l, k) = t * (ce[k] * ce[l]).trace();
-        }
+        for (int l = k; l < 6; ++l) hess(l, k) = t * (ce[k] * ce[l]).trace();
       }
-      // -log s_i with s_i = b_i - a_i^T d - |C a_i|.
-      for (Eigen::Index i = 0; i < m; ++i) {
-        const Eigen::Vector3d a = polytope.A().row(i).transpose();
+      // -log s_i with s_i = b_i - a_i^T d - |C a_i|: gradient g / s with g = (J^T u, a),
+      // u = C a / |C a|; Hessian g g^T / s^2 + [J^T (I - u u^T) J / (|C a| s)] on the
+      // shape block.
+      for (const MvieFace& f : faces) {
+        const Eigen::Vector3d& a = f.a;
         const Eigen::Vector3d u = c * a;
         const double norm = u.norm();
-        const double s = polytope.b()(i) - a.dot(d) - norm;
+        const double s = f.b - a.dot(d) - norm;
         const Eigen::Vector3d unit = u / norm;
-        const Matrix36 jac = ShapeJacobian(a);
         Vector9 g;
-        g.head<6>() = jac.transpose() * unit;
-        g.tail<3>() = a;
-        grad += g / s;
-        hess.noalias() += g * g.transpose() / (s * s);
-        const Eigen::Matrix3d proj = Eigen::Matrix3d::Identity() - unit * unit.transpose();
-        hess.topLeftCorner<6, 6>() += jac.transpose() * proj * jac / (norm * s);
+        g << a.x() * unit.x(), a.y() * unit.y(), a.z() * unit.z(),
+            a.y() * unit.x() + a.x() * unit.y(), a.z() * unit.x() + a.x() * unit.z(),
+            a.z() * unit.y() + a.y() * unit.z(), a;  // J^T u, then a
+        const double inv_s = 1.0 / s;
+        grad += inv_s * g;
+        const double w_outer = inv_s * inv_s;
+        const double w_shape = inv_s / norm;
+        for (int k = 0; k < 9; ++k) {
+          const double gk = g(k);
+          for (int l = k; l < 9; ++l) hess(l, k) += w_outer * g(l) * gk;
+        }
+        for (int k = 0; k < 6; ++k) {
+          const double gk = g(k);
+          for (int l = k; l < 6; ++l) hess(l, k) += w_shape * (f.jtj(l, k) - g(l) * gk);
+        }
       }
-      const Eigen::LDLT<Matrix9> ldlt(hess);
-      if (ldlt.info() != Eigen::Success) return std::nullopt;
-      const Vector9 step = -ldlt.solve(grad);
+      Vector9 step;
+      const Eigen::LLT<Matrix9> llt(hess);
+      if (llt.info() == Eigen::Success) {
+        step = -llt.solve(grad);
+      } else {
+        const Eigen::LDLT<Matrix9> ldlt(hess);
+        if (ldlt.info() != Eigen::Success) return std::nullopt;
+        step = -ldlt.solve(grad);
+      }
       const double decrement = -grad.dot(step);
       if (!std::isfinite(decrement)) return std::nullopt;
       if (0.5 * decrement <= kNewtonDecrement) break;
       // Near the minimiser a full step is taken when it stays feasible (the Armijo test
       // would only compare rounding errors of the large barrier value there).
-      if (decrement < kFullStepDecrement &&
-          std::isfinite(BarrierValue(polytope, z + step, t))) {
+      if (decrement < kFullStepDecrement && InDomain(faces, z + step)) {
         z += step;
+        have_value = false;
         continue;
       }
-      const double value = BarrierValue(polytope, z, t);
+      if (!have_value) value = BarrierValue(faces, z, t);
       double alpha = 1.0;
       int halvings = 0;
-      while (BarrierValue(polytope, z + alpha * step, t) > value - kArmijo * alpha * decrement &&
-             halvings <= kMaxHalvings) {
+      double trial = BarrierValue(faces, z + alpha * step, t);
+      while (trial > value - kArmijo * alpha * decrement && halvings <= kMaxHalvings) {
         alpha *= 0.5;
         ++halvings;
+        trial = BarrierValue(faces, z + alpha * step, t);
       }
       if (halvings > kMaxHalvings) break;  // no progress representable: this stage is done
       z += alpha * step;
+      value = trial;
+      have_value = true;
     }
     // The barrier's minimiser is within m / t of the optimum (in t-scaled log det C).
     if (static_cast<double>(m) / t <= options.log_det_gap) break;
@@ -405,7 +473,7 @@ FiriResult GrowPolytopeFiri(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
     // the second round on).
     const auto next = MaxVolumeInscribedEllipsoid(
         best, iteration == 0 ? std::optional<Ellipsoid>() : std::optional<Ellipsoid>(ellipsoid),
-        options.mvie);
+        options.mvie, &result.newton_steps);
     bool more = next.has_value();
     if (next) {
       const double next_volume = next->Volume();

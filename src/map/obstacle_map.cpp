@@ -65,6 +65,9 @@ struct CollectResult {
   }
 };
 
+// A point this close to its voxel's centre (per axis, in voxels) is on the lattice.
+constexpr double kLatticeTolerance = 1e-6;
+
 void CheckRadius(double radius_m, const char* what) {
   if (!std::isfinite(radius_m) || radius_m < 0.0) {
     throw std::invalid_argument(std::string(what) + ": radius_m must be finite and >= 0, got " +
@@ -125,13 +128,74 @@ ObstacleMap::ObstacleMap(std::vector<Eigen::Vector3d> points, const Eigen::Align
                        static_cast<std::uint32_t>(i));
   }
   std::sort(keyed.begin(), keyed.end());
-  grid_keys_.reserve(keyed.size());
-  grid_points_.reserve(keyed.size());
-  for (const auto& [key, i] : keyed) {
-    grid_keys_.push_back(key);
-    grid_points_.push_back(points[i]);
+  for (const auto& [key, i] : keyed) grid_points_.Push(key, points[i]);
+  const std::size_t rows = static_cast<std::size_t>(dims.y()) * static_cast<std::size_t>(dims.z());
+  grid_points_.Finish(rows, static_cast<std::size_t>(dims.x()));
+  // Surface points: all but those at a voxel centre with a centred point in each of the six
+  // face neighbours (inside the grid).
+  const auto on_lattice = [&](const Eigen::Vector3d& p, const Eigen::Vector3i& v) {
+    return ((p - grid_.ToCenter(v)).cwiseAbs().array() <= kLatticeTolerance * resolution_).all();
+  };
+  std::vector<std::uint8_t> centred(static_cast<std::size_t>(dims.prod()), 0);
+  const std::vector<std::uint32_t>& keys = grid_points_.keys;
+  const std::vector<Eigen::Vector3d>& sorted = grid_points_.points;
+  for (std::size_t r = 0; r < sorted.size(); ++r) {
+    if (on_lattice(sorted[r], grid_.ToIndex(sorted[r]))) centred[keys[r]] = 1;
   }
+  const std::size_t sy = static_cast<std::size_t>(dims.x());
+  const std::size_t sz = sy * static_cast<std::size_t>(dims.y());
+  for (std::size_t r = 0; r < sorted.size(); ++r) {
+    const Eigen::Vector3d& p = sorted[r];
+    const Eigen::Vector3i v = grid_.ToIndex(p);
+    const std::size_t k = keys[r];
+    const bool interior = on_lattice(p, v) && (v.array() > 0).all() &&
+                          (v.array() < dims.array() - 1).all() && centred[k - 1] &&
+                          centred[k + 1] && centred[k - sy] && centred[k + sy] &&
+                          centred[k - sz] && centred[k + sz];
+    if (!interior) surface_points_.Push(keys[r], p);
+  }
+  surface_points_.Finish(rows, static_cast<std::size_t>(dims.x()));
   index_ = std::make_unique<Index>(std::move(points));
+}
+
+void ObstacleMap::SortedPoints::Push(std::uint32_t key, const Eigen::Vector3d& p) {
+  keys.push_back(key);
+  points.push_back(p);
+}
+
+void ObstacleMap::SortedPoints::Finish(std::size_t rows, std::size_t row_length) {
+  row_begin.assign(rows + 1, 0);
+  std::size_t r = 0;
+  for (std::size_t row = 0; row <= rows; ++row) {
+    while (r < keys.size() && keys[r] < row * row_length) ++r;
+    row_begin[row] = static_cast<std::uint32_t>(r);
+  }
+}
+
+// The points of `sorted` inside `box`: flooring is monotone, so such a point's voxel lies
+// between the voxels of the box's corners; walk those voxels' (y, z) rows, skip to the
+// box's x range in each (points sorted by x within a row), and test each point exactly.
+void ObstacleMap::CollectInBox(const SortedPoints& sorted, const Eigen::AlignedBox3d& box,
+                               std::vector<Eigen::Vector3d>* out) const {
+  const Eigen::Vector3i& dims = grid_.dims();
+  const Eigen::Vector3i lo = grid_.ToIndex(box.min()).cwiseMax(Eigen::Vector3i::Zero());
+  const Eigen::Vector3i hi = grid_.ToIndex(box.max()).cwiseMin((dims - Eigen::Vector3i::Ones()).eval());
+  if (!(lo.array() <= hi.array()).all()) return;
+  const std::uint32_t* keys = sorted.keys.data();
+  for (int z = lo.z(); z <= hi.z(); ++z) {
+    for (int y = lo.y(); y <= hi.y(); ++y) {
+      const auto row = static_cast<std::size_t>(y) + static_cast<std::size_t>(dims.y()) * z;
+      const auto row_key = static_cast<std::uint32_t>(row * static_cast<std::size_t>(dims.x()));
+      const std::uint32_t first = row_key + static_cast<std::uint32_t>(lo.x());
+      const std::uint32_t last = row_key + static_cast<std::uint32_t>(hi.x());
+      const std::uint32_t* end = keys + sorted.row_begin[row + 1];
+      for (const std::uint32_t* it = std::lower_bound(keys + sorted.row_begin[row], end, first);
+           it != end && *it <= last; ++it) {
+        const Eigen::Vector3d& p = sorted.points[static_cast<std::size_t>(it - keys)];
+        if (box.contains(p)) out->push_back(p);
+      }
+    }
+  }
 }
 
 ObstacleMap::~ObstacleMap() = default;
@@ -172,28 +236,21 @@ void ObstacleMap::PointsInBox(const Eigen::AlignedBox3d& box,
   if (!box.min().allFinite() || !box.max().allFinite()) {
     throw std::invalid_argument("ObstacleMap::PointsInBox: box must be finite");
   }
-  // Flooring is monotone, so a point inside the box lies in a voxel between the voxels of
-  // the box's corners: walk those voxels' (y, z) rows, each a contiguous run of keys, and
-  // test each point found exactly.
-  const Eigen::Vector3i& dims = grid_.dims();
-  const Eigen::Vector3i lo = grid_.ToIndex(box.min()).cwiseMax(Eigen::Vector3i::Zero());
-  const Eigen::Vector3i hi =
-      grid_.ToIndex(box.max()).cwiseMin((dims - Eigen::Vector3i::Ones()).eval());
-  if ((lo.array() <= hi.array()).all()) {
-    auto from = grid_keys_.begin();
-    for (int z = lo.z(); z <= hi.z(); ++z) {
-      for (int y = lo.y(); y <= hi.y(); ++y) {
-        const auto row = static_cast<std::uint32_t>(dims.x() * (y + dims.y() * z));
-        const std::uint32_t first = row + static_cast<std::uint32_t>(lo.x());
-        const std::uint32_t last = row + static_cast<std::uint32_t>(hi.x());
-        from = std::lower_bound(from, grid_keys_.end(), first);  // rows come in key order
-        for (auto it = from; it != grid_keys_.end() && *it <= last; ++it) {
-          const Eigen::Vector3d& p = grid_points_[static_cast<std::size_t>(it - grid_keys_.begin())];
-          if (box.contains(p)) out->push_back(p);
-        }
-      }
-    }
+  CollectInBox(grid_points_, box, out);
+  for (const Eigen::Vector3d& p : off_grid_points_) {
+    if (box.contains(p)) out->push_back(p);
   }
+}
+
+void ObstacleMap::SurfacePointsInBox(const Eigen::AlignedBox3d& box,
+                                     std::vector<Eigen::Vector3d>* out) const {
+  if (out == nullptr) throw std::invalid_argument("ObstacleMap::SurfacePointsInBox: out is null");
+  out->clear();
+  if (box.isEmpty()) return;
+  if (!box.min().allFinite() || !box.max().allFinite()) {
+    throw std::invalid_argument("ObstacleMap::SurfacePointsInBox: box must be finite");
+  }
+  CollectInBox(surface_points_, box, out);
   for (const Eigen::Vector3d& p : off_grid_points_) {
     if (box.contains(p)) out->push_back(p);
   }

@@ -180,6 +180,79 @@ TEST(ObstacleMap, PointsInBoxMatchesBruteForceOnAndOffTheGrid) {
   EXPECT_GT(found, 1000u);  // the boxes are not all empty
 }
 
+// SurfacePointsInBox = PointsInBox without the points at a voxel centre whose six face
+// neighbours (inside the grid) all hold a centred point, on solid blocks (which have
+// interior voxels), a few off-lattice points and points outside the grid.
+TEST(ObstacleMap, SurfacePointsInBoxDropsExactlyTheInteriorVoxels) {
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d::Zero(), Eigen::Vector3d(2, 1.5, 1));
+  const double res = 0.1;
+  std::mt19937_64 rng(13);
+  std::uniform_int_distribution<int> corner_x(-2, 18), corner_y(-2, 13), corner_z(-2, 8), size(1, 6);
+  std::vector<Eigen::Vector3d> pts;
+  for (int block = 0; block < 12; ++block) {
+    const Eigen::Vector3i c(corner_x(rng), corner_y(rng), corner_z(rng));
+    const Eigen::Vector3i n(size(rng), size(rng), size(rng));
+    for (int i = 0; i < n.x(); ++i) {
+      for (int j = 0; j < n.y(); ++j) {
+        for (int k = 0; k < n.z(); ++k) {
+          pts.push_back(res * (Eigen::Vector3d(c.x() + i, c.y() + j, c.z() + k).array() + 0.5).matrix());
+        }
+      }
+    }
+  }
+  const std::size_t lattice_count = pts.size();
+  for (const Eigen::Vector3d& off : RandomCloud(rng, 40, bounds)) pts.push_back(off);
+  pts.push_back(Eigen::Vector3d(2.5, 0.5, 0.5));  // outside the bounds
+  const std::vector<Eigen::Vector3d> copy = pts;
+  const ObstacleMap map(std::move(pts), bounds, res);
+  const VoxelGrid& grid = map.occupancy();
+  auto centred = [&](const Eigen::Vector3i& v) {
+    if (!grid.InBounds(v)) return false;
+    const Eigen::Vector3d c = grid.ToCenter(v);
+    for (const auto& p : copy) {
+      if ((p - c).cwiseAbs().maxCoeff() <= 1e-9) return true;
+    }
+    return false;
+  };
+  std::size_t interior = 0;
+  std::vector<Eigen::Vector3d> expected;
+  for (std::size_t i = 0; i < copy.size(); ++i) {
+    const Eigen::Vector3d& p = copy[i];
+    const Eigen::Vector3i v = grid.ToIndex(p);
+    bool is_interior = bounds.contains(p) && grid.InBounds(v) && centred(v) &&
+                       (p - grid.ToCenter(v)).cwiseAbs().maxCoeff() <= 1e-9;
+    for (int axis = 0; axis < 3 && is_interior; ++axis) {
+      for (int sign : {-1, 1}) {
+        Eigen::Vector3i u = v;
+        u(axis) += sign;
+        is_interior = is_interior && centred(u);
+      }
+    }
+    if (is_interior) {
+      EXPECT_LT(i, lattice_count);
+      ++interior;
+    } else {
+      expected.push_back(p);
+    }
+  }
+  EXPECT_GT(interior, 20u);  // the blocks do have interiors
+  std::vector<Eigen::Vector3d> got;
+  map.SurfacePointsInBox(Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-1), Eigen::Vector3d::Constant(3)), &got);
+  std::sort(got.begin(), got.end(), LexLess);
+  std::sort(expected.begin(), expected.end(), LexLess);
+  EXPECT_EQ(got, expected);
+  // A smaller box: the same set restricted to the box.
+  const Eigen::AlignedBox3d box(Eigen::Vector3d(0.35, 0.2, 0.15), Eigen::Vector3d(1.3, 1.05, 0.6));
+  std::vector<Eigen::Vector3d> in_box;
+  for (const auto& p : expected) {
+    if (box.contains(p)) in_box.push_back(p);
+  }
+  map.SurfacePointsInBox(box, &got);
+  std::sort(got.begin(), got.end(), LexLess);
+  std::sort(in_box.begin(), in_box.end(), LexLess);
+  EXPECT_EQ(got, in_box);
+}
+
 TEST(ObstacleMap, BadInputThrows) {
   const Eigen::AlignedBox3d bounds(Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(1.0));
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -199,6 +272,7 @@ TEST(ObstacleMap, BadInputThrows) {
   EXPECT_THROW(map.AnyPointWithin(Eigen::Vector3d::Zero(), -1.0), std::invalid_argument);
   EXPECT_THROW(map.PointsWithin(Eigen::Vector3d::Zero(), 1.0, nullptr), std::invalid_argument);
   EXPECT_THROW(map.PointsInBox(bounds, nullptr), std::invalid_argument);
+  EXPECT_THROW(map.SurfacePointsInBox(bounds, nullptr), std::invalid_argument);
   EXPECT_THROW(map.occupancy().Inflated(-0.1), std::invalid_argument);
   EXPECT_THROW(map.occupancy().Inflated(nan), std::invalid_argument);
 }

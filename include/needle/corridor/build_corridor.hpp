@@ -139,6 +139,7 @@ struct CorridorResult {
     std::size_t pos_seeds_with_clearance = 0;  // Pos seeds with d_safe face clearance
     std::size_t fallback_planes = 0;     // planes through closest points, not tangent
     std::size_t firi_iterations = 0;     // FIRI rounds over all Att-SFCs (last build)
+    std::size_t firi_newton_steps = 0;   // their MVIE Newton steps (last build)
     std::size_t pos_seed_splits = 0;     // extra Pos pieces from body-room splits (last build)
   } stats;
 };

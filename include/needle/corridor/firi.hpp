@@ -50,9 +50,11 @@ struct MvieOptions {
 // The MVIE of a bounded polytope with non-empty interior; `start`, if given and strictly
 // inside (after shrinking towards its centre), warm-starts the solver, otherwise the
 // Chebyshev ball does. nullopt: empty or flat polytope, or no convergence.
+// `newton_steps` (optional): incremented by the Newton steps taken.
 std::optional<Ellipsoid> MaxVolumeInscribedEllipsoid(const HPolytope& polytope,
                                                      const std::optional<Ellipsoid>& start = {},
-                                                     const MvieOptions& options = {});
+                                                     const MvieOptions& options = {},
+                                                     std::size_t* newton_steps = nullptr);
 
 struct FiriOptions {
   int max_iterations = 8;             // RsI + MVIE rounds
@@ -71,6 +73,7 @@ struct FiriResult {
   Ellipsoid ellipsoid;  // the last MVIE (inside `polytope` when final_stretch is 1)
   int iterations = 0;
   std::size_t fallback_planes = 0;  // planes through closest points (QP failed numerically)
+  std::size_t newton_steps = 0;     // MVIE Newton steps over all rounds
 };
 
 // `voxels`: centres of the obstacle voxels (edge `resolution`) that may meet `box` (read

@@ -75,9 +75,16 @@ class ObstacleMap {
   void PointsWithin(const Eigen::Vector3d& q, double radius_m, std::vector<Eigen::Vector3d>* out) const;
   // Appends to `out` the obstacle points inside `box` (out is cleared first), in the order
   // of their grid voxels (x fastest, then y, then z), points off the grid last. Cost: one
-  // binary search per (y, z) row of voxels the box covers plus the points found, so it
-  // does not scan the box's circumscribed sphere.
+  // table look-up per (y, z) row of voxels the box covers plus the points of those rows'
+  // x range, so it does not scan the box's circumscribed sphere.
   void PointsInBox(const Eigen::AlignedBox3d& box, std::vector<Eigen::Vector3d>* out) const;
+  // PointsInBox without the interior points: a point at a voxel centre whose six face
+  // neighbour voxels (all inside the grid) each hold a point at their centre. Any segment
+  // from outside the obstacle voxels into such a voxel's interior first enters, through a
+  // face, a voxel with a neighbour free of obstacle voxels, i.e. a surface voxel; so a
+  // convex set with interior that meets no surface voxel's interior meets no interior voxel's
+  // either, and region growing (corridors) needs planes for the surface voxels only.
+  void SurfacePointsInBox(const Eigen::AlignedBox3d& box, std::vector<Eigen::Vector3d>* out) const;
 
   // Conservative clearance of q to the nearest obstacle voxel's surface:
   // DistanceToNearestPoint(q) - sqrt(3)/2 * resolution (a voxel's circumradius).
@@ -90,9 +97,20 @@ class ObstacleMap {
   VoxelGrid grid_;
   std::unique_ptr<Index> index_;  // owns the points too, so the tree's references stay valid
   // Box queries: the points whose voxel is in the grid, sorted by the voxel's linear index
-  // (x fastest), with those indices; the other points (outside the grid) are tested one by one.
-  std::vector<std::uint32_t> grid_keys_;
-  std::vector<Eigen::Vector3d> grid_points_;
+  // (x fastest), with those indices and, per (y, z) row of voxels, where the row's points
+  // begin (one more entry at the end); the other points (outside the grid) are tested one
+  // by one.
+  struct SortedPoints {
+    std::vector<std::uint32_t> keys;
+    std::vector<Eigen::Vector3d> points;
+    std::vector<std::uint32_t> row_begin;
+    void Push(std::uint32_t key, const Eigen::Vector3d& p);
+    void Finish(std::size_t rows, std::size_t row_length);
+  };
+  void CollectInBox(const SortedPoints& sorted, const Eigen::AlignedBox3d& box,
+                    std::vector<Eigen::Vector3d>* out) const;
+  SortedPoints grid_points_;
+  SortedPoints surface_points_;  // the same without the interior points
   std::vector<Eigen::Vector3d> off_grid_points_;
 };
 
