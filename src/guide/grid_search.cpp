@@ -8,6 +8,7 @@ namespace {
 
 constexpr std::size_t kMemoCapacity = 1u << 12;  // initial slots of the forced-neighbour memo
 constexpr std::size_t kInitialRecords = 4096;
+constexpr std::size_t kInitialCellSlots = 2 * 2 * kInitialRecords;  // power of two, load <= 1/2
 // How many expansions pass between two reads of the clock.
 constexpr std::size_t kClockPeriod = 64;
 // Bucket width of the column Dijkstra, voxels: not above the shortest move (1), so that the
@@ -121,18 +122,31 @@ void ForcedMemo::Grow() {
   }
 }
 
-ZeroedArray::ZeroedArray(std::size_t size) : size_(size) {
-  data_ = static_cast<std::uint64_t*>(std::calloc(size, sizeof(std::uint64_t)));
-  if (data_ == nullptr && size != 0) throw std::bad_alloc();
+void CellTable::Clear() {
+  if (keys_.empty()) Resize(kInitialCellSlots);
+  if (generation_ == std::numeric_limits<std::uint32_t>::max()) {
+    std::fill(keys_.begin(), keys_.end(), 0);  // every stamp would be reused: start over
+    generation_ = 0;
+  }
+  ++generation_;  // generation 0 never matches: zeroed keys are empty
 }
-ZeroedArray::ZeroedArray(ZeroedArray&& other) noexcept : data_(other.data_), size_(other.size_) {
-  other.data_ = nullptr;
-  other.size_ = 0;
+
+void CellTable::Resize(std::size_t capacity) {
+  keys_.assign(capacity, 0);
+  values_.assign(capacity, 0);
+  mask_ = capacity - 1;
+  shift_ = 64;
+  for (std::size_t c = capacity; c > 1; c >>= 1) --shift_;
+  generation_ = 1;
 }
-ZeroedArray& ZeroedArray::operator=(ZeroedArray&& other) noexcept {
-  std::swap(data_, other.data_);
-  std::swap(size_, other.size_);
-  return *this;
+
+void Workspace::GrowCells() {
+  cells.Resize(2 * cells.capacity());
+  for (std::uint32_t r = 0; r < records.size(); ++r) {
+    bool found = false;
+    const std::size_t slot = cells.Probe(records[r].index, &found);
+    cells.Set(slot, records[r].index, r);
+  }
 }
 
 Workspace::Workspace() : memo(kMemoCapacity) {
@@ -144,15 +158,7 @@ void Workspace::Begin(const GuideGrid& grid) {
   if (linear.stride_y != grid.stride_y() || linear.stride_z != grid.stride_z()) {
     linear.Build(grid.stride_y(), grid.stride_z());
   }
-  if (slots.size() < grid.padded_size()) {
-    slots = ZeroedArray(grid.padded_size());
-    generation = 0;
-  }
-  if (generation == std::numeric_limits<std::uint32_t>::max()) {
-    slots = ZeroedArray(slots.size());  // every stamp would be reused: start over
-    generation = 0;
-  }
-  ++generation;  // generation 0 never matches: fresh slots are empty
+  cells.Clear();
   records.clear();
   open.clear();
 }

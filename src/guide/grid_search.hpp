@@ -138,23 +138,50 @@ class ForcedMemo {
   std::size_t count_ = 0;
 };
 
-// Zero-initialised array whose pages the OS supplies on first touch (calloc), so a large
-// node-slot table costs only the part of the map a search reaches.
-class ZeroedArray {
+// Padded cell index -> record index of the current query: open addressing with linear
+// probing over (generation << 32 | cell) keys, so a new query invalidates every entry by
+// bumping the generation instead of clearing. Sized to the records a search creates (load
+// <= 1/2), not to the map: a dense per-voxel table of a large map costs its page faults
+// (and, when the allocator recycles memory, a full clear) on every fresh workspace, and its
+// random accesses miss the cache.
+class CellTable {
  public:
-  ZeroedArray() = default;
-  explicit ZeroedArray(std::size_t size);
-  ~ZeroedArray() { std::free(data_); }
-  ZeroedArray(const ZeroedArray&) = delete;
-  ZeroedArray& operator=(const ZeroedArray&) = delete;
-  ZeroedArray(ZeroedArray&& other) noexcept;
-  ZeroedArray& operator=(ZeroedArray&& other) noexcept;
-  std::uint64_t& operator[](std::size_t i) { return data_[i]; }
-  std::size_t size() const { return size_; }
+  // Starts a new query: every entry becomes empty.
+  void Clear();
+  // The slot of `cell`: *found tells whether it holds an entry of this query.
+  std::size_t Probe(std::uint32_t cell, bool* found) const {
+    const std::uint64_t key = (static_cast<std::uint64_t>(generation_) << 32) | cell;
+    for (std::size_t slot = Hash(cell);; slot = (slot + 1) & mask_) {
+      const std::uint64_t k = keys_[slot];
+      if (k == key) {
+        *found = true;
+        return slot;
+      }
+      if ((k >> 32) != generation_) {
+        *found = false;
+        return slot;
+      }
+    }
+  }
+  std::uint32_t value(std::size_t slot) const { return values_[slot]; }
+  void Set(std::size_t slot, std::uint32_t cell, std::uint32_t value) {
+    keys_[slot] = (static_cast<std::uint64_t>(generation_) << 32) | cell;
+    values_[slot] = value;
+  }
+  // Would `count` entries exceed load 1/2? (The caller then resizes and re-inserts.)
+  bool NeedsGrowth(std::size_t count) const { return 2 * count > keys_.size(); }
+  std::size_t capacity() const { return keys_.size(); }
+  void Resize(std::size_t capacity);  // a power of two; empties the table
 
  private:
-  std::uint64_t* data_ = nullptr;
-  std::size_t size_ = 0;
+  std::size_t Hash(std::uint32_t cell) const {
+    return static_cast<std::size_t>((static_cast<std::uint64_t>(cell) * 0x9E3779B97F4A7C15ull) >> shift_);
+  }
+  std::vector<std::uint64_t> keys_;
+  std::vector<std::uint32_t> values_;
+  std::size_t mask_ = 0;
+  int shift_ = 64;
+  std::uint32_t generation_ = 0;
 };
 
 struct Record {
@@ -177,27 +204,32 @@ struct OpenEntry {
 struct Workspace {
   Workspace();
 
-  // Sizes the node table for `grid` and starts a new generation (invalidating every record).
+  // Prepares the move offsets for `grid` and starts a new query (no records).
   void Begin(const GuideGrid& grid);
   // Record of padded cell `index` (voxel `cell`), created with g = +inf when new.
   std::uint32_t FindOrInsert(std::uint32_t index, const Eigen::Vector3i& cell) {
-    const std::uint64_t slot = slots[index];
-    if ((slot >> 32) == generation) return static_cast<std::uint32_t>(slot);
+    bool found = false;
+    std::size_t slot = cells.Probe(index, &found);
+    if (found) return cells.value(slot);
     const auto r = static_cast<std::uint32_t>(records.size());
-    slots[index] = (static_cast<std::uint64_t>(generation) << 32) | r;
+    if (cells.NeedsGrowth(records.size() + 1)) {
+      GrowCells();
+      slot = cells.Probe(index, &found);
+    }
+    cells.Set(slot, index, r);
     Record& record = records.emplace_back();
     record.cell = cell;
     record.index = index;
     return r;
   }
+  void GrowCells();  // doubles `cells` and re-inserts every record
   void Push(const OpenEntry& entry);
   OpenEntry Pop();
 
   MoveTable moves;
   LinearMoves linear;
   ForcedMemo memo;
-  ZeroedArray slots;                 // per padded voxel: generation << 32 | record
-  std::uint32_t generation = 0;
+  CellTable cells;                   // padded cell -> record
   std::vector<Record> records;
   std::vector<OpenEntry> open;       // binary heap, lazy deletion
   // kColumnProjection: exact distance (voxels) from each padded column to the goal column

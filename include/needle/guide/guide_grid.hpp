@@ -7,9 +7,9 @@
 // wall, as VoxelGrid::Occupied says), and the column projection used by the
 // kColumnProjection heuristic.
 //
-// GuideWorkspace ("data"): the node table (one slot per padded voxel, invalidated by a
-// generation counter instead of being cleared), open list, forced-neighbour memo and
-// heuristic arrays. Reusing one across queries makes a query allocate nothing once the
+// GuideWorkspace ("data"): the node table (a hash table from padded voxel to node, sized to
+// the nodes a search creates and invalidated by a generation counter instead of being
+// cleared), open list, forced-neighbour memo and heuristic arrays. Reusing one across queries makes a query allocate nothing once the
 // workspace has grown to the map; a workspace may serve grids of different sizes (it
 // regrows). Not thread-safe: one workspace per thread.
 #include <Eigen/Core>
