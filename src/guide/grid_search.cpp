@@ -67,6 +67,7 @@ MoveTable::MoveTable() {
       if (u == v || step.cwiseAbs().maxCoeff() > 1) continue;
       required_between[u][v] = RequiredCells(CubeOffset(u), step);
       length_between[u][v] = std::sqrt(static_cast<double>(step.cwiseAbs().sum()));
+      neighbours[u][neighbour_count[u]++] = static_cast<std::uint8_t>(v);
     }
   }
 }

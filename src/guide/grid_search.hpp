@@ -53,6 +53,9 @@ struct MoveTable {
   std::array<std::array<std::uint32_t, kCubeCells>, kCubeCells> required_between{};
   std::array<std::array<double, kCubeCells>, kCubeCells> length_between{};
   std::array<int, kCubeCells> direction_of_cube{};  // direction index of a cube cell, -1 centre
+  // The cells v with required_between[u][v] != 0 (the block neighbours of u), ascending.
+  std::array<std::array<std::uint8_t, kCubeCells>, kCubeCells> neighbours{};
+  std::array<int, kCubeCells> neighbour_count{};
 
   MoveTable();
 };

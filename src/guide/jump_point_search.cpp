@@ -19,6 +19,7 @@
 // the 9, 15 or 19 cells entering the block are read); nodes live in the workspace's flat
 // slot table. A node is stored once per query; the memo once per workspace.
 #include <algorithm>
+#include <bit>
 #include <limits>
 
 #include "guide/grid_search.hpp"
@@ -64,29 +65,37 @@ class JumpPointSearch {
 void JumpPointSearch::BlockDistances(int p, std::uint32_t pattern, int min_first_dimension,
                                      std::array<double, kCubeCells>* dist) const {
   // Dijkstra over the free cells of the block, never through the centre x. Only first
-  // moves out of p of dimension >= min_first_dimension are allowed.
-  std::array<bool, kCubeCells> done{};
+  // moves out of p of dimension >= min_first_dimension are allowed. Cells as bits: `done`
+  // (settled, or never entered), `open` (a finite tentative distance); the minimum is taken
+  // over the open bits in index order (ties: the lowest index).
+  std::uint32_t done = (1u << kCubeCentre) | (1u << p);
+  std::uint32_t open = 0;
   dist->fill(kInfinity);
-  done[kCubeCentre] = true;
-  done[p] = true;
-  for (int v = 0; v < kCubeCells; ++v) {
-    if (done[v] || moves_.required_between[p][v] == 0 || (pattern & moves_.required_between[p][v])) {
-      continue;
-    }
+  for (int i = 0; i < moves_.neighbour_count[p]; ++i) {
+    const int v = moves_.neighbours[p][i];
+    if (((done >> v) & 1u) || (pattern & moves_.required_between[p][v])) continue;
     const int dimension = (CubeOffset(v) - CubeOffset(p)).cwiseAbs().sum();
-    if (dimension >= min_first_dimension) (*dist)[v] = moves_.length_between[p][v];
+    if (dimension < min_first_dimension) continue;
+    (*dist)[v] = moves_.length_between[p][v];
+    open |= 1u << v;
   }
-  for (int round = 0; round < kCubeCells; ++round) {
-    int u = -1;
-    for (int c = 0; c < kCubeCells; ++c) {
-      if (!done[c] && (*dist)[c] < kInfinity && (u < 0 || (*dist)[c] < (*dist)[u])) u = c;
+  while (open != 0) {
+    int u = std::countr_zero(open);
+    for (std::uint32_t rest = open & (open - 1); rest != 0; rest &= rest - 1) {
+      const int c = std::countr_zero(rest);
+      if ((*dist)[c] < (*dist)[u]) u = c;
     }
-    if (u < 0) break;
-    done[u] = true;
-    for (int v = 0; v < kCubeCells; ++v) {
-      if (done[v] || moves_.required_between[u][v] == 0) continue;
+    open &= ~(1u << u);
+    done |= 1u << u;
+    for (int i = 0; i < moves_.neighbour_count[u]; ++i) {
+      const int v = moves_.neighbours[u][i];
+      if ((done >> v) & 1u) continue;
       if (pattern & moves_.required_between[u][v]) continue;  // blocked move (no cutting)
-      (*dist)[v] = std::min((*dist)[v], (*dist)[u] + moves_.length_between[u][v]);
+      const double through = (*dist)[u] + moves_.length_between[u][v];
+      if (through < (*dist)[v]) {
+        (*dist)[v] = through;
+        open |= 1u << v;
+      }
     }
   }
 }
