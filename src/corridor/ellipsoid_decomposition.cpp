@@ -17,6 +17,8 @@ constexpr double kMinSemiAxis = 1e-3;
 constexpr double kSeedInsideMargin = 1e-6;
 // A voxel whose support is within this (m) of a plane counts as beyond it.
 constexpr double kBeyondSlack = 1e-9;
+// Relative widening of the ball test that skips voxels outside the fitted ellipsoid.
+constexpr double kOutsideSlack = 1e-9;
 // Golden-section iterations for the closest point of the seed to a cube (1e-13 of |b - a|).
 constexpr int kGoldenIterations = 64;
 constexpr double kInvPhi = 0.6180339887498949;
@@ -45,11 +47,15 @@ Ellipsoid FitEllipsoid(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
   e.rotation.col(1) = v;
   e.rotation.col(2) = u.cross(v);
   e.axes = Eigen::Vector3d::Constant(half);
+  // No semi-axis exceeds `half`, so a voxel farther than that from the centre is outside
+  // (tested first, without divisions; widened so that rounding cannot skip a voxel inside).
+  const double outside2 = half * half * (1.0 + kOutsideSlack);
   for (int minor = 1; minor <= 2; ++minor) {
     // The obstacle inside the current ellipsoid closest to the centre.
     double best = std::numeric_limits<double>::infinity();
     Eigen::Vector3d closest = Eigen::Vector3d::Zero();
     for (const auto& o : voxels) {
+      if ((o - e.centre).squaredNorm() > outside2) continue;
       if (e.Normalised(o).squaredNorm() >= 1.0) continue;
       const double d = (o - e.centre).squaredNorm();
       if (d < best) {
