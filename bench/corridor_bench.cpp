@@ -5,6 +5,10 @@
 // thread and wall time, so that a loaded machine can be told apart from slow code). Stages
 // are timed separately: grid inflation, the padded GuideGrid, the guide search on it (with a
 // reused workspace, as the planner does), classification (Eq. 23), polytope generation.
+// GuideBodyClear: the guide on the grid inflated for the body's bounding sphere, which the
+// planner tries first (PlannerOptions::guide_prefers_body_clearance), with a reused and with
+// a fresh workspace per query (the CLI's `needle plan` passes none). Forest only: on the
+// office the start and goal are not body-clear connected, so the planner skips that grid.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -27,6 +31,7 @@ struct Case {
   std::unique_ptr<ObstacleMap> map;
   VoxelGrid inflated;
   std::unique_ptr<GuideGrid> guide_grid;
+  std::unique_ptr<GuideGrid> body_clear_grid;
   Eigen::Vector3d start, goal;
   std::vector<Eigen::Vector3d> guide;
 };
@@ -43,6 +48,10 @@ std::vector<Case> MakeCases(const std::string& name, int count) {
     c.start = s.start;
     c.goal = s.goal;
     c.guide_grid = std::make_unique<GuideGrid>(c.inflated);
+    GuideOptions body_clear;
+    body_clear.centre_clearance_m = std::max(body_clear.centre_clearance_m, BodyShape().bounding_radius());
+    c.body_clear_grid = std::make_unique<GuideGrid>(
+        c.map->occupancy().Inflated(GuideInflationRadius(body_clear, s.resolution_m)));
     c.guide = PlanGuidePathOnGrid(c.inflated, c.start, c.goal).path;
     cases.push_back(std::move(c));
   }
@@ -127,6 +136,39 @@ void Guide(benchmark::State& state, const std::string& name, GuideAlgorithm algo
   state.counters["cells"] = Counter(cells, Counter::kAvgIterations);
   state.counters["heuristic_ms"] = Counter(heuristic_ms, Counter::kAvgIterations);
   state.counters["cost_m"] = Counter(cost, Counter::kAvgIterations);
+  state.counters["failures"] = static_cast<double>(failures);
+  per_case.Report(state);
+}
+
+// The guide on the body-clear grid; fresh = a new workspace per query (timed).
+void GuideBodyClear(benchmark::State& state, const std::string& name, bool fresh) {
+  const auto& cases = Cases(name);
+  const GuideOptions options;
+  GuideWorkspace reused;
+  if (!fresh) {
+    for (const Case& c : cases) PlanGuidePathOnGrid(*c.body_clear_grid, c.start, c.goal, options, &reused);
+  }
+  std::size_t i = 0, failures = 0;
+  double expansions = 0;
+  PerCase per_case;
+  for (auto _ : state) {
+    const Case& c = cases[i++ % cases.size()];
+    const double cpu0 = ThreadCpuMs();
+    const auto t0 = std::chrono::steady_clock::now();
+    GuideResult r;
+    if (fresh) {
+      GuideWorkspace workspace;
+      r = PlanGuidePathOnGrid(*c.body_clear_grid, c.start, c.goal, options, &workspace);
+    } else {
+      r = PlanGuidePathOnGrid(*c.body_clear_grid, c.start, c.goal, options, &reused);
+    }
+    per_case.wall_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    per_case.cpu_ms.push_back(ThreadCpuMs() - cpu0);
+    expansions += static_cast<double>(r.expansions);
+    failures += r.status != Status::kSuccess;  // no body-clear path: the planner falls back
+  }
+  state.counters["expansions"] = benchmark::Counter(expansions, benchmark::Counter::kAvgIterations);
   state.counters["failures"] = static_cast<double>(failures);
   per_case.Report(state);
 }
@@ -233,6 +275,8 @@ BENCHMARK_CAPTURE(Guide, office_jps_column, "office", GuideAlgorithm::kJumpPoint
                   GuideHeuristic::kColumnProjection)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(Guide, office_astar_column, "office", GuideAlgorithm::kAStar,
                   GuideHeuristic::kColumnProjection)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(GuideBodyClear, forest_reused_workspace, "forest", false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(GuideBodyClear, forest_fresh_workspace, "forest", true)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(GuideOnVoxelGrid, forest, "forest")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(GuideOnVoxelGrid, office, "office")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(Corridor, forest, "forest")->Unit(benchmark::kMillisecond);
