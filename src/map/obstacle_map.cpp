@@ -114,8 +114,15 @@ ObstacleMap::ObstacleMap(std::vector<Eigen::Vector3d> points, const Eigen::Align
     }
   }
   // Linear voxel index (x fastest) of each point in the grid; the rest stay off the grid.
+  // Sorted by (key, point index) in two steps: a counting sort into (y, z) rows, which also
+  // gives the row table, then a sort of each row's few entries by key.
   const Eigen::Vector3i& dims = grid_.dims();
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> keyed;  // (voxel, point)
+  const std::size_t row_length = static_cast<std::size_t>(dims.x());
+  const std::size_t rows = static_cast<std::size_t>(dims.y()) * static_cast<std::size_t>(dims.z());
+  constexpr std::uint32_t kOffGrid = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> key_of(points.size(), kOffGrid);
+  std::vector<std::uint32_t>& row_begin = grid_points_.row_begin;
+  row_begin.assign(rows + 1, 0);
   for (std::size_t i = 0; i < points.size(); ++i) {
     const Eigen::Vector3d& p = points[i];
     const Eigen::Vector3i v = grid_.ToIndex(p);
@@ -124,43 +131,72 @@ ObstacleMap::ObstacleMap(std::vector<Eigen::Vector3d> points, const Eigen::Align
       continue;
     }
     grid_.SetOccupied(v);
-    keyed.emplace_back(static_cast<std::uint32_t>(v.x() + dims.x() * (v.y() + dims.y() * v.z())),
-                       static_cast<std::uint32_t>(i));
+    key_of[i] = static_cast<std::uint32_t>(v.x() + dims.x() * (v.y() + dims.y() * v.z()));
+    ++row_begin[key_of[i] / row_length + 1];
   }
-  std::sort(keyed.begin(), keyed.end());
-  for (const auto& [key, i] : keyed) grid_points_.Push(key, points[i]);
-  const std::size_t rows = static_cast<std::size_t>(dims.y()) * static_cast<std::size_t>(dims.z());
-  grid_points_.Finish(rows, static_cast<std::size_t>(dims.x()));
+  for (std::size_t row = 0; row < rows; ++row) row_begin[row + 1] += row_begin[row];
+  const std::size_t in_grid = row_begin[rows];
+  grid_points_.keys.resize(in_grid);
+  grid_points_.ids.resize(in_grid);
+  {
+    std::vector<std::uint32_t> next(row_begin.begin(), row_begin.end() - 1);
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      if (key_of[i] == kOffGrid) continue;
+      const std::uint32_t slot = next[key_of[i] / row_length]++;
+      grid_points_.keys[slot] = key_of[i];
+      grid_points_.ids[slot] = static_cast<std::uint32_t>(i);
+    }
+  }
+  key_of = {};
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> row_entries;  // (key, point) of one row
+  for (std::size_t row = 0; row < rows; ++row) {
+    const std::size_t first = row_begin[row], last = row_begin[row + 1];
+    if (last - first < 2) continue;
+    row_entries.clear();
+    for (std::size_t r = first; r < last; ++r) {
+      row_entries.emplace_back(grid_points_.keys[r], grid_points_.ids[r]);
+    }
+    std::sort(row_entries.begin(), row_entries.end());
+    for (std::size_t r = first; r < last; ++r) {
+      grid_points_.keys[r] = row_entries[r - first].first;
+      grid_points_.ids[r] = row_entries[r - first].second;
+    }
+  }
   // Surface points: all but those at a voxel centre with a centred point in each of the six
   // face neighbours (inside the grid).
   const auto on_lattice = [&](const Eigen::Vector3d& p, const Eigen::Vector3i& v) {
     return ((p - grid_.ToCenter(v)).cwiseAbs().array() <= kLatticeTolerance * resolution_).all();
   };
-  std::vector<std::uint8_t> centred(static_cast<std::size_t>(dims.prod()), 0);
+  constexpr std::size_t kWordBits = 64;  // `centred` is a bit set over the voxels
+  std::vector<std::uint64_t> centred_bits(static_cast<std::size_t>(dims.prod()) / kWordBits + 1, 0);
+  const auto centred = [&](std::size_t k) { return (centred_bits[k / kWordBits] >> (k % kWordBits)) & 1u; };
   const std::vector<std::uint32_t>& keys = grid_points_.keys;
-  const std::vector<Eigen::Vector3d>& sorted = grid_points_.points;
-  for (std::size_t r = 0; r < sorted.size(); ++r) {
-    if (on_lattice(sorted[r], grid_.ToIndex(sorted[r]))) centred[keys[r]] = 1;
+  const std::vector<std::uint32_t>& ids = grid_points_.ids;
+  for (std::size_t r = 0; r < ids.size(); ++r) {
+    const Eigen::Vector3d& p = points[ids[r]];
+    if (on_lattice(p, grid_.ToIndex(p))) {
+      centred_bits[keys[r] / kWordBits] |= std::uint64_t{1} << (keys[r] % kWordBits);
+    }
   }
+  surface_points_.keys.reserve(ids.size());
+  surface_points_.ids.reserve(ids.size());
   const std::size_t sy = static_cast<std::size_t>(dims.x());
   const std::size_t sz = sy * static_cast<std::size_t>(dims.y());
-  for (std::size_t r = 0; r < sorted.size(); ++r) {
-    const Eigen::Vector3d& p = sorted[r];
+  for (std::size_t r = 0; r < ids.size(); ++r) {
+    const Eigen::Vector3d& p = points[ids[r]];
     const Eigen::Vector3i v = grid_.ToIndex(p);
     const std::size_t k = keys[r];
     const bool interior = on_lattice(p, v) && (v.array() > 0).all() &&
-                          (v.array() < dims.array() - 1).all() && centred[k - 1] &&
-                          centred[k + 1] && centred[k - sy] && centred[k + sy] &&
-                          centred[k - sz] && centred[k + sz];
-    if (!interior) surface_points_.Push(keys[r], p);
+                          (v.array() < dims.array() - 1).all() && centred(k - 1) &&
+                          centred(k + 1) && centred(k - sy) && centred(k + sy) &&
+                          centred(k - sz) && centred(k + sz);
+    if (!interior) {
+      surface_points_.keys.push_back(keys[r]);
+      surface_points_.ids.push_back(ids[r]);
+    }
   }
-  surface_points_.Finish(rows, static_cast<std::size_t>(dims.x()));
+  surface_points_.Finish(rows, row_length);
   index_ = std::make_unique<Index>(std::move(points));
-}
-
-void ObstacleMap::SortedPoints::Push(std::uint32_t key, const Eigen::Vector3d& p) {
-  keys.push_back(key);
-  points.push_back(p);
 }
 
 void ObstacleMap::SortedPoints::Finish(std::size_t rows, std::size_t row_length) {
@@ -182,6 +218,7 @@ void ObstacleMap::CollectInBox(const SortedPoints& sorted, const Eigen::AlignedB
   const Eigen::Vector3i hi = grid_.ToIndex(box.max()).cwiseMin((dims - Eigen::Vector3i::Ones()).eval());
   if (!(lo.array() <= hi.array()).all()) return;
   const std::uint32_t* keys = sorted.keys.data();
+  const std::vector<Eigen::Vector3d>& all = index_->points;
   for (int z = lo.z(); z <= hi.z(); ++z) {
     for (int y = lo.y(); y <= hi.y(); ++y) {
       const auto row = static_cast<std::size_t>(y) + static_cast<std::size_t>(dims.y()) * z;
@@ -191,7 +228,8 @@ void ObstacleMap::CollectInBox(const SortedPoints& sorted, const Eigen::AlignedB
       const std::uint32_t* end = keys + sorted.row_begin[row + 1];
       for (const std::uint32_t* it = std::lower_bound(keys + sorted.row_begin[row], end, first);
            it != end && *it <= last; ++it) {
-        const Eigen::Vector3d& p = sorted.points[static_cast<std::size_t>(it - keys)];
+        const auto r = static_cast<std::size_t>(it - keys);
+        const Eigen::Vector3d& p = all[sorted.ids[r]];
         if (box.contains(p)) out->push_back(p);
       }
     }

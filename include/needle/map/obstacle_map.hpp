@@ -96,15 +96,15 @@ class ObstacleMap {
   double resolution_;
   VoxelGrid grid_;
   std::unique_ptr<Index> index_;  // owns the points too, so the tree's references stay valid
-  // Box queries: the points whose voxel is in the grid, sorted by the voxel's linear index
-  // (x fastest), with those indices and, per (y, z) row of voxels, where the row's points
-  // begin (one more entry at the end); the other points (outside the grid) are tested one
-  // by one.
+  // Box queries: the points whose voxel is in the grid, as indices into points() sorted by
+  // the voxel's linear index (x fastest), with those indices and, per (y, z) row of voxels,
+  // where the row's points begin (one more entry at the end); the other points (outside the
+  // grid) are tested one by one. Indices, not copies: building the map writes 8 bytes per
+  // point and table, not 28.
   struct SortedPoints {
     std::vector<std::uint32_t> keys;
-    std::vector<Eigen::Vector3d> points;
+    std::vector<std::uint32_t> ids;  // into points()
     std::vector<std::uint32_t> row_begin;
-    void Push(std::uint32_t key, const Eigen::Vector3d& p);
     void Finish(std::size_t rows, std::size_t row_length);
   };
   void CollectInBox(const SortedPoints& sorted, const Eigen::AlignedBox3d& box,
