@@ -121,7 +121,16 @@ struct SearchOptions {
   // rolled body accelerates sideways at a_x, so the centre's window (a few cm) is missed by
   // a 0.2 s / 0.1 m lattice. Off: the paper's single lattice.
   bool att_lattice_enabled = true;
-  int att_input_samples_per_side = 4;     // r in attitude-critical nodes
+  // r in attitude-critical nodes: 8 (a lattice step of u_max / 8 = 1.25 m/s^2, a superset of
+  // the r = 4 lattice, so every r = 4 path is still on it). Why not 4: the roll of a window
+  // at 35 or 55 deg must be held with little sideways acceleration (the FIRI Att-SFC leaves
+  // the rolled body 2.4 cm there), i.e. tan(phi) = a_y / (a_z + g) with a small a_y and a
+  // reduced thrust; with steps of 2.5 m/s^2 the nearest such inputs roll 8-10 deg off or
+  // drift out sideways, and both windows timed out (8 s budget too). With 8 they plan and
+  // verify (clearance 0.142 / 0.092 m); 6 plans the windows but not the 0.50 m gap (no
+  // a_z = -7.5 on a 10/6 lattice). Cost: 17^3 instead of 9^3 inputs per attitude-critical
+  // expansion (gap 0.65 m: search ~3 -> ~12 ms); the forest, without Att-SFCs, is unchanged.
+  int att_input_samples_per_side = 8;
   double att_primitive_duration_s = 0.1;  // tau in attitude-critical nodes
   double att_position_cell_m = 0.05;
   double att_velocity_cell_mps = 0.25;
