@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 
 #include "needle/search/dynamic_limits.hpp"
 #include "needle/search/lqmt.hpp"
@@ -331,13 +332,37 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
   }
   ws.Reset();
   auto& stats = result.stats;
-  // The heuristic (Liu et al. 2017's LQMT; with SearchOptions::route_heuristic, at least the
-  // time penalty of flying the remaining corridor route at v_max).
+  // The heuristic (Liu et al. 2017's LQMT, admissible; with SearchOptions::route_heuristic,
+  // at least the route term: the time penalty of the remaining corridor route at v_max, and
+  // with route_heuristic_lqmt the LQMT effort of getting onto it, see the option).
   const double route_cost_per_m = rho / limits.max_velocity_mps;
+  const bool route_lqmt = options.route_heuristic && options.route_heuristic_lqmt && order == 2;
+  std::array<RouteAnchor, kMaxRouteAnchors> anchors;
+  std::array<std::pair<double, std::size_t>, kMaxRouteAnchors> anchor_bound;
   auto heuristic = [&](const State& s, std::size_t region) {
     const double lqmt = SolveLqmt(order, s, goal, rho).cost;
     if (!options.route_heuristic) return lqmt;
-    return std::max(lqmt, route_cost_per_m * validator.RemainingRouteLength(s, region));
+    if (!route_lqmt) {
+      return std::max(lqmt, route_cost_per_m * validator.RemainingRouteLength(s, region));
+    }
+    const std::size_t n = validator.RouteAnchorsAhead(region, anchors.data());
+    if (n == 0) return lqmt;
+    // Anchor j's term is at least its length-only bound rho (|e_j - p| + L_j) / v_max; the
+    // LQMT solves go in the order of that bound and stop once it cannot beat the best.
+    for (std::size_t j = 0; j < n; ++j) {
+      anchor_bound[j] = {route_cost_per_m * ((anchors[j].position - s.position).norm() +
+                                             anchors[j].route_after_m),
+                         j};
+    }
+    std::sort(anchor_bound.begin(), anchor_bound.begin() + static_cast<std::ptrdiff_t>(n));
+    double route = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < n && anchor_bound[k].first < route; ++k) {
+      const RouteAnchor& a = anchors[anchor_bound[k].second];
+      const double to_anchor = std::max(SolveLqmtFreeVelocity(s, a.position, rho).cost,
+                                        route_cost_per_m * (a.position - s.position).norm());
+      route = std::min(route, to_anchor + route_cost_per_m * a.route_after_m);
+    }
+    return std::max(lqmt, route);
   };
   // Ramps (SearchOptions::att_acceleration_ramps, s = 2) from every node that is
   // attitude-critical or was reached by an attitude-aware segment: so an attitude-aware
@@ -541,6 +566,25 @@ SearchResult SearchHierarchical(const Corridor& corridor, const State& start, co
   check.pos_safe_distance_m = options.pos_safe_distance_m.value_or(body.bounding_radius());
   check.min_heading_speed_mps = options.min_heading_speed_mps;
   CorridorValidator validator(corridor, body, check, options.region_lookahead);
+  if (options.check_corridor_passage) {
+    // A corridor whose junctions leave no room for the body cannot be crossed by any
+    // primitive sequence: say so at once instead of spending the budget on it (start and
+    // goal in collision are still reported as such by the search).
+    const auto t0 = Clock::now();
+    const CorridorPassage passage =
+        CheckCorridorPassage(corridor, body, check, options.region_lookahead);
+    if (!passage.passable && validator.StartValid(start) && validator.GoalValid(goal)) {
+      SearchResult r;
+      r.status = Status::kNoPath;
+      r.message = "corridor: no room for the body beyond polytope " +
+                  std::to_string(passage.blocked_after) + " of " +
+                  std::to_string(corridor.polytopes.size()) +
+                  " (no pose passes the checks of two polytopes there)";
+      r.stats.max_region_reached = passage.blocked_after;
+      r.stats.time_ms = ElapsedMs(t0);
+      return r;
+    }
+  }
   const bool ramps = options.integrator_order == 2 && options.att_lattice_enabled &&
                      options.att_acceleration_ramps;
   if (!ramps) return KinodynamicSearch(validator, start, goal, limits, options, workspace);

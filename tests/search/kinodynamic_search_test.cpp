@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+
 #include <cmath>
 
 #include "needle/core/flatness.hpp"
@@ -103,11 +105,19 @@ TEST(SearchHierarchical, SlotThinnerThanTheBodyIsNoPath) {
   exhaustive.att_lattice_enabled = false;
   exhaustive.primitive_duration_s = 0.2;
   exhaustive.time_budget_ms = 30000.0;
+  exhaustive.check_corridor_passage = false;  // the search itself proves it
   const SearchResult r = SearchHierarchical(scene.corridor, At(scene.start), At(scene.goal),
                                             BodyShape(), VehicleLimits(), exhaustive);
   EXPECT_EQ(r.status, Status::kNoPath) << r.message;
   EXPECT_TRUE(r.trajectory.empty());
   EXPECT_GT(r.stats.nodes_expanded, 10u);
+  // With the passage check (default) the same verdict comes before any expansion: no pose
+  // of the body fits the overlap of the slot's polytope with its neighbours.
+  const SearchResult quick = SearchHierarchical(scene.corridor, At(scene.start), At(scene.goal),
+                                                BodyShape(), VehicleLimits(), SearchOptions());
+  EXPECT_EQ(quick.status, Status::kNoPath) << quick.message;
+  EXPECT_EQ(quick.stats.nodes_expanded, 0u);
+  EXPECT_NE(quick.message.find("no room for the body"), std::string::npos);
   // A 0.2 m slot is passable flat.
   const test::SlotScene open = test::HorizontalSlot(0.2);
   const SearchResult ok = SearchHierarchical(open.corridor, At(open.start), At(open.goal),
@@ -156,6 +166,28 @@ TEST(CorridorValidator, RemainingRouteLengthFollowsTheSeedChain) {
   State ahead = s;
   ahead.position = 0.5 * (polytopes[0].seed_end + polytopes[1].seed_end);
   EXPECT_LT(validator.RemainingRouteLength(ahead, 0), validator.RemainingRouteLength(s, 0));
+}
+
+// The anchors of the dynamic route term are the seed ends from the node's polytope on, each
+// with the chain length after it: at an anchor, |p - e_j| + L_j is RemainingRouteLength.
+TEST(CorridorValidator, RouteAnchorsAreTheSeedEndsAhead) {
+  const test::SlotScene scene = test::VerticalSlot(0.65);
+  HierarchicalCheckOptions check;
+  check.pos_safe_distance_m = BodyShape().bounding_radius();
+  const CorridorValidator validator(scene.corridor, BodyShape(), check);
+  const auto& polytopes = scene.corridor.polytopes;
+  std::array<RouteAnchor, kMaxRouteAnchors> anchors;
+  for (std::size_t region = 0; region < polytopes.size(); ++region) {
+    const std::size_t n = validator.RouteAnchorsAhead(region, anchors.data());
+    EXPECT_EQ(n, std::min(kMaxRouteAnchors, polytopes.size() - region));
+    for (std::size_t j = 0; j < n; ++j) {
+      EXPECT_EQ(anchors[j].position, polytopes[region + j].seed_end);
+      State at;
+      at.position = anchors[j].position;
+      EXPECT_NEAR(validator.RemainingRouteLength(at, region + j), anchors[j].route_after_m, 1e-12);
+    }
+  }
+  EXPECT_EQ(anchors[0].route_after_m, 0.0);  // the last region's anchor: nothing after it
 }
 
 TEST(SearchHierarchical, BudgetsEndInTimeout) {

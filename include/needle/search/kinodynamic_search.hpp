@@ -42,8 +42,11 @@ struct SearchOptions {
   // (gap 0.65 m: no path within 1 s at w = 1; ~10 expansions at w = 2). 5, not 2: over the
   // forest's 40 m the w = 2 search spent its 1 s (~5000 expansions) before 1/2 of the
   // corridor (forest seeds 2, 3: max region 12 / 9 of 24 / 28; w = 5 with the cells below:
-  // both planned in 0.3 / 0.7 s). BaseAOptions() keeps w = 1.
-  double heuristic_weight = 5.0;
+  // both planned in 0.3 / 0.7 s). 10, not 5, with route_heuristic_lqmt: that term already
+  // charges the turns ahead, and w = 10 halves the expansions where w = 5 still piled up
+  // (forest seeds 1..20, all verified: median 3332 -> 2651, max 16350 -> 5819, te median
+  // 6.35 -> 6.34 s; gap 0.65: 99 -> 64; window 45: 86 -> 47). BaseAOptions() keeps w = 1.
+  double heuristic_weight = 10.0;
   // Route term of the heuristic: h = max(LQMT to the goal, rho L / v_max), L the length of
   // the corridor route still to go (PrimitiveValidator::RemainingRouteLength). Departure
   // from the paper (LQMT alone): the LQMT heuristic pulls straight at the goal, so where the
@@ -52,12 +55,31 @@ struct SearchOptions {
   // it is no lower bound when the corridor allows shortcuts (the weighted search is not
   // optimal anyway). Off: LQMT only.
   bool route_heuristic = true;
+  // The route term with the dynamics (s = 2, needs route_heuristic): the L above measured
+  // from the next route anchors e_j (PrimitiveValidator::RouteAnchorsAhead), and the way
+  // to an anchor costed as the LQMT optimum to that point with the velocity there left free
+  // (SolveLqmtFreeVelocity), at least rho |e_j - p| / v_max:
+  //   h_route = min_j max(J_free(x -> e_j), rho |e_j - p| / v_max) + rho L_j / v_max.
+  // Why: the length-only term rewards speed alone (each 0.1 s at v_max lowers w h by w rho
+  // v_max tau / v_max = 5 x 40, g rises by 40), so the weighted search reaches every bend
+  // of the corridor at v_max, overshoots it, and then expands the whole basin of fast
+  // states that cannot turn (forest seed 1: ~1100 expansions behind one bend; office:
+  // 11000 at one doorway). J_free is the effort of turning the velocity towards the
+  // anchor, which a state heading past it pays in its heuristic before it is expanded.
+  // Off: the length-only term.
+  bool route_heuristic_lqmt = true;
   // Duplicate detection: nodes are the same when region, position cell, velocity cell
   // (and acceleration cell for s = 3) agree. These cells apply outside attitude-critical
   // nodes (Pos-SFCs, where d_safe already leaves room); Liu et al.'s implementation uses
   // comparably coarse cells. 0.1 m x 0.5 m/s made a 40 m route a state space the budget
-  // cannot cover (see heuristic_weight).
-  double position_cell_m = 0.5;
+  // cannot cover (see heuristic_weight). 0.75, not 0.5, with the dynamic route term and
+  // w = 10 (forest seeds 1..20, all verified: median expansions 2651 -> 1778, max 5819 ->
+  // 4632, te median 6.34 -> 6.36 s; held-out seeds 21..30: median 1420 -> 1106, max 13070
+  // -> 10565; gap and window scenes unchanged within +-1 expansion). A velocity cell wider
+  // than one primitive's largest velocity change (u_max tau = 1 m/s) makes the successors
+  // of a node duplicates of their closed parent: velocity_cell_mps 1.5 leaves the forest
+  // with "no path" after 27 expansions.
+  double position_cell_m = 0.75;
   double velocity_cell_mps = 1.0;
   double acceleration_cell_mps2 = 1.0;
   double time_budget_ms = 1000.0;
@@ -74,6 +96,13 @@ struct SearchOptions {
   // so a primitive may pass a polytope too thin to hold the centre with d_safe (short seeds
   // between close guide vertices give such slivers). 1: the paper's rule.
   std::size_t region_lookahead = 3;
+  // SearchHierarchical: before searching, CheckCorridorPassage (necessary condition: every
+  // junction the search must cross holds the ball every body pose covers); a corridor that
+  // fails it gives kNoPath at once, naming the last polytope the body can reach. Why: the
+  // office's corridor has a doorway (Att-SFCs 35/36) whose two polytopes overlap in a
+  // 0.13 m sliver, which no pose of the 0.15 m thick body fits; the search spent its whole
+  // budget before it. Off: search regardless.
+  bool check_corridor_passage = true;
   // The shot: the LQMT optimum t_opt ignores the limits and, with rho = 4 u_max^2, is
   // mostly too aggressive for them. The shot therefore tries T = t_opt (1 + k step),
   // k = 0..max_shot_duration_steps, and keeps the first T whose minimum-effort polynomial
