@@ -29,6 +29,12 @@ constexpr double kBodyRoomTolerance = 1e-4;
 constexpr int kBisectionSteps = 40;                // 1e-12 of the chord in the parameter
 constexpr double kMinPieceParameter = 1e-9;        // shorter pieces (of the chord) are dropped
 constexpr double kMinChordStepVoxels = 0.25;       // ChordIsClear's shortest step (voxels)
+// Guide re-centring: pushes per sample, the shortest trial step (voxels), and the smallest
+// component of the push direction across the guide that still moves a sample.
+constexpr int kRecentreMaxIterations = 24;
+constexpr std::size_t kCuboidVertices = 8;
+constexpr double kRecentreMinStepVoxels = 0.05;
+constexpr double kRecentreMinPush = 1e-3;
 
 // Parameter intervals of the chord [a, b] closer than `clear` to some voxel (merged, sorted).
 // Each interval is widened to the bisection bracket's outer points, so the points outside
@@ -158,6 +164,109 @@ SphereTest BoundingSphereTest(const ObstacleMap& map, const Eigen::Vector3d& q, 
   return {false, 0.0};
 }
 
+
+// Radius of the ball about the body origin inside the body at every attitude: the smallest
+// half-extent of a cuboid centred on its origin (the paper's Eq. 17 body, as BodyShape::Cuboid
+// stores it), 0 for other bodies.
+double BodyInnerRadius(const BodyShape& body) {
+  const Eigen::Vector3d& h = body.half_extents();
+  if (body.vertices().size() != kCuboidVertices) return 0.0;
+  for (const Eigen::Vector3d& v : body.vertices()) {
+    if (!v.cwiseAbs().isApprox(h)) return 0.0;
+  }
+  return h.minCoeff();
+}
+
+// --- guide re-centring (see the header) --------------------------------------------------
+// Distance from q to the nearest obstacle voxel centre or map face, with the direction away
+// from it (zero when nothing is within `radius`).
+struct Nearest {
+  double distance;
+  Eigen::Vector3d away;
+};
+Nearest NearestObstacle(const ObstacleMap& map, const Eigen::Vector3d& q, double radius,
+                        std::vector<Eigen::Vector3d>* scratch) {
+  Nearest best{radius, Eigen::Vector3d::Zero()};
+  map.PointsWithin(q, radius, scratch);
+  for (const Eigen::Vector3d& o : *scratch) {
+    const double d = (q - o).norm();
+    if (d < best.distance && d > 0.0) best = {d, (q - o) / d};
+  }
+  const Eigen::AlignedBox3d& bounds = map.bounds();
+  for (int axis = 0; axis < 3; ++axis) {
+    // A map face acts like an obstacle voxel centre half a voxel beyond it.
+    const double lo = q(axis) - bounds.min()(axis) + 0.5 * map.resolution();
+    const double hi = bounds.max()(axis) - q(axis) + 0.5 * map.resolution();
+    if (lo < best.distance) best = {lo, Eigen::Vector3d::Unit(axis)};
+    if (hi < best.distance) best = {hi, -Eigen::Vector3d::Unit(axis)};
+  }
+  return best;
+}
+
+// Douglas-Peucker on points[i0..i1] with tolerance `tol`, splitting further wherever the
+// chord is not clear; appends the kept interior and end points (not i0) to `out`.
+void SimplifyPolyline(const ObstacleMap& map, const std::vector<Eigen::Vector3d>& points,
+                      std::size_t i0, std::size_t i1, double tol, double clearance,
+                      std::vector<Eigen::Vector3d>* out) {
+  const Eigen::Vector3d a = points[i0], b = points[i1];
+  std::size_t worst = i0;
+  double worst_d = -1.0;
+  const double len = (b - a).norm();
+  for (std::size_t k = i0 + 1; k < i1; ++k) {
+    const double d = len > 0.0 ? (points[k] - a).cross(b - a).norm() / len : (points[k] - a).norm();
+    if (d > worst_d) worst_d = d, worst = k;
+  }
+  if (worst != i0 && (worst_d > tol || !ChordIsClear(map, a, b, clearance))) {
+    SimplifyPolyline(map, points, i0, worst, tol, clearance, out);
+    SimplifyPolyline(map, points, worst, i1, tol, clearance, out);
+    return;
+  }
+  out->push_back(b);
+}
+
+// The re-centred guide (see the header): returns the new path, or an empty vector when no
+// sample moved or a piece of the new path would not keep `clearance` from the voxels.
+std::vector<Eigen::Vector3d> RecentredGuide(const ObstacleMap& map,
+                                            const std::vector<Eigen::Vector3d>& samples,
+                                            const std::vector<SegmentType>& types, double target,
+                                            const CorridorOptions& options, std::size_t* moved) {
+  *moved = 0;
+  const double circumradius = kHalfSqrt3 * map.resolution();
+  const double goal = target + circumradius;  // centre distance with `target` voxel clearance
+  const double min_step = kRecentreMinStepVoxels * map.resolution();
+  std::vector<Eigen::Vector3d> points = samples, scratch;
+  for (std::size_t k = 1; k + 1 < samples.size(); ++k) {
+    if (types[k] != SegmentType::kAttitudeAware) continue;
+    const Eigen::Vector3d tangent = (samples[k + 1] - samples[k - 1]).normalized();
+    Eigen::Vector3d q = samples[k];
+    Nearest near = NearestObstacle(map, q, goal, &scratch);
+    for (int iteration = 0; iteration < kRecentreMaxIterations && near.distance < goal; ++iteration) {
+      Eigen::Vector3d push = near.away - near.away.dot(tangent) * tangent;
+      if (push.norm() < kRecentreMinPush) break;
+      push.normalize();
+      bool improved = false;
+      for (double step = goal - near.distance; step >= min_step; step *= 0.5) {
+        const Eigen::Vector3d trial = q + step * push;
+        if ((trial - samples[k]).norm() > options.recentre_max_shift_m) continue;
+        const Nearest there = NearestObstacle(map, trial, goal, &scratch);
+        if (there.distance > near.distance + kArcEpsilon) {
+          q = trial, near = there, improved = true;
+          break;
+        }
+      }
+      if (!improved) break;
+    }
+    if ((q - samples[k]).norm() > kArcEpsilon) ++*moved, points[k] = q;
+  }
+  if (*moved == 0) return {};
+  const double clearance = std::max(options.min_seed_clearance_m, options.recentre_clearance_m);
+  std::vector<Eigen::Vector3d> path = {points.front()};
+  SimplifyPolyline(map, points, 0, points.size() - 1, options.recentre_tolerance_m, clearance, &path);
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    if (!ChordIsClear(map, path[i], path[i + 1], options.min_seed_clearance_m)) return {};
+  }
+  return path;
+}
 }  // namespace
 
 std::string CorridorOptions::Validate() const {
@@ -190,13 +299,24 @@ std::string CorridorOptions::Validate() const {
   if (!(firi_final_stretch >= 1.0) || !std::isfinite(firi_final_stretch)) {
     return "CorridorOptions.firi_final_stretch must be finite and >= 1";
   }
+  if (!(recentre_margin_m >= 0.0) || !std::isfinite(recentre_margin_m)) {
+    return "CorridorOptions.recentre_margin_m must be finite and >= 0";
+  }
+  if (!(recentre_max_shift_m >= 0.0) || !std::isfinite(recentre_max_shift_m)) {
+    return "CorridorOptions.recentre_max_shift_m must be finite and >= 0";
+  }
+  if (!positive(recentre_tolerance_m)) return "CorridorOptions.recentre_tolerance_m must be > 0";
+  if (!(recentre_clearance_m >= 0.0) || !std::isfinite(recentre_clearance_m)) {
+    return "CorridorOptions.recentre_clearance_m must be finite and >= 0";
+  }
   if (std::isnan(time_budget_ms) || time_budget_ms < 0.0) {
     return "CorridorOptions.time_budget_ms must be >= 0";
   }
   return "";
 }
 
-std::vector<JunctionCheck> CheckJunctions(const Corridor& corridor, double d_safe_m) {
+std::vector<JunctionCheck> CheckJunctions(const Corridor& corridor, double d_safe_m,
+                                          double att_room_m) {
   std::vector<JunctionCheck> checks;
   for (std::size_t i = 0; i + 1 < corridor.polytopes.size(); ++i) {
     const CorridorPolytope& p = corridor.polytopes[i];
@@ -210,6 +330,10 @@ std::vector<JunctionCheck> CheckJunctions(const Corridor& corridor, double d_saf
     if (centre) {
       check.witness = *centre;
       check.witness_margin_m = radius;
+    }
+    if (p.type == SegmentType::kAttitudeAware && q.type == SegmentType::kAttitudeAware) {
+      // Room for the body: every pose covers the ball of radius att_room_m about its origin.
+      check.body_room = check.intersects && radius >= att_room_m;
     }
     if (p.type != q.type) {
       // Room for the body: a centre with d_safe clearance in the Pos-SFC (Eq. 11) that is
@@ -303,6 +427,25 @@ CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Ve
       cores.push_back({sample_arc[k], sample_arc[j], options.att_seed_extension_m});
     }
     k = j;
+  }
+
+  // --- 1b. guide re-centring (see the header): the corridor of the re-centred guide ------
+  if (options.recentre_guide && !cores.empty()) {
+    std::size_t moved = 0;
+    const auto recentre_t0 = std::chrono::steady_clock::now();
+    const std::vector<Eigen::Vector3d> recentred = RecentredGuide(
+        map, result.guide_samples, result.guide_types, r_s + options.recentre_margin_m, options, &moved);
+    if (!recentred.empty()) {
+      CorridorOptions again = options;
+      again.recentre_guide = false;
+      again.time_budget_ms = std::max(0.0, options.time_budget_ms - MillisecondsSince(t0));
+      const double recentre_ms = MillisecondsSince(recentre_t0);
+      CorridorResult out = BuildCorridor(map, recentred, body, again);
+      out.stats.recentred_samples = moved;
+      out.stats.recentre_ms = recentre_ms;
+      out.stats.total_ms = MillisecondsSince(t0);
+      return out;
+    }
   }
 
   // --- 2-3. seeds and polytopes, repaired until every Pos/Att junction has body room -----
@@ -508,7 +651,7 @@ CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Ve
       }
     }
     seeds.swap(built);
-    result.junctions = CheckJunctions(result.corridor, d_safe);
+    result.junctions = CheckJunctions(result.corridor, d_safe, BodyInnerRadius(body));
     // Repair by construction: a Pos/Att junction without body room gets a longer Att seed
     // (more overlap with the open space on that side); when the seed cannot grow (at the
     // limit, or halfway to the next attitude-aware interval) the two intervals become one,
@@ -518,6 +661,9 @@ CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Ve
     bool extended = false;
     for (const JunctionCheck& j : result.junctions) {
       if (j.body_room) continue;
+      if (result.corridor.polytopes[j.first].type == result.corridor.polytopes[j.first + 1].type) {
+        continue;  // Att/Att: no seed extension gives it room (reported below)
+      }
       const bool att_first =
           result.corridor.polytopes[j.first].type == SegmentType::kAttitudeAware;
       const std::size_t att = att_first ? j.first : j.first + 1;
@@ -571,15 +717,25 @@ CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Ve
     }
   }
   std::ostringstream failures;
+  std::ostringstream thin;
   for (const JunctionCheck& j : result.junctions) {
-    if (!j.intersects || !j.body_room) {
+    const bool att_att = result.corridor.polytopes[j.first].type == SegmentType::kAttitudeAware &&
+                         result.corridor.polytopes[j.first + 1].type == SegmentType::kAttitudeAware;
+    if (!j.intersects || (!j.body_room && !att_att)) {
       ++result.stats.junction_failures;
       failures << " " << j.first << "/" << j.first + 1;
+    } else if (!j.body_room) {
+      ++result.stats.att_junctions_without_room;
+      thin << " " << j.first << "/" << j.first + 1;
     }
   }
   result.status = Status::kSuccess;
   if (result.stats.junction_failures > 0) {
     result.message = "junctions without room for the body after repair:" + failures.str();
+  }
+  if (result.stats.att_junctions_without_room > 0) {
+    result.message += std::string(result.message.empty() ? "" : "; ") +
+                      "Att/Att junctions thinner than the body:" + thin.str();
   }
   result.stats.total_ms = MillisecondsSince(t0);
   return result;

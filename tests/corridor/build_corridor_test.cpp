@@ -2,6 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+#include <utility>
+#include <vector>
+
 #include "guide/test_maps.hpp"
 #include "needle/core/hpolytope_geometry.hpp"
 #include "needle/guide/guide_path.hpp"
@@ -44,13 +49,23 @@ void ExpectSafeCorridor(const ObstacleMap& map, const CorridorResult& r, const s
       ASSERT_FALSE(Intersects(P, cube, 1e-6)) << what << " polytope " << i;
     }
   }
-  // Consecutive polytopes overlap; at Pos/Att junctions with room for the body.
+  // Consecutive polytopes overlap; at Pos/Att junctions with room for the body; Att/Att
+  // junctions without the body's ball are counted.
   ASSERT_EQ(r.junctions.size(), r.corridor.polytopes.size() - 1);
+  std::size_t att_thin = 0;
   for (const JunctionCheck& j : r.junctions) {
     const CorridorPolytope& p = r.corridor.polytopes[j.first];
     const CorridorPolytope& q = r.corridor.polytopes[j.first + 1];
     EXPECT_TRUE(j.intersects) << what << " junction " << j.first;
-    EXPECT_TRUE(j.body_room) << what << " junction " << j.first;
+    const bool att_att = p.type == SegmentType::kAttitudeAware && q.type == SegmentType::kAttitudeAware;
+    if (att_att) {
+      double radius = 0.0;
+      ASSERT_TRUE(ChebyshevCenter(IntersectPolytopes(p.polytope, q.polytope), &radius, kTol));
+      EXPECT_EQ(j.body_room, radius >= BodyShape().half_extents().minCoeff() - 1e-7) << what;
+      att_thin += !j.body_room;
+    } else {
+      EXPECT_TRUE(j.body_room) << what << " junction " << j.first;
+    }
     EXPECT_TRUE(p.polytope.Contains(j.witness, -1e-7));
     EXPECT_TRUE(q.polytope.Contains(j.witness, -1e-7));
     if (p.type != q.type) {
@@ -59,6 +74,7 @@ void ExpectSafeCorridor(const ObstacleMap& map, const CorridorResult& r, const s
     }
   }
   EXPECT_EQ(r.stats.junction_failures, 0u);
+  EXPECT_EQ(r.stats.att_junctions_without_room, att_thin) << what;
   EXPECT_EQ(r.stats.pos_count + r.stats.att_count, r.corridor.polytopes.size());
   EXPECT_EQ(r.guide_samples.size(), r.guide_types.size());
 }
@@ -292,6 +308,60 @@ TEST(BuildCorridor, GuideThroughAWallIsRejected) {
   EXPECT_NE(r.message.find("obstacle"), std::string::npos);
 }
 
+// The office's doorways (issue #4): the wall-hugging JPS guide made whole corridor
+// stretches attitude-aware and split the interval at a door's corner into two FIRI wedges
+// whose overlap held no body pose. With the re-centred guide every junction has room for
+// the body: Pos/Att the d_safe point, Att/Att the ball of the body's smallest half-extent,
+// which every pose covers (so CheckCorridorPassage's condition holds too), and each
+// Att-SFC's seed crosses a wall plane, i.e. bridges a doorway.
+TEST(BuildCorridor, OfficeDoorwaysHaveRoomForTheBody) {
+  const Scenario s = GenerateScenario("office", {});
+  const ObstacleMap map(s.cloud, s.bounds, s.resolution_m);
+  const CorridorResult r = CorridorFor(map, s.start, s.goal);
+  ExpectSafeCorridor(map, r, "office");
+  EXPECT_EQ(r.stats.att_junctions_without_room, 0u) << r.message;
+  EXPECT_GT(r.stats.recentred_samples, 0u);
+  const double body_ball = BodyShape().half_extents().minCoeff();
+  for (std::size_t i = 0; i + 1 < r.corridor.polytopes.size(); ++i) {
+    const CorridorPolytope& p = r.corridor.polytopes[i];
+    const CorridorPolytope& q = r.corridor.polytopes[i + 1];
+    const bool pos_p = p.type == SegmentType::kPositionOnly;
+    const bool pos_q = q.type == SegmentType::kPositionOnly;
+    if (pos_p && pos_q) continue;
+    double radius = 0.0;
+    ASSERT_TRUE(ChebyshevCenter(IntersectPolytopes(p.polytope, q.polytope), &radius, kTol)) << i;
+    EXPECT_GE(radius, pos_p || pos_q ? std::min(body_ball, r.d_safe_m) : body_ball) << "junction " << i;
+  }
+  // Wall planes: the centre lines of the ground truth's 0.2 m thick full-height slabs.
+  constexpr double kWallHalfM = 0.1, kDoorwaySeedMaxM = 3.0;
+  std::vector<std::pair<int, double>> walls;
+  for (const GroundTruthBox& box : s.ground_truth.boxes) {
+    for (int axis = 0; axis < 2; ++axis) {
+      if (std::abs(box.half_extents(axis) - kWallHalfM) < kTol && box.half_extents(1 - axis) > kWallHalfM) {
+        walls.emplace_back(axis, box.center(axis));
+      }
+    }
+  }
+  ASSERT_GE(r.corridor.count(SegmentType::kAttitudeAware), 1u);
+  for (const CorridorPolytope& p : r.corridor.polytopes) {
+    if (p.type != SegmentType::kAttitudeAware) continue;
+    const Eigen::Vector3d& a = p.seed_begin;
+    const Eigen::Vector3d& b = p.seed_end;
+    bool crosses = false;
+    for (const auto& [axis, at] : walls) crosses = crosses || (a(axis) - at) * (b(axis) - at) < 0.0;
+    EXPECT_TRUE(crosses) << "Att seed " << a.transpose() << " -> " << b.transpose();
+    EXPECT_LT((b - a).norm(), kDoorwaySeedMaxM) << "Att seed along a wall, not across a doorway";
+  }
+  // The guide as given reproduces the doorway without room, which the junction check names.
+  CorridorOptions as_given;
+  as_given.recentre_guide = false;
+  as_given.time_budget_ms = std::numeric_limits<double>::infinity();
+  const CorridorResult old = BuildCorridor(map, PlanGuidePath(map, s.start, s.goal).path, BodyShape(), as_given);
+  ASSERT_EQ(old.status, Status::kSuccess) << old.message;
+  EXPECT_GT(old.stats.att_junctions_without_room, 0u);
+  EXPECT_EQ(old.stats.recentred_samples, 0u);
+}
+
 TEST(BuildCorridor, OptionsAreValidated) {
   CorridorOptions o;
   EXPECT_EQ(o.Validate(), "");
@@ -312,6 +382,13 @@ TEST(BuildCorridor, OptionsAreValidated) {
   o = CorridorOptions{};
   o.max_att_seed_extension_m = 0.1;
   EXPECT_NE(o.Validate().find("max_att_seed_extension_m"), std::string::npos);
+  o = CorridorOptions{};
+  o.recentre_tolerance_m = 0.0;
+  EXPECT_NE(o.Validate().find("recentre_tolerance_m"), std::string::npos);
+  o = CorridorOptions{};
+  o.recentre_max_shift_m = -1.0;
+  EXPECT_NE(o.Validate().find("recentre_max_shift_m"), std::string::npos);
+  o = CorridorOptions{};
   const test::TestWorld world = test::SlotWorld(0.65);
   const ObstacleMap map = world.Map();
   o.time_budget_ms = 0.0;

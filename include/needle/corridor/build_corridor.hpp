@@ -9,6 +9,22 @@
 //    r_s + sqrt(3)/2 res, then the point-to-cube distance). Consecutive chi = 1 samples
 //    form an attitude-aware interval; its entrance is the first sample with chi = 1 after
 //    chi = 0 and its exit the last one before chi = 0 again.
+// 1b. Guide re-centring (our extension, CorridorOptions::recentre_guide): the guide is
+//    centre-feasible only and hugs walls (JPS cuts corners and then runs along the wall it
+//    touched), so on the office (2 m corridors, 1.07 m doors) whole corridor stretches came
+//    out attitude-aware, and at a door the interval split at the guide's corner into two Att
+//    seeds whose FIRI wedges overlapped in a 0.13 m sliver (no body pose fits: CheckJunctions
+//    below now tests Att/Att junctions too). So every attitude-aware sample is pushed across
+//    the guide (perpendicular to its local direction), away from its nearest obstacle voxel
+//    or map face, with accepted steps only where that distance grows, until its voxel
+//    clearance reaches r_s + recentre_margin_m or it moved recentre_max_shift_m: a sample
+//    by a wall of a wide corridor moves to where the bounding sphere is clear (it becomes
+//    position-only), a sample in a doorway settles near the opening's middle. The moved
+//    samples are simplified (Douglas-Peucker, recentre_tolerance_m, split further wherever a
+//    chord is closer than recentre_clearance_m to a voxel) and the corridor is built, once,
+//    for that path (guide_samples and guide_types describe it). Any chord closer than
+//    min_seed_clearance_m keeps the guide as given. Office: Att-SFCs 19 -> 6 (one per
+//    doorway), no Att/Att junction, the passage check passes.
 // 2. Seeds: each attitude-aware interval, extended by att_seed_extension_m on both sides,
 //    gives one Att seed (a straight chord; split at guide turning points only if the chord
 //    would not be free); the remaining position-only intervals are split at guide turning
@@ -65,10 +81,13 @@
 // endpoints (distance to a plane is affine along the piece) and otherwise through the
 // closest points (n^T (v - x) >= |v - s| for every x of the piece by the optimality of s).
 // Consecutive polytopes intersect; at a Pos/Att junction their intersection contains a
-// point with d_safe clearance from the Pos-SFC's faces (checked, see CheckJunctions). When
+// point with d_safe clearance from the Pos-SFC's faces, and at an Att/Att junction a ball of
+// the body's smallest half-extent (a cuboid body; checked, see CheckJunctions). When
 // a junction lacks that room, the corridor is rebuilt with the Att seed extended, or with
 // the attitude-aware interval merged into its neighbour (or run to the guide's end); any
-// junction still failing is counted in stats.junction_failures and named in `message`.
+// junction still failing is counted in stats.junction_failures, an Att/Att junction without
+// the body's ball (extensions cannot widen it) in stats.att_junctions_without_room; both are
+// named in `message`.
 #include <Eigen/Core>
 #include <optional>
 #include <string>
@@ -98,6 +117,16 @@ struct CorridorOptions {
   // Final RsI of an Att-SFC in the last MVIE's metric with its two long semi-axes scaled by
   // this (see FiriOptions::final_stretch); 1 = plain FIRI.
   double firi_final_stretch = 3.0;
+  // Guide re-centring (step 1b in the header): attitude-aware samples are pushed across the
+  // guide, away from their nearest obstacle, until their clearance reaches r_s +
+  // recentre_margin_m (or they moved recentre_max_shift_m); the new path (simplified within
+  // recentre_tolerance_m, every chord >= recentre_clearance_m from the voxels) replaces the
+  // guide. false: the guide as given.
+  bool recentre_guide = true;
+  double recentre_margin_m = 0.05;
+  double recentre_max_shift_m = 1.0;
+  double recentre_tolerance_m = 0.05;
+  double recentre_clearance_m = 0.1;
   double time_budget_ms = 200.0;
   std::string Validate() const;  // "" or the field and the broken constraint
 };
@@ -107,7 +136,8 @@ struct JunctionCheck {
   std::size_t first = 0;    // i
   bool intersects = false;  // P_i and P_{i+1} share a point
   // Pos/Att junctions: the intersection holds a point with FaceClearance >= d_safe in the
-  // Pos-SFC; other junctions: equal to `intersects`.
+  // Pos-SFC; Att/Att junctions: it holds a ball of radius att_room_m (see CheckJunctions);
+  // Pos/Pos junctions: equal to `intersects`.
   bool body_room = false;
   Eigen::Vector3d witness = Eigen::Vector3d::Zero();  // a point of the (shrunk) intersection
   double witness_margin_m = 0.0;  // its Chebyshev radius in that intersection
@@ -134,13 +164,18 @@ struct CorridorResult {
     std::size_t attitude_points = 0;
     std::size_t pos_count = 0;
     std::size_t att_count = 0;
-    std::size_t junction_failures = 0;   // after repair (0 on success)
+    std::size_t junction_failures = 0;   // after repair (0 on success), Pos/Att and Pos/Pos
+    // Att/Att junctions without the body's ball (not repaired: a longer seed does not widen
+    // them; the search's passage check turns one into no_path at once).
+    std::size_t att_junctions_without_room = 0;
     std::size_t repair_rounds = 0;       // seed extensions needed for body room
     std::size_t pos_seeds_with_clearance = 0;  // Pos seeds with d_safe face clearance
     std::size_t fallback_planes = 0;     // planes through closest points, not tangent
     std::size_t firi_iterations = 0;     // FIRI rounds over all Att-SFCs (last build)
     std::size_t firi_newton_steps = 0;   // their MVIE Newton steps (last build)
     std::size_t pos_seed_splits = 0;     // extra Pos pieces from body-room splits (last build)
+    std::size_t recentred_samples = 0;   // guide samples moved by re-centring (0: guide as given)
+    double recentre_ms = 0.0;            // re-centring the guide (part of total_ms)
   } stats;
 };
 
@@ -150,7 +185,10 @@ struct CorridorResult {
 CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Vector3d>& guide_path,
                              const BodyShape& body, const CorridorOptions& options = {});
 
-// Overlap check of consecutive polytopes (see JunctionCheck).
-std::vector<JunctionCheck> CheckJunctions(const Corridor& corridor, double d_safe_m);
+// Overlap check of consecutive polytopes (see JunctionCheck). att_room_m: the ball an
+// Att/Att junction's intersection must hold (BuildCorridor: the body's smallest half-extent
+// for a cuboid body, the ball every pose covers; 0: non-empty is enough).
+std::vector<JunctionCheck> CheckJunctions(const Corridor& corridor, double d_safe_m,
+                                          double att_room_m = 0.0);
 
 }  // namespace needle
