@@ -6,6 +6,7 @@
 #include "needle/core/hpolytope_geometry.hpp"
 #include "needle/planner/planner.hpp"
 #include "needle/scenario/generators.hpp"
+#include "needle/verify/verifier.hpp"
 
 namespace needle {
 namespace {
@@ -36,6 +37,31 @@ TEST(Office, CorridorThroughTheDoorwaysIsPassable) {
   const CorridorResult old = BuildCorridor(map.map(), guide.path, body, as_given);
   ASSERT_EQ(old.status, Status::kSuccess) << old.message;
   EXPECT_FALSE(CheckCorridorPassage(old.corridor, body, check, options.search.region_lookahead).passable);
+}
+
+// The whole plan through that corridor, checked by the independent verifier. The search
+// needs ~46k expansions here, beyond its default 1 s budget, so the budgets are raised (a
+// cap, not a timing assertion: the node budget keeps the test deterministic).
+TEST(Office, PlansAVerifiedTrajectoryWithALargerSearchBudget) {
+  constexpr double kBudgetMs = 120000.0;
+  constexpr std::size_t kMaxNodes = 600000;
+  const Scenario s = GenerateScenario("office", {});
+  PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  options.time_budget_ms = kBudgetMs;
+  options.search.time_budget_ms = kBudgetMs;
+  options.search.max_nodes = kMaxNodes;
+  const BodyShape body;
+  const PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide, body);
+  State start, goal;
+  start.position = s.start;
+  goal.position = s.goal;
+  const PlanResult plan = PlanTrajectory(map, start, goal, body, VehicleLimits{}, options);
+  ASSERT_EQ(plan.status, Status::kSuccess) << plan.message;
+  VerifyOptions v;
+  v.yaw_fallback_rad = plan.start_yaw_rad;
+  const VerifyResult verify = VerifyTrajectory(plan.trajectory, body, s.ground_truth, v);
+  EXPECT_TRUE(verify.ok()) << verify.message << " clearance " << verify.min_clearance_m;
+  EXPECT_GE(plan.corridor.corridor.count(SegmentType::kAttitudeAware), 1u);
 }
 
 }  // namespace

@@ -23,8 +23,12 @@
 //    samples are simplified (Douglas-Peucker, recentre_tolerance_m, split further wherever a
 //    chord is closer than recentre_clearance_m to a voxel) and the corridor is built, once,
 //    for that path (guide_samples and guide_types describe it). Any chord closer than
-//    min_seed_clearance_m keeps the guide as given. Office: Att-SFCs 19 -> 6 (one per
-//    doorway), no Att/Att junction, the passage check passes.
+//    min_seed_clearance_m keeps the guide as given. Office: Att-SFCs 19 -> 7 (one per
+//    doorway), no Att/Att junction, the passage check passes, and the search finds a
+//    verified plan in 46034 expansions (more than its default 1 s budget allows). Measured
+//    and not taken: pushing also the position-only samples within att_seed_extension_m of
+//    an interval (fewer kinks; office 25101 expansions) made the repairs of forest seed 2's
+//    centre-grid corridor run its attitude-aware region to the start.
 // 2. Seeds: each attitude-aware interval, extended by att_seed_extension_m on both sides,
 //    gives one Att seed (a straight chord; split at guide turning points only if the chord
 //    would not be free); the remaining position-only intervals are split at guide turning
