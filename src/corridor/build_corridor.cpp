@@ -32,9 +32,9 @@ constexpr double kMinChordStepVoxels = 0.25;       // ChordIsClear's shortest st
 // Guide re-centring: pushes per sample, the shortest trial step (voxels), and the smallest
 // component of the push direction across the guide that still moves a sample.
 constexpr int kRecentreMaxIterations = 24;
-constexpr std::size_t kCuboidVertices = 8;
 constexpr double kRecentreMinStepVoxels = 0.05;
 constexpr double kRecentreMinPush = 1e-3;
+constexpr std::size_t kCuboidVertices = 8;
 
 // Parameter intervals of the chord [a, b] closer than `clear` to some voxel (merged, sorted).
 // Each interval is widened to the bisection bracket's outer points, so the points outside
@@ -164,7 +164,6 @@ SphereTest BoundingSphereTest(const ObstacleMap& map, const Eigen::Vector3d& q, 
   return {false, 0.0};
 }
 
-
 // Radius of the ball about the body origin inside the body at every attitude: the smallest
 // half-extent of a cuboid centred on its origin (the paper's Eq. 17 body, as BodyShape::Cuboid
 // stores it), 0 for other bodies.
@@ -237,7 +236,9 @@ std::vector<Eigen::Vector3d> RecentredGuide(const ObstacleMap& map,
   std::vector<Eigen::Vector3d> points = samples, scratch;
   for (std::size_t k = 1; k + 1 < samples.size(); ++k) {
     if (types[k] != SegmentType::kAttitudeAware) continue;
-    const Eigen::Vector3d tangent = (samples[k + 1] - samples[k - 1]).normalized();
+    const Eigen::Vector3d chord = samples[k + 1] - samples[k - 1];
+    if (chord.norm() < kArcEpsilon) continue;  // no direction to push across
+    const Eigen::Vector3d tangent = chord.normalized();
     Eigen::Vector3d q = samples[k];
     Nearest near = NearestObstacle(map, q, goal, &scratch);
     for (int iteration = 0; iteration < kRecentreMaxIterations && near.distance < goal; ++iteration) {
@@ -267,6 +268,7 @@ std::vector<Eigen::Vector3d> RecentredGuide(const ObstacleMap& map,
   }
   return path;
 }
+
 }  // namespace
 
 std::string CorridorOptions::Validate() const {
