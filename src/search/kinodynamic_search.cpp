@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
+#include <string>
 #include <utility>
 
 #include "needle/search/dynamic_limits.hpp"
@@ -321,24 +322,20 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
   // moves by u_max tau^2 / 2, far less than a cell): the search would report "no path" for
   // any start at rest. Say so instead.
   if (order == 2) {
-    auto too_coarse = [&](double cell, double tau) { return cell > u_max * tau * (1.0 + kCellSlack); };
-    if (too_coarse(options.velocity_cell_mps, options.primitive_duration_s)) {
-      return Fail(std::move(result), Status::kInvalidInput,
-                  "SearchOptions: velocity_cell_mps " + std::to_string(options.velocity_cell_mps) +
-                      " exceeds one primitive's largest velocity change u_max * primitive_duration_s = " +
-                      std::to_string(u_max * options.primitive_duration_s) +
-                      " (successors would be duplicates of their parent)",
-                  t0);
+    // "" or why `cell` is too coarse for primitives of duration tau.
+    auto coarse_cell = [&](const char* cell_name, double cell, const char* tau_name, double tau) {
+      if (cell <= u_max * tau * (1.0 + kCellSlack)) return std::string();
+      return std::string("SearchOptions: ") + cell_name + " " + std::to_string(cell) +
+             " exceeds one primitive's largest velocity change u_max * " + tau_name + " = " +
+             std::to_string(u_max * tau) + " (successors would be duplicates of their parent)";
+    };
+    std::string error = coarse_cell("velocity_cell_mps", options.velocity_cell_mps,
+                                    "primitive_duration_s", options.primitive_duration_s);
+    if (error.empty() && options.att_lattice_enabled) {
+      error = coarse_cell("att_velocity_cell_mps", options.att_velocity_cell_mps,
+                          "att_primitive_duration_s", options.att_primitive_duration_s);
     }
-    if (options.att_lattice_enabled &&
-        too_coarse(options.att_velocity_cell_mps, options.att_primitive_duration_s)) {
-      return Fail(std::move(result), Status::kInvalidInput,
-                  "SearchOptions: att_velocity_cell_mps " + std::to_string(options.att_velocity_cell_mps) +
-                      " exceeds u_max * att_primitive_duration_s = " +
-                      std::to_string(u_max * options.att_primitive_duration_s) +
-                      " (successors would be duplicates of their parent)",
-                  t0);
-    }
+    if (!error.empty()) return Fail(std::move(result), Status::kInvalidInput, error, t0);
   }
   const double rho = options.time_penalty.value_or(4.0 * u_max * u_max);  // sec. 5.2
   const double w = options.heuristic_weight;
