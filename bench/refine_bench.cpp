@@ -384,6 +384,7 @@ std::string Causes(const FailureCounts& f) {
   add("thrust", f.thrust);
   add("tilt", f.tilt);
   add("diverged", f.diverged);
+  add("unreachable", f.unreachable);
   return s.empty() ? "-" : s;
 }
 
@@ -459,6 +460,7 @@ void PrintSummary(const std::vector<PlannedCase>& cases, const Variant& variant)
       forest_causes.thrust += r.stats.fallback_causes.thrust;
       forest_causes.tilt += r.stats.fallback_causes.tilt;
       forest_causes.diverged += r.stats.fallback_causes.diverged;
+      forest_causes.unreachable += r.stats.fallback_causes.unreachable;
     }
   }
   std::printf("\nforest (%zu planned of seeds 1..%d): median over seeds of the per-seed medians: "

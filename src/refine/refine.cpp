@@ -34,6 +34,8 @@ constexpr int kMaxSampleDoublings = 8;
 constexpr double kScaleEps = 1e-9;
 // Upper bound of max_retime_scale: beyond it the run is so slow that fallback is the answer.
 constexpr double kMaxRetimeScaleBound = 100.0;
+// Slack of the screen (m/s): rounding only, so that it never rejects what could certify.
+constexpr double kScreenTolerance = 1e-9;
 // Upper bound of max_run_splits: each split costs a full retiming schedule per part.
 constexpr int kMaxRunSplits = 64;
 // A retimed attempt whose violation of the same limit exceeds the previous scale's by this
@@ -127,6 +129,16 @@ struct Verdict {
 
 }  // namespace
 
+double MaxVelocityChange(double a0, double a1, double duration_s, double max_acceleration_mps2,
+                         double max_jerk_mps3) {
+  const double T = duration_s, A = max_acceleration_mps2, J = max_jerk_mps3;
+  if (std::abs(a1 - a0) > J * T) return -std::numeric_limits<double>::infinity();
+  const double peak = 0.5 * (a0 + a1 + J * T);  // where the two ramps meet
+  if (peak >= A) return A * T - (A - a0) * (A - a0) / (2.0 * J) - (A - a1) * (A - a1) / (2.0 * J);
+  const double up = (peak - a0) / J, down = (peak - a1) / J;
+  return a0 * up + 0.5 * J * up * up + a1 * down + 0.5 * J * down * down;
+}
+
 std::string_view ToString(RefineFailure failure) {
   switch (failure) {
     case RefineFailure::kNone: return "none";
@@ -137,6 +149,7 @@ std::string_view ToString(RefineFailure failure) {
     case RefineFailure::kThrust: return "thrust";
     case RefineFailure::kTilt: return "tilt";
     case RefineFailure::kDiverged: return "diverged";
+    case RefineFailure::kUnreachable: return "velocity change out of reach";
   }
   return "unknown";
 }
@@ -151,6 +164,7 @@ void FailureCounts::Add(RefineFailure failure) {
     case RefineFailure::kThrust: ++thrust; break;
     case RefineFailure::kTilt: ++tilt; break;
     case RefineFailure::kDiverged: ++diverged; break;
+    case RefineFailure::kUnreachable: ++unreachable; break;
   }
 }
 
@@ -394,6 +408,24 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
       for (JunctionState& j : problem.initial_junctions) {
         j.col(1) /= scale;
         j.col(2) /= scale * scale;
+      }
+      // Screen (a necessary condition, exact for the limits the certificate holds): can the
+      // span's velocity change be reached at all within a_max and j_max at this duration?
+      {
+        double T = 0.0;
+        for (double d : problem.durations_s) T += d;
+        const double A = options.limits.max_acceleration_mps2, J = options.limits.max_jerk_mps3;
+        for (int ax = 0; ax < 3; ++ax) {
+          const double a0 = problem.start(ax, 2), a1 = problem.goal(ax, 2);
+          const double dv = problem.goal(ax, 1) - problem.start(ax, 1);
+          const double hi = MaxVelocityChange(a0, a1, T, A, J);
+          const double lo = -MaxVelocityChange(-a0, -a1, T, A, J);
+          const double excess = std::max(dv - hi, lo - dv);
+          if (excess > kScreenTolerance) {
+            ++result.stats.attempts_screened;
+            return {RefineFailure::kUnreachable, run.begin, excess};
+          }
+        }
       }
       Verdict verdict;
       for (int doubling = 0; doubling <= options.max_sample_doublings; ++doubling) {

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -408,10 +410,42 @@ void AppendPrimitive(Trajectory& t, const Eigen::Vector3d& u, SegmentType type, 
                                                 type == SegmentType::kAttitudeAware ? 0 : 1));
 }
 
+// The screen's bound is attained (trapezoid and triangle profiles in closed form) and never
+// beaten: random jerk-limited acceleration profiles within a_max stay inside the range.
+TEST(MaxVelocityChange, IsTheLargestIntegralOfAJerkLimitedAcceleration) {
+  constexpr double kA = 10.0, kJ = 60.0;
+  // Trapezoid: 0 -> 10 in 1/6 s, hold, 10 -> 0 in 1/6 s over 1 s: 10 - 2 * 10 / 12.
+  EXPECT_NEAR(MaxVelocityChange(0.0, 0.0, 1.0, kA, kJ), 10.0 - 2.0 * 100.0 / 120.0, 1e-12);
+  // Triangle: 0 -> 3 -> 0 over 0.1 s (the peak 3 < a_max): area 0.15.
+  EXPECT_NEAR(MaxVelocityChange(0.0, 0.0, 0.1, kA, kJ), 0.15, 1e-12);
+  // Accelerations 10 apart need 1/6 s of jerk at the limit.
+  EXPECT_EQ(MaxVelocityChange(-5.0, 5.0, 0.1, kA, kJ), -std::numeric_limits<double>::infinity());
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), duration(0.05, 1.0);
+  constexpr int kSteps = 400;
+  for (int trial = 0; trial < 500; ++trial) {
+    const double T = duration(rng), dt = T / kSteps;
+    double a = kA * unit(rng), integral = 0.0;
+    const double a0 = a;
+    for (int i = 0; i < kSteps; ++i) {  // a random walk with |da/dt| <= J, |a| <= A
+      const double next = std::clamp(a + kJ * dt * unit(rng), -kA, kA);
+      integral += 0.5 * (a + next) * dt;
+      a = next;
+    }
+    const double hi = MaxVelocityChange(a0, a, T, kA, kJ);
+    const double lo = -MaxVelocityChange(-a0, -a, T, kA, kJ);
+    EXPECT_LE(integral, hi + 1e-9) << "trial " << trial;
+    EXPECT_GE(integral, lo - 1e-9) << "trial " << trial;
+  }
+}
+
 // A single position-only segment between two fixed ones whose acceleration is +10 m/s^2
 // while its own is -10: the only C2 piece (the quintic Hermite of the fixed states) must
 // average -10 over 0.1 s starting and ending at +10, so its acceleration dips far below
-// -a_max at every scale. The fallback is counted as an acceleration failure and named.
+// -a_max at every scale. The screen before the QP sees it: no acceleration profile from +10
+// to +10 within a_max and j_max integrates to the segment's velocity change of -1 m/s
+// (the least it reaches is +0.85 m/s at 0.1 s), so the fallback is counted as
+// "unreachable" and named, without a QP.
 TEST(RefineTrajectory, FallbackCauseIsCountedAndNamed) {
   RefineOptions o;
   State s;
@@ -427,9 +461,12 @@ TEST(RefineTrajectory, FallbackCauseIsCountedAndNamed) {
   ExpectValidRefinement(c, r, o);
   EXPECT_EQ(r.stats.runs_fallback, 1u);
   EXPECT_EQ(r.stats.segments_kept, 1u);
-  EXPECT_EQ(r.stats.fallback_causes.acceleration, 1u);
+  EXPECT_EQ(r.stats.fallback_causes.unreachable, 1u);
   EXPECT_EQ(r.stats.fallback_causes.total(), 1u);
-  EXPECT_NE(r.message.find("acceleration (segment 1"), std::string::npos) << r.message;
+  EXPECT_GE(r.stats.attempts_screened, 1u);
+  EXPECT_EQ(r.stats.attempts, 0u);  // no QP was solved
+  EXPECT_NE(r.message.find("velocity change out of reach (segment 1, 1.85)"), std::string::npos)
+      << r.message;
   // Retiming makes it worse (the same boundary velocities over a longer time), so the
   // schedule stops early, and says so.
   EXPECT_NE(r.message.find("retiming stopped"), std::string::npos) << r.message;

@@ -184,8 +184,22 @@ enum class RefineFailure {
   kThrust,        // |a + g e3| outside [min, max] thrust
   kTilt,          // tilt above max_tilt (or a_z + g <= 0)
   kDiverged,      // the solver returned non-finite junction states
+  // No acceleration profile within a_max and j_max between the span's end accelerations
+  // reaches its velocity change at that duration (screened before the QP: a necessary
+  // condition, so the certificate could not have passed either).
+  kUnreachable,
 };
 std::string_view ToString(RefineFailure failure);
+
+// The largest velocity change over duration_s (one axis) of an acceleration profile a(t) with
+// a(0) = a0, a(T) = a1, |a| <= max_acceleration and |da/dt| <= max_jerk: it ramps up from a0
+// and down to a1 at max_jerk, capped at max_acceleration (a trapezoid, or a triangle when T
+// is short); -infinity when no such profile exists (|a1 - a0| > max_jerk T). The smallest is
+// -MaxVelocityChange(-a0, -a1, ...). RefineTrajectory screens every attempt with it before
+// the QP: a span whose v1 - v0 lies outside that range has no trajectory within the limits
+// at that duration (RefineFailure::kUnreachable). Preconditions: |a0|, |a1| <= max_acceleration.
+double MaxVelocityChange(double a0, double a1, double duration_s, double max_acceleration_mps2,
+                         double max_jerk_mps3);
 
 struct FailureCounts {
   std::size_t corridor = 0;
@@ -195,9 +209,10 @@ struct FailureCounts {
   std::size_t thrust = 0;
   std::size_t tilt = 0;
   std::size_t diverged = 0;
+  std::size_t unreachable = 0;
   void Add(RefineFailure failure);
   std::size_t total() const {
-    return corridor + velocity + acceleration + jerk + thrust + tilt + diverged;
+    return corridor + velocity + acceleration + jerk + thrust + tilt + diverged + unreachable;
   }
 };
 
@@ -247,6 +262,7 @@ struct RefineResult {
     double certify_ms = 0.0;  // the exact post-solve certificate
     std::size_t attempts = 0;               // QP solves (retiming scales x sample doublings)
     std::size_t attempts_unconstrained = 0; // ... settled by the banded solve alone (no ADMM)
+    std::size_t attempts_screened = 0;  // scales rejected before the QP (kUnreachable)
     // Why the spans kept as searched failed: the first check the last attempt (largest
     // scale) failed, once per kept span (a whole run, or one segment split off a run).
     FailureCounts fallback_causes;
