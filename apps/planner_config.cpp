@@ -118,6 +118,11 @@ std::vector<Field<CorridorOptions>> CorridorFields() {
       {"firi_max_iterations", &C::firi_max_iterations},
       {"firi_min_volume_growth", &C::firi_min_volume_growth},
       {"firi_final_stretch", &C::firi_final_stretch},
+      {"recentre_guide", &C::recentre_guide},
+      {"recentre_margin_m", &C::recentre_margin_m},
+      {"recentre_max_shift_m", &C::recentre_max_shift_m},
+      {"recentre_tolerance_m", &C::recentre_tolerance_m},
+      {"recentre_clearance_m", &C::recentre_clearance_m},
       {"time_budget_ms", &C::time_budget_ms},
   };
 }
