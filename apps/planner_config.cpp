@@ -96,6 +96,8 @@ std::vector<Field<SearchOptions>> SearchFields() {
       {"max_shot_duration_steps", &S::max_shot_duration_steps},
       {"att_lattice_enabled", &S::att_lattice_enabled},
       {"att_input_samples_per_side", &S::att_input_samples_per_side},
+      {"att_first_samples_per_side", &S::att_first_samples_per_side},
+      {"att_first_budget_fraction", &S::att_first_budget_fraction},
       {"att_primitive_duration_s", &S::att_primitive_duration_s},
       {"att_position_cell_m", &S::att_position_cell_m},
       {"att_velocity_cell_mps", &S::att_velocity_cell_mps},

@@ -210,6 +210,10 @@ std::string SearchOptions::Validate() const {
     return "att_ramp_budget_fraction must be in (0, 1]";
   }
   if (att_input_samples_per_side < 1) return "att_input_samples_per_side must be >= 1";
+  if (att_first_samples_per_side < 0) return "att_first_samples_per_side must be >= 0";
+  if (!(att_first_budget_fraction > 0.0 && att_first_budget_fraction <= 1.0)) {
+    return "att_first_budget_fraction must be in (0, 1]";
+  }
   if (!positive(att_primitive_duration_s)) return "att_primitive_duration_s must be finite and > 0";
   if (!positive(att_position_cell_m)) return "att_position_cell_m must be finite and > 0";
   if (!positive(att_velocity_cell_mps)) return "att_velocity_cell_mps must be finite and > 0";
@@ -609,14 +613,45 @@ SearchResult SearchHierarchical(const Corridor& corridor, const State& start, co
       return r;
     }
   }
-  const bool ramps = options.integrator_order == 2 && options.att_lattice_enabled &&
-                     options.att_acceleration_ramps;
-  if (!ramps) return KinodynamicSearch(validator, start, goal, limits, options, workspace);
   SearchWorkspace local;
   SearchWorkspace* ws = workspace != nullptr ? workspace : &local;
+  // SearchOptions::att_first_samples_per_side: the coarse attitude lattice first.
+  auto lattice_search = [&](const SearchOptions& o) {
+    const int coarse_r = o.att_first_samples_per_side;
+    const bool two_stage = o.att_lattice_enabled && coarse_r > 0 &&
+                           coarse_r < o.att_input_samples_per_side;
+    if (!two_stage) {
+      SearchResult r = KinodynamicSearch(validator, start, goal, limits, o, ws);
+      r.stats.att_samples_per_side = o.att_input_samples_per_side;
+      return r;
+    }
+    SearchOptions coarse = o;
+    coarse.att_input_samples_per_side = coarse_r;
+    coarse.time_budget_ms = o.time_budget_ms * o.att_first_budget_fraction;
+    SearchResult first = KinodynamicSearch(validator, start, goal, limits, coarse, ws);
+    first.stats.att_samples_per_side = coarse_r;
+    if (first.status != Status::kTimeout && first.status != Status::kNoPath) return first;
+    SearchOptions fine = o;
+    fine.time_budget_ms = std::max(0.0, o.time_budget_ms - first.stats.time_ms);
+    if (!(fine.time_budget_ms > 0.0)) return first;
+    SearchResult second = KinodynamicSearch(validator, start, goal, limits, fine, ws);
+    second.stats.att_samples_per_side = o.att_input_samples_per_side;
+    second.stats.coarse_attempt_ms = first.stats.time_ms;
+    second.stats.time_ms += first.stats.time_ms;
+    const std::string why = "nothing on the r = " + std::to_string(coarse_r) +
+                            " attitude lattice (" + first.message + ")";
+    second.message = second.status == Status::kSuccess ? why
+                                                       : why + "; r = " +
+                                                             std::to_string(o.att_input_samples_per_side) +
+                                                             ": " + second.message;
+    return second;
+  };
+  const bool ramps = options.integrator_order == 2 && options.att_lattice_enabled &&
+                     options.att_acceleration_ramps;
+  if (!ramps) return lattice_search(options);
   SearchOptions first = options;
   first.time_budget_ms = options.time_budget_ms * options.att_ramp_budget_fraction;
-  SearchResult ramped = KinodynamicSearch(validator, start, goal, limits, first, ws);
+  SearchResult ramped = lattice_search(first);
   ramped.stats.att_ramps = true;
   const bool retry = (ramped.status == Status::kTimeout || ramped.status == Status::kNoPath) &&
                      options.att_ramp_budget_fraction < 1.0;
@@ -625,7 +660,7 @@ SearchResult SearchHierarchical(const Corridor& corridor, const State& start, co
   second.att_acceleration_ramps = false;
   second.time_budget_ms = std::max(0.0, options.time_budget_ms - ramped.stats.time_ms);
   if (!(second.time_budget_ms > 0.0)) return ramped;
-  SearchResult stepped = KinodynamicSearch(validator, start, goal, limits, second, ws);
+  SearchResult stepped = lattice_search(second);
   stepped.stats.att_ramps = false;
   stepped.stats.ramp_attempt_ms = ramped.stats.time_ms;
   stepped.stats.time_ms += ramped.stats.time_ms;

@@ -42,9 +42,9 @@ TEST(Office, CorridorThroughTheDoorwaysIsPassable) {
 // The whole plan through that corridor, checked by the independent verifier. The search
 // needs ~46k expansions here, beyond its default 1 s budget, so the budgets are raised (a
 // cap, not a timing assertion: the node budget keeps the test deterministic), and the
-// attitude-critical lattice is the r = 4 one (a subset of the default r = 8, which the 35 / 55
-// deg windows need; with r = 8 this plan also succeeds and verifies, in ~75 s here instead
-// of ~12 s).
+// attitude-critical lattice is the r = 4 one only (the default tries it on a tenth of the
+// budget and then r = 8, which the 35 / 55 deg windows need; with r = 8 this plan also
+// succeeds and verifies, in ~75 s here instead of ~12 s).
 TEST(Office, PlansAVerifiedTrajectoryWithALargerSearchBudget) {
   constexpr double kBudgetMs = 120000.0;
   constexpr std::size_t kMaxNodes = 600000;

@@ -131,22 +131,23 @@ TEST(Planner, NarrowGapPlansWithRampsOrSaysItUsedSteps) {
 
 class WindowAngles : public ::testing::TestWithParam<double> {};
 
-// The window is bridged by an Att-SFC. Planning through it does not succeed yet (the
-// search exhausts its budget: the voxelised, rotated window leaves the Att-SFC too little
-// room, see issue 4), so what is asserted is what must hold regardless: the planner either
-// returns a trajectory the verifier accepts or a failure status, never an unsafe success.
-TEST_P(WindowAngles, BridgedByAnAttSfcAndNeverUnsafe) {
+// The window is bridged by an Att-SFC and planned through, verified, rolled (paper Fig. 7).
+// The 45 deg window plans on the coarse (r = 4) attitude lattice; 35 and 55 deg need the
+// r = 8 one, which the search falls back to after its coarse stage finds nothing. A
+// generous budget keeps the outcome independent of the machine's load.
+TEST_P(WindowAngles, PlannedVerifiedAndRolled) {
   ScenarioParameters p;
   p.window_angle_deg = GetParam();
-  const Planned r = PlanScenario("window", p, PlannerOptions::ForMethod(PlannerMethod::kNeedle));
+  PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  options.search.time_budget_ms = 10000.0;
+  const Planned r = PlanScenario("window", p, options);
   EXPECT_GE(r.plan.corridor.corridor.count(SegmentType::kAttitudeAware), 1u);
-  if (r.plan.status == Status::kSuccess) {
-    EXPECT_TRUE(r.verify.ok()) << r.verify.message;
-    EXPECT_GT(r.verify.max_tilt_rad, 0.3);  // it must roll to pass a window 0.5 m high
-  } else {
-    EXPECT_TRUE(r.plan.status == Status::kTimeout || r.plan.status == Status::kNoPath) << r.plan.message;
-    EXPECT_TRUE(r.plan.trajectory.empty());
-  }
+  ASSERT_EQ(r.plan.status, Status::kSuccess) << r.plan.message;
+  EXPECT_TRUE(r.verify.ok()) << r.verify.message;
+  EXPECT_GT(r.verify.max_tilt_rad, 0.3);  // it must roll to pass a window 0.5 m high
+  const bool needs_fine = GetParam() != 45.0;
+  EXPECT_EQ(r.plan.search.att_samples_per_side, needs_fine ? 8 : 4) << r.plan.message;
+  EXPECT_EQ(r.plan.search.coarse_attempt_ms > 0.0, needs_fine);
 }
 
 INSTANTIATE_TEST_SUITE_P(PaperAngles, WindowAngles, ::testing::Values(35.0, 45.0, 55.0));

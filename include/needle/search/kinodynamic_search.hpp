@@ -131,6 +131,17 @@ struct SearchOptions {
   // a_z = -7.5 on a 10/6 lattice). Cost: 17^3 instead of 9^3 inputs per attitude-critical
   // expansion (gap 0.65 m: search ~3 -> ~12 ms); the forest, without Att-SFCs, is unchanged.
   int att_input_samples_per_side = 8;
+  // Coarse lattice first: the search runs with r = att_first_samples_per_side in
+  // attitude-critical nodes on att_first_budget_fraction of the budget, and only if that
+  // finds nothing (timeout, node budget, no path) with att_input_samples_per_side on the
+  // rest. Why: most passages (the gaps, the 45 deg window, the office's doorways) plan on
+  // the r = 4 lattice, where an attitude-critical expansion tries 9^3 instead of 17^3
+  // inputs (office with raised budgets: ~12 s instead of ~77 s); the 35 / 55 deg windows
+  // need r = 8 and pay the failed first stage (0.1 of the budget: ~0.1 s of 1 s, against
+  // 19 / 26 ms with r = 8 alone). 0 (or >= att_input_samples_per_side): one stage,
+  // att_input_samples_per_side only.
+  int att_first_samples_per_side = 4;
+  double att_first_budget_fraction = 0.1;
   double att_primitive_duration_s = 0.1;  // tau in attitude-critical nodes
   double att_position_cell_m = 0.05;
   double att_velocity_cell_mps = 0.25;
@@ -197,6 +208,10 @@ struct SearchResult {
     // constant-acceleration one (included in time_ms).
     bool att_ramps = false;
     double ramp_attempt_ms = 0.0;
+    // r of the attitude-critical lattice the result was found with, and the time a failed
+    // coarse-first stage took before it (included in time_ms).
+    int att_samples_per_side = 0;
+    double coarse_attempt_ms = 0.0;
   } stats;
 };
 
