@@ -268,27 +268,27 @@ void ObstacleMap::PointsWithin(const Eigen::Vector3d& q, double radius_m,
 
 void ObstacleMap::PointsInBox(const Eigen::AlignedBox3d& box,
                               std::vector<Eigen::Vector3d>* out) const {
-  if (out == nullptr) throw std::invalid_argument("ObstacleMap::PointsInBox: out is null");
-  out->clear();
-  if (box.isEmpty()) return;
-  if (!box.min().allFinite() || !box.max().allFinite()) {
-    throw std::invalid_argument("ObstacleMap::PointsInBox: box must be finite");
-  }
-  CollectInBox(grid_points_, box, out);
-  for (const Eigen::Vector3d& p : off_grid_points_) {
-    if (box.contains(p)) out->push_back(p);
-  }
+  QueryBox(grid_points_, box, out, "PointsInBox");
 }
 
 void ObstacleMap::SurfacePointsInBox(const Eigen::AlignedBox3d& box,
                                      std::vector<Eigen::Vector3d>* out) const {
-  if (out == nullptr) throw std::invalid_argument("ObstacleMap::SurfacePointsInBox: out is null");
+  QueryBox(surface_points_, box, out, "SurfacePointsInBox");
+}
+
+// The box queries' common part: argument checks, the sorted grid points, then the points
+// off the grid one by one.
+void ObstacleMap::QueryBox(const SortedPoints& sorted, const Eigen::AlignedBox3d& box,
+                           std::vector<Eigen::Vector3d>* out, const char* query) const {
+  if (out == nullptr) {
+    throw std::invalid_argument(std::string("ObstacleMap::") + query + ": out is null");
+  }
   out->clear();
   if (box.isEmpty()) return;
   if (!box.min().allFinite() || !box.max().allFinite()) {
-    throw std::invalid_argument("ObstacleMap::SurfacePointsInBox: box must be finite");
+    throw std::invalid_argument(std::string("ObstacleMap::") + query + ": box must be finite");
   }
-  CollectInBox(surface_points_, box, out);
+  CollectInBox(sorted, box, out);
   for (const Eigen::Vector3d& p : off_grid_points_) {
     if (box.contains(p)) out->push_back(p);
   }

@@ -107,6 +107,8 @@ class ObstacleMap {
     std::vector<std::uint32_t> row_begin;
     void Finish(std::size_t rows, std::size_t row_length);
   };
+  void QueryBox(const SortedPoints& sorted, const Eigen::AlignedBox3d& box,
+                std::vector<Eigen::Vector3d>* out, const char* query) const;
   void CollectInBox(const SortedPoints& sorted, const Eigen::AlignedBox3d& box,
                     std::vector<Eigen::Vector3d>* out) const;
   SortedPoints grid_points_;
