@@ -21,16 +21,7 @@ struct BodyModel {
   bool cuboid = false;
 };
 
-BodyModel MakeBodyModel(const BodyShape& body) {
-  BodyModel m{body, false};
-  const Eigen::Vector3d& h = body.half_extents();
-  if (body.vertices().size() != 8) return m;
-  for (const Eigen::Vector3d& q : body.vertices()) {
-    if (q.cwiseAbs() != h) return m;
-  }
-  m.cuboid = true;  // eight distinct sign patterns of +-h, as BodyShape stores them
-  return m;
-}
+BodyModel MakeBodyModel(const BodyShape& body) { return {body, body.is_centred_cuboid()}; }
 
 bool BodyInside(const HPolytope& polytope, const Eigen::Vector3d& position,
                 const Eigen::Matrix3d& rotation, const BodyModel& model, double margin) {
@@ -336,8 +327,7 @@ CorridorPassage CheckCorridorPassage(const Corridor& corridor, const BodyShape& 
   CorridorPassage out;
   const auto& polytopes = corridor.polytopes;
   if (polytopes.empty()) return out;
-  const BodyModel model = MakeBodyModel(body);
-  const double body_ball = model.cuboid ? body.half_extents().minCoeff() : 0.0;
+  const double body_ball = body.inner_radius();
   const double mixed_ball = std::min(body_ball, options.pos_safe_distance_m);
   const std::size_t last = polytopes.size() - 1;
   std::size_t furthest = 0;  // every polytope up to a reachable one is scanned in order

@@ -1,6 +1,7 @@
 #include "needle/core/body_shape.hpp"
 
 #include <cmath>
+#include <cstddef>
 #include <stdexcept>
 
 namespace needle {
@@ -12,6 +13,9 @@ BodyShape::BodyShape(std::vector<Eigen::Vector3d> vertices) : vertices_(std::mov
     bounding_radius_ = std::max(bounding_radius_, v.norm());
     half_extents_ = half_extents_.cwiseMax(v.cwiseAbs());
   }
+  constexpr std::size_t kCuboidVertices = 8;
+  centred_cuboid_ = vertices_.size() == kCuboidVertices;
+  for (const auto& v : vertices_) centred_cuboid_ = centred_cuboid_ && v.cwiseAbs() == half_extents_;
 }
 
 BodyShape BodyShape::Cuboid(double dx, double dy, double dz) {

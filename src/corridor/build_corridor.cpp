@@ -34,7 +34,6 @@ constexpr double kMinChordStepVoxels = 0.25;       // ChordIsClear's shortest st
 constexpr int kRecentreMaxIterations = 24;
 constexpr double kRecentreMinStepVoxels = 0.05;
 constexpr double kRecentreMinPush = 1e-3;
-constexpr std::size_t kCuboidVertices = 8;
 
 // Parameter intervals of the chord [a, b] closer than `clear` to some voxel (merged, sorted).
 // Each interval is widened to the bisection bracket's outer points, so the points outside
@@ -162,18 +161,6 @@ SphereTest BoundingSphereTest(const ObstacleMap& map, const Eigen::Vector3d& q, 
     if (PointCubeDistance(q, o, h) <= r) return {true, 0.0};
   }
   return {false, 0.0};
-}
-
-// Radius of the ball about the body origin inside the body at every attitude: the smallest
-// half-extent of a cuboid centred on its origin (the paper's Eq. 17 body, as BodyShape::Cuboid
-// stores it), 0 for other bodies.
-double BodyInnerRadius(const BodyShape& body) {
-  const Eigen::Vector3d& h = body.half_extents();
-  if (body.vertices().size() != kCuboidVertices) return 0.0;
-  for (const Eigen::Vector3d& v : body.vertices()) {
-    if (!v.cwiseAbs().isApprox(h)) return 0.0;
-  }
-  return h.minCoeff();
 }
 
 // --- guide re-centring (see the header) --------------------------------------------------
@@ -653,7 +640,7 @@ CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Ve
       }
     }
     seeds.swap(built);
-    result.junctions = CheckJunctions(result.corridor, d_safe, BodyInnerRadius(body));
+    result.junctions = CheckJunctions(result.corridor, d_safe, body.inner_radius());
     // Repair by construction: a Pos/Att junction without body room gets a longer Att seed
     // (more overlap with the open space on that side); when the seed cannot grow (at the
     // limit, or halfway to the next attitude-aware interval) the two intervals become one,

@@ -114,6 +114,15 @@ TEST(BodyShape, DefaultCuboid) {
   EXPECT_EQ(body.vertices().size(), 8u);
   EXPECT_NEAR(body.bounding_radius(), std::sqrt(0.35 * 0.35 * 2 + 0.075 * 0.075), 1e-12);
   EXPECT_THROW(BodyShape::Cuboid(0.0, 1.0, 1.0), std::invalid_argument);
+  EXPECT_TRUE(body.is_centred_cuboid());
+  EXPECT_DOUBLE_EQ(body.inner_radius(), 0.075);  // the half-thickness
+  // A cuboid off the origin, or a tetrahedron, gets the lower bound 0.
+  std::vector<Eigen::Vector3d> shifted = body.vertices();
+  for (auto& v : shifted) v.x() += 0.1;
+  EXPECT_FALSE(BodyShape(shifted).is_centred_cuboid());
+  EXPECT_EQ(BodyShape(shifted).inner_radius(), 0.0);
+  const BodyShape tetrahedron({{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {-1, -1, -1}});
+  EXPECT_EQ(tetrahedron.inner_radius(), 0.0);
 }
 
 TEST(VehicleLimits, Validate) {

@@ -26,11 +26,18 @@ class BodyShape {
   double bounding_radius() const { return bounding_radius_; }
   // Half-extents of the body-frame axis-aligned bounding box (the cuboid's dx, dy, dz).
   const Eigen::Vector3d& half_extents() const { return half_extents_; }
+  // A cuboid centred on the body origin (eight vertices +-dx, +-dy, +-dz, as Cuboid builds
+  // it): the paper's Eq. 17 body, for which the checks use its support function.
+  bool is_centred_cuboid() const { return centred_cuboid_; }
+  // Radius of the origin-centred ball inside the body at every attitude: the smallest
+  // half-extent of a centred cuboid, 0 for any other body (a lower bound).
+  double inner_radius() const { return centred_cuboid_ ? half_extents_.minCoeff() : 0.0; }
 
  private:
   std::vector<Eigen::Vector3d> vertices_;
   double bounding_radius_ = 0.0;
   Eigen::Vector3d half_extents_ = Eigen::Vector3d::Zero();
+  bool centred_cuboid_ = false;
 };
 
 }  // namespace needle
