@@ -615,60 +615,78 @@ SearchResult SearchHierarchical(const Corridor& corridor, const State& start, co
   }
   SearchWorkspace local;
   SearchWorkspace* ws = workspace != nullptr ? workspace : &local;
+  // One fallback mechanism for both staged searches (the coarse attitude lattice, then the
+  // fine one; acceleration ramps, then steps): `first` on its share of the budget, and if it
+  // finds nothing (timeout, node budget, no path), `second` on what is left. The result is
+  // the second's, with the first's time added and its failure named before the message
+  // (the names are made only then: a search that needs no fallback does not allocate).
+  struct StageNames {
+    std::string first_failed, second, success_note;
+  };
+  struct Fallback {
+    SearchResult result;
+    bool fell_back = false;  // the first stage failed and the second ran
+    double first_ms = 0.0;   // the first stage's time then
+  };
+  auto staged = [&](const SearchOptions& first, SearchOptions second, const auto& run,
+                    const auto& names) {
+    Fallback out{run(first)};
+    const Status status = out.result.status;
+    if (status != Status::kTimeout && status != Status::kNoPath) return out;
+    second.time_budget_ms = std::max(0.0, second.time_budget_ms - out.result.stats.time_ms);
+    if (!(second.time_budget_ms > 0.0)) return out;
+    const SearchResult failed = std::move(out.result);
+    out.fell_back = true;
+    out.first_ms = failed.stats.time_ms;
+    out.result = run(second);
+    out.result.stats.time_ms += out.first_ms;
+    const StageNames n = names();
+    const std::string why = n.first_failed + " (" + failed.message + ")";
+    out.result.message = out.result.status == Status::kSuccess
+                             ? why + (n.success_note.empty() ? "" : "; " + n.success_note)
+                             : why + "; " + n.second + ": " + out.result.message;
+    return out;
+  };
   // SearchOptions::att_first_samples_per_side: the coarse attitude lattice first.
   auto lattice_search = [&](const SearchOptions& o) {
-    const int coarse_r = o.att_first_samples_per_side;
-    const bool two_stage = o.att_lattice_enabled && coarse_r > 0 &&
-                           coarse_r < o.att_input_samples_per_side;
-    if (!two_stage) {
-      SearchResult r = KinodynamicSearch(validator, start, goal, limits, o, ws);
-      r.stats.att_samples_per_side = o.att_input_samples_per_side;
+    auto run = [&](const SearchOptions& stage) {
+      SearchResult r = KinodynamicSearch(validator, start, goal, limits, stage, ws);
+      r.stats.att_samples_per_side = stage.att_input_samples_per_side;
       return r;
+    };
+    const int coarse_r = o.att_first_samples_per_side;
+    if (!(o.att_lattice_enabled && coarse_r > 0 && coarse_r < o.att_input_samples_per_side)) {
+      return run(o);
     }
     SearchOptions coarse = o;
     coarse.att_input_samples_per_side = coarse_r;
     coarse.time_budget_ms = o.time_budget_ms * o.att_first_budget_fraction;
-    SearchResult first = KinodynamicSearch(validator, start, goal, limits, coarse, ws);
-    first.stats.att_samples_per_side = coarse_r;
-    if (first.status != Status::kTimeout && first.status != Status::kNoPath) return first;
-    SearchOptions fine = o;
-    fine.time_budget_ms = std::max(0.0, o.time_budget_ms - first.stats.time_ms);
-    if (!(fine.time_budget_ms > 0.0)) return first;
-    SearchResult second = KinodynamicSearch(validator, start, goal, limits, fine, ws);
-    second.stats.att_samples_per_side = o.att_input_samples_per_side;
-    second.stats.coarse_attempt_ms = first.stats.time_ms;
-    second.stats.time_ms += first.stats.time_ms;
-    const std::string why = "nothing on the r = " + std::to_string(coarse_r) +
-                            " attitude lattice (" + first.message + ")";
-    second.message = second.status == Status::kSuccess ? why
-                                                       : why + "; r = " +
-                                                             std::to_string(o.att_input_samples_per_side) +
-                                                             ": " + second.message;
-    return second;
+    Fallback f = staged(coarse, o, run, [&] {
+      return StageNames{"nothing on the r = " + std::to_string(coarse_r) + " attitude lattice",
+                        "r = " + std::to_string(o.att_input_samples_per_side), ""};
+    });
+    f.result.stats.coarse_attempt_ms = f.first_ms;
+    return f.result;
   };
   const bool ramps = options.integrator_order == 2 && options.att_lattice_enabled &&
                      options.att_acceleration_ramps;
   if (!ramps) return lattice_search(options);
-  SearchOptions first = options;
-  first.time_budget_ms = options.time_budget_ms * options.att_ramp_budget_fraction;
-  SearchResult ramped = lattice_search(first);
-  ramped.stats.att_ramps = true;
-  const bool retry = (ramped.status == Status::kTimeout || ramped.status == Status::kNoPath) &&
-                     options.att_ramp_budget_fraction < 1.0;
-  if (!retry) return ramped;
-  SearchOptions second = options;
-  second.att_acceleration_ramps = false;
-  second.time_budget_ms = std::max(0.0, options.time_budget_ms - ramped.stats.time_ms);
-  if (!(second.time_budget_ms > 0.0)) return ramped;
-  SearchResult stepped = lattice_search(second);
-  stepped.stats.att_ramps = false;
-  stepped.stats.ramp_attempt_ms = ramped.stats.time_ms;
-  stepped.stats.time_ms += ramped.stats.time_ms;
-  const std::string why = "no acceleration-ramp solution (" + ramped.message + ")";
-  stepped.message = stepped.status == Status::kSuccess
-                        ? why + "; attitude-aware segments use acceleration steps"
-                        : why + "; with acceleration steps: " + stepped.message;
-  return stepped;
+  SearchOptions ramped = options;
+  ramped.time_budget_ms = options.time_budget_ms * options.att_ramp_budget_fraction;
+  if (!(options.att_ramp_budget_fraction < 1.0)) {  // ramps or nothing
+    SearchResult r = lattice_search(ramped);
+    r.stats.att_ramps = true;
+    return r;
+  }
+  SearchOptions stepped = options;
+  stepped.att_acceleration_ramps = false;
+  Fallback f = staged(ramped, stepped, lattice_search, [] {
+    return StageNames{"no acceleration-ramp solution", "with acceleration steps",
+                      "attitude-aware segments use acceleration steps"};
+  });
+  f.result.stats.att_ramps = !f.fell_back;
+  f.result.stats.ramp_attempt_ms = f.first_ms;
+  return f.result;
 }
 
 SearchResult SearchBaseA(const ObstacleMap& map, const State& start, const State& goal,
