@@ -2,11 +2,11 @@
 // for the body at every junction, so the search's passage check no longer ends the plan.
 #include <gtest/gtest.h>
 
+#include "common/plan_scenario.hpp"
 #include "needle/collision/hierarchical_check.hpp"
 #include "needle/core/hpolytope_geometry.hpp"
 #include "needle/planner/planner.hpp"
 #include "needle/scenario/generators.hpp"
-#include "needle/verify/verifier.hpp"
 
 namespace needle {
 namespace {
@@ -49,24 +49,15 @@ TEST(Office, PlansAVerifiedTrajectoryWithALargerSearchBudget) {
   constexpr double kBudgetMs = 120000.0;
   constexpr std::size_t kMaxNodes = 600000;
   constexpr int kAttitudeLatticeSamplesPerSide = 4;
-  const Scenario s = GenerateScenario("office", {});
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
   options.time_budget_ms = kBudgetMs;
   options.search.time_budget_ms = kBudgetMs;
   options.search.max_nodes = kMaxNodes;
   options.search.att_input_samples_per_side = kAttitudeLatticeSamplesPerSide;
-  const BodyShape body;
-  const PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide, body);
-  State start, goal;
-  start.position = s.start;
-  goal.position = s.goal;
-  const PlanResult plan = PlanTrajectory(map, start, goal, body, VehicleLimits{}, options);
-  ASSERT_EQ(plan.status, Status::kSuccess) << plan.message;
-  VerifyOptions v;
-  v.yaw_fallback_rad = plan.start_yaw_rad;
-  const VerifyResult verify = VerifyTrajectory(plan.trajectory, body, s.ground_truth, v);
-  EXPECT_TRUE(verify.ok()) << verify.message << " clearance " << verify.min_clearance_m;
-  EXPECT_GE(plan.corridor.corridor.count(SegmentType::kAttitudeAware), 1u);
+  const testing_support::Planned r = testing_support::PlanScenario("office", {}, options);
+  ASSERT_EQ(r.plan.status, Status::kSuccess) << r.plan.message;
+  EXPECT_TRUE(r.verify.ok()) << r.verify.message << " clearance " << r.verify.min_clearance_m;
+  EXPECT_GE(r.plan.corridor.corridor.count(SegmentType::kAttitudeAware), 1u);
 }
 
 }  // namespace

@@ -7,35 +7,13 @@
 #include <cmath>
 #include <numbers>
 
-#include "needle/scenario/generators.hpp"
-#include "needle/verify/verifier.hpp"
+#include "common/plan_scenario.hpp"
 
 namespace needle {
 namespace {
 
-struct Planned {
-  Scenario scenario;
-  PlanResult plan;
-  VerifyResult verify;
-};
-
-Planned PlanScenario(const std::string& name, const ScenarioParameters& parameters, const PlannerOptions& options,
-                     const BodyShape& body = BodyShape()) {
-  Planned out;
-  out.scenario = GenerateScenario(name, parameters);
-  const Scenario& s = out.scenario;
-  const PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide, body);
-  State start, goal;
-  start.position = s.start;
-  goal.position = s.goal;
-  out.plan = PlanTrajectory(map, start, goal, body, VehicleLimits{}, options);
-  if (out.plan.status == Status::kSuccess) {
-    VerifyOptions v;
-    v.yaw_fallback_rad = out.plan.start_yaw_rad;
-    out.verify = VerifyTrajectory(out.plan.trajectory, body, s.ground_truth, v);
-  }
-  return out;
-}
+using testing_support::Planned;
+using testing_support::PlanScenario;
 
 std::size_t Count(const Trajectory& t, SegmentType type) {
   std::size_t n = 0;
