@@ -221,8 +221,7 @@ nlohmann::json PlanSummary(const PlanResult& plan, const std::optional<VerifyRes
                  {"shot_ms", plan.search.shot_time_ms},
                  {"att_ramps", plan.search.att_ramps},
                  {"ramp_attempt_ms", plan.search.ramp_attempt_ms},
-                 {"att_samples_per_side", plan.search.att_samples_per_side},
-                 {"coarse_attempt_ms", plan.search.coarse_attempt_ms}};
+                 {"att_samples_per_side", plan.search.att_samples_per_side}};
   if (plan.optimizer) {
     j["optimizer"] = {{"iterations", plan.optimizer->iterations},
                       {"attempts", plan.optimizer->attempts},

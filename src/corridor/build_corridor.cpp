@@ -1,10 +1,13 @@
 #include "needle/corridor/build_corridor.hpp"
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "corridor/ellipsoid_decomposition.hpp"
@@ -586,7 +589,18 @@ CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Ve
         result.stats.fallback_planes += grown.fallback_planes;
         result.stats.firi_iterations += static_cast<std::size_t>(grown.iterations);
         result.stats.firi_newton_steps += grown.newton_steps;
+        // The passage's thin axis: the shortest axis of the final polytope's MVIE (warm-started
+        // from FIRI's last, loose one; FIRI's own gave the search's passage inputs a worse
+        // roll: window 35 deg 22 attitude-critical expansions against 2).
+        const std::optional<Ellipsoid> inscribed =
+            MaxVolumeInscribedEllipsoid(grown.polytope, grown.ellipsoid);
         push(seed, std::move(grown.polytope));
+        if (inscribed) {
+          // Eigenvalues ascending: column 0 is the shortest semi-axis.
+          const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> axes(inscribed->shape);
+          const Eigen::Vector3d thin = axes.eigenvectors().col(0).normalized();
+          result.corridor.polytopes.back().thin_axis = thin.z() < 0.0 ? Eigen::Vector3d(-thin) : thin;
+        }
         continue;
       }
       // Pos body room: split the seed where its clearance crosses d_safe; "wide" pieces

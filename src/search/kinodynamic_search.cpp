@@ -1,5 +1,7 @@
 #include "needle/search/kinodynamic_search.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -10,6 +12,7 @@
 #include <string>
 #include <utility>
 
+#include "needle/core/constants.hpp"
 #include "needle/search/dynamic_limits.hpp"
 #include "needle/search/lqmt.hpp"
 #include "needle/search/motion_primitives.hpp"
@@ -127,8 +130,10 @@ struct SearchWorkspace::Impl {
   std::vector<Node> nodes;
   std::vector<HeapEntry> heap;
   std::vector<std::uint32_t> table;  // open addressing, node indices
-  Lattice coarse;  // the paper's lattice
+  Lattice coarse;    // the paper's lattice
+  Lattice approach;  // the same inputs over SearchOptions::approach_primitive_duration_s
   Lattice fine;    // the attitude-aware lattice (SearchOptions::att_*)
+  Lattice passage;  // per attitude-critical expansion: SearchOptions::att_passage_*
   std::vector<Eigen::Vector3d> point_buffer;  // KD-tree query scratch (Base-A)
   std::vector<std::uint32_t> path;
 
@@ -181,6 +186,12 @@ std::string SearchOptions::Validate() const {
   if (max_input && !positive(*max_input)) return "max_input must be finite and > 0";
   if (input_samples_per_side < 1) return "input_samples_per_side must be >= 1";
   if (!positive(primitive_duration_s)) return "primitive_duration_s must be finite and > 0";
+  if (!positive(approach_primitive_duration_s)) {
+    return "approach_primitive_duration_s must be finite and > 0";
+  }
+  if (!(std::isfinite(approach_distance_m) && approach_distance_m >= 0.0)) {
+    return "approach_distance_m must be finite and >= 0";
+  }
   if (time_penalty && !(std::isfinite(*time_penalty) && *time_penalty > 0.0)) {
     return "time_penalty must be finite and > 0";
   }
@@ -210,10 +221,12 @@ std::string SearchOptions::Validate() const {
     return "att_ramp_budget_fraction must be in (0, 1]";
   }
   if (att_input_samples_per_side < 1) return "att_input_samples_per_side must be >= 1";
-  if (att_first_samples_per_side < 0) return "att_first_samples_per_side must be >= 0";
-  if (!(att_first_budget_fraction > 0.0 && att_first_budget_fraction <= 1.0)) {
-    return "att_first_budget_fraction must be in (0, 1]";
+  if (!(std::isfinite(att_passage_roll_step_rad) && att_passage_roll_step_rad >= 0.0)) {
+    return "att_passage_roll_step_rad must be finite and >= 0";
   }
+  if (att_passage_roll_steps < 0) return "att_passage_roll_steps must be >= 0";
+  if (att_passage_thrust_levels < 1) return "att_passage_thrust_levels must be >= 1";
+  if (att_passage_travel_steps < 0) return "att_passage_travel_steps must be >= 0";
   if (!positive(att_primitive_duration_s)) return "att_primitive_duration_s must be finite and > 0";
   if (!positive(att_position_cell_m)) return "att_position_cell_m must be finite and > 0";
   if (!positive(att_velocity_cell_mps)) return "att_velocity_cell_mps must be finite and > 0";
@@ -281,6 +294,32 @@ double RampCost(const Eigen::Vector3d& a0, const Eigen::Vector3d& u, double rho,
   return (a0.squaredNorm() + a0.dot(u) + u.squaredNorm()) * tau / 3.0 + rho * tau;
 }
 
+// SearchOptions::att_passage_*: a = c z - g e3 + m step d, z the passage's thin axis rolled
+// about the travel direction d, appended to `local` with costs and limits.
+void AppendPassageInputs(const Eigen::Vector3d& thin_axis, const Eigen::Vector3d& travel,
+                         const SearchOptions& o, const Lattice& lattice, Lattice* local) {
+  if (lattice.order != 2) return;
+  const VehicleLimits& l = lattice.limits;
+  const double travel_step = lattice.u_max / lattice.r;
+  const int levels = o.att_passage_thrust_levels;
+  for (int k = -o.att_passage_roll_steps; k <= o.att_passage_roll_steps; ++k) {
+    const Eigen::Vector3d z =
+        Eigen::AngleAxisd(k * o.att_passage_roll_step_rad, travel) * thin_axis;
+    for (int level = 0; level < levels; ++level) {
+      const double fraction = levels > 1 ? static_cast<double>(level) / (levels - 1) : 0.0;
+      const double c = l.min_thrust_acc_mps2 + fraction * (l.max_thrust_acc_mps2 - l.min_thrust_acc_mps2);
+      for (int m = -o.att_passage_travel_steps; m <= o.att_passage_travel_steps; ++m) {
+        const Eigen::Vector3d u = c * z - kGravity * Eigen::Vector3d::UnitZ() + m * travel_step * travel;
+        if ((u.cwiseAbs().array() > lattice.u_max).any()) continue;
+        if (CheckConstantAcceleration(u, l) != DynamicLimitViolation::kNone) continue;
+        local->inputs.push_back(u);
+        local->cost.push_back(PrimitiveCost(u, lattice.rho, lattice.tau));  // Eq. 19
+        local->feasible.push_back(1);
+      }
+    }
+  }
+}
+
 SearchResult Fail(SearchResult r, Status status, std::string message, Clock::time_point t0) {
   r.status = status;
   r.message = std::move(message);
@@ -335,6 +374,10 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
     };
     std::string error = coarse_cell("velocity_cell_mps", options.velocity_cell_mps,
                                     "primitive_duration_s", options.primitive_duration_s);
+    if (error.empty() && options.approach_distance_m > 0.0) {
+      error = coarse_cell("velocity_cell_mps", options.velocity_cell_mps,
+                          "approach_primitive_duration_s", options.approach_primitive_duration_s);
+    }
     if (error.empty() && options.att_lattice_enabled) {
       error = coarse_cell("att_velocity_cell_mps", options.att_velocity_cell_mps,
                           "att_primitive_duration_s", options.att_primitive_duration_s);
@@ -352,6 +395,13 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
     ws.coarse.Build(u_max, options.input_samples_per_side, options.primitive_duration_s, rho,
                     order, limits);
   }
+  const bool use_approach = options.approach_distance_m > 0.0;
+  if (use_approach && !ws.approach.Matches(u_max, options.input_samples_per_side,
+                                           options.approach_primitive_duration_s, rho, order,
+                                           limits)) {
+    ws.approach.Build(u_max, options.input_samples_per_side,
+                      options.approach_primitive_duration_s, rho, order, limits);
+  }
   const bool use_fine = options.att_lattice_enabled;
   if (use_fine && !ws.fine.Matches(u_max, options.att_input_samples_per_side,
                                    options.att_primitive_duration_s, rho, order, limits)) {
@@ -360,6 +410,7 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
   }
   ws.Reset();
   auto& stats = result.stats;
+  stats.att_samples_per_side = use_fine ? options.att_input_samples_per_side : 0;
   // The heuristic (Liu et al. 2017's LQMT, admissible; with SearchOptions::route_heuristic,
   // at least the route term: the time penalty of the remaining corridor route at v_max, and
   // with route_heuristic_lqmt the LQMT effort of getting onto it, see the option).
@@ -467,23 +518,40 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
     }
 
     stats.att_expansions += fine;
-    const Lattice& lattice = fine ? ws.fine : ws.coarse;
+    // SearchOptions::approach_*: shorter primitives near the next attitude-aware polytope.
+    const bool approaching =
+        !fine && use_approach &&
+        validator.DistanceToAttitudeAware(current.state, current.region) < options.approach_distance_m;
+    const Lattice& lattice = fine ? ws.fine : (approaching ? ws.approach : ws.coarse);
     const double tau = lattice.tau;
     const Eigen::Vector3d& v0 = current.state.velocity;
     const double v_max = limits.max_velocity_mps + kLimitSlack;
     const Eigen::Vector3d& a0 = current.state.acceleration;
     const double ramp_step_max = limits.max_jerk_mps3 * tau + kLimitSlack;
-    for (std::size_t i = 0; i < lattice.inputs.size(); ++i) {
-      const Eigen::Vector3d& u = lattice.inputs[i];
+    ws.passage.inputs.clear();
+    ws.passage.cost.clear();
+    ws.passage.feasible.clear();
+    Eigen::Vector3d thin_axis, travel;
+    if (fine && options.att_passage_inputs &&
+        validator.PassageAxes(current.region, &thin_axis, &travel)) {
+      AppendPassageInputs(thin_axis, travel, options, lattice, &ws.passage);
+    }
+    const std::size_t num_lattice = lattice.inputs.size();
+    const std::size_t num_inputs = num_lattice + ws.passage.inputs.size();
+    for (std::size_t i = 0; i < num_inputs; ++i) {
+      const bool on_lattice = i < num_lattice;
+      const Lattice& from = on_lattice ? lattice : ws.passage;
+      const std::size_t j = on_lattice ? i : i - num_lattice;
+      const Eigen::Vector3d& u = from.inputs[j];
       Eigen::Vector3d input = u;  // of the primitive: the jerk for a ramp
       int primitive_order = order;
-      double edge_cost = lattice.cost[i];
+      double edge_cost = from.cost[j];
       if (ramp_node) {
         // The acceleration runs linearly from a0 to u. Per-axis |a|, the thrust range and the
         // tilt cone are convex sets of accelerations, so holding at a0 (the node's accepted
         // acceleration) and at u (the lattice check) they hold all along; only the jerk and
         // the velocity, quadratic in t, are checked here.
-        if (!lattice.feasible[i]) continue;
+        if (!from.feasible[j]) continue;
         if (((u - a0).cwiseAbs().array() > ramp_step_max).any()) continue;
         if (!RampVelocityWithin(v0, a0, u, tau, v_max)) continue;
         input = (u - a0) / tau;
@@ -493,7 +561,7 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
       } else if (order == 2) {
         // s = 2: a = u is constant (checked once per input); v is linear, so it is extreme
         // at the end points, and v0 is the parent's accepted end velocity.
-        if (!lattice.feasible[i]) continue;
+        if (!from.feasible[j]) continue;
         if (((v0 + u * tau).cwiseAbs().array() > v_max).any()) continue;
         primitive = PrimitiveSegment(current.state, u, order, tau);
       } else {
@@ -615,9 +683,8 @@ SearchResult SearchHierarchical(const Corridor& corridor, const State& start, co
   }
   SearchWorkspace local;
   SearchWorkspace* ws = workspace != nullptr ? workspace : &local;
-  // One fallback mechanism for both staged searches (the coarse attitude lattice, then the
-  // fine one; acceleration ramps, then steps): `first` on its share of the budget, and if it
-  // finds nothing (timeout, node budget, no path), `second` on what is left. The result is
+  // The staged search (acceleration ramps, then steps): `first` on its share of the budget,
+  // and if it finds nothing (timeout, node budget, no path), `second` on what is left. The result is
   // the second's, with the first's time added and its failure named before the message
   // (the names are made only then: a search that needs no fallback does not allocate).
   struct StageNames {
@@ -647,26 +714,8 @@ SearchResult SearchHierarchical(const Corridor& corridor, const State& start, co
                              : why + "; " + n.second + ": " + out.result.message;
     return out;
   };
-  // SearchOptions::att_first_samples_per_side: the coarse attitude lattice first.
   auto lattice_search = [&](const SearchOptions& o) {
-    auto run = [&](const SearchOptions& stage) {
-      SearchResult r = KinodynamicSearch(validator, start, goal, limits, stage, ws);
-      r.stats.att_samples_per_side = stage.att_input_samples_per_side;
-      return r;
-    };
-    const int coarse_r = o.att_first_samples_per_side;
-    if (!(o.att_lattice_enabled && coarse_r > 0 && coarse_r < o.att_input_samples_per_side)) {
-      return run(o);
-    }
-    SearchOptions coarse = o;
-    coarse.att_input_samples_per_side = coarse_r;
-    coarse.time_budget_ms = o.time_budget_ms * o.att_first_budget_fraction;
-    Fallback f = staged(coarse, o, run, [&] {
-      return StageNames{"nothing on the r = " + std::to_string(coarse_r) + " attitude lattice",
-                        "r = " + std::to_string(o.att_input_samples_per_side), ""};
-    });
-    f.result.stats.coarse_attempt_ms = f.first_ms;
-    return f.result;
+    return KinodynamicSearch(validator, start, goal, limits, o, ws);
   };
   const bool ramps = options.integrator_order == 2 && options.att_lattice_enabled &&
                      options.att_acceleration_ramps;

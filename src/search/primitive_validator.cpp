@@ -14,14 +14,34 @@ CorridorValidator::CorridorValidator(const Corridor& corridor, const BodyShape& 
                                      std::size_t region_lookahead)
     : corridor_(corridor), body_(body), options_(options), region_lookahead_(region_lookahead) {
   if (region_lookahead_ < 1) throw std::invalid_argument("CorridorValidator: region_lookahead must be >= 1");
+  if (corridor_.polytopes.empty()) throw std::invalid_argument("CorridorValidator: empty corridor");
   const auto& polytopes = corridor_.polytopes;
   route_after_.assign(polytopes.size(), 0.0);
   for (std::size_t j = polytopes.size() - 1; j-- > 0;) {
     route_after_[j] = route_after_[j + 1] + (polytopes[j + 1].seed_end - polytopes[j].seed_end).norm();
   }
-  if (corridor_.polytopes.empty()) throw std::invalid_argument("CorridorValidator: empty corridor");
+  next_attitude_aware_.assign(polytopes.size() + 1, polytopes.size());
+  for (std::size_t j = polytopes.size(); j-- > 0;) {
+    next_attitude_aware_[j] =
+        polytopes[j].type == SegmentType::kAttitudeAware ? j : next_attitude_aware_[j + 1];
+  }
   const std::string error = options_.Validate();
   if (!error.empty()) throw std::invalid_argument("CorridorValidator: " + error);
+}
+
+bool CorridorValidator::PassageAxes(std::size_t region, Eigen::Vector3d* thin_axis,
+                                    Eigen::Vector3d* travel) const {
+  const auto& polytopes = corridor_.polytopes;
+  if (region >= polytopes.size()) return false;
+  auto known = [&](std::size_t j) {
+    return polytopes[j].type == SegmentType::kAttitudeAware && polytopes[j].thin_axis.norm() > 0.0 &&
+           (polytopes[j].seed_end - polytopes[j].seed_begin).norm() > 0.0;
+  };
+  const std::size_t j = known(region) || region + 1 >= polytopes.size() ? region : region + 1;
+  if (!known(j)) return false;
+  *thin_axis = polytopes[j].thin_axis;
+  *travel = (polytopes[j].seed_end - polytopes[j].seed_begin).normalized();
+  return true;
 }
 
 bool CorridorValidator::StartValid(const State& start) {
@@ -44,6 +64,14 @@ bool CorridorValidator::AttitudeCritical(const State& state, std::size_t region)
          polytopes[region + 1].type == SegmentType::kAttitudeAware &&
          polytopes[region + 1].polytope.Contains(state.position) &&
          !polytopes[region].polytope.Contains(state.position, options_.pos_safe_distance_m);
+}
+
+double CorridorValidator::DistanceToAttitudeAware(const State& state, std::size_t region) const {
+  const auto& polytopes = corridor_.polytopes;
+  const std::size_t k = next_attitude_aware_[std::min(region, polytopes.size())];
+  if (k == polytopes.size()) return std::numeric_limits<double>::infinity();
+  if (k == region) return 0.0;
+  return (state.position - polytopes[k].seed_begin).norm();
 }
 
 std::size_t CorridorValidator::RouteAnchorsAhead(std::size_t region, RouteAnchor* out) const {

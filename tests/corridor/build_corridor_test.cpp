@@ -226,6 +226,36 @@ TEST(BuildCorridor, WindowAttSfcHoldsTheRolledBody) {
   }
 }
 
+// The Att-SFC around the window centre knows the passage's thin axis: the body's z axis
+// rolled to the window's angle about the flight axis (y), within a few degrees.
+TEST(BuildCorridor, WindowAttSfcThinAxisFollowsTheWindowsRoll) {
+  constexpr double kToleranceDeg = 3.0;
+  const Eigen::Vector3d window_centre(0.0, 4.0, 1.5);
+  for (double angle : {0.0, 35.0, 45.0, 55.0, -45.0}) {
+    ScenarioParameters params;
+    params.window_angle_deg = angle;
+    const Scenario s = GenerateScenario("window", params);
+    const ObstacleMap map(s.cloud, s.bounds, s.resolution_m);
+    const CorridorResult r = CorridorFor(map, s.start, s.goal, BodyShape());
+    const Eigen::Vector3d expected =
+        Eigen::AngleAxisd(angle * M_PI / 180.0, Eigen::Vector3d::UnitY()) * Eigen::Vector3d::UnitZ();
+    std::size_t found = 0;
+    for (const CorridorPolytope& p : r.corridor.polytopes) {
+      if (p.type != SegmentType::kAttitudeAware) {
+        EXPECT_EQ(p.thin_axis.norm(), 0.0);
+        continue;
+      }
+      if (!p.polytope.Contains(window_centre)) continue;
+      ++found;
+      EXPECT_NEAR(p.thin_axis.norm(), 1.0, 1e-9);
+      EXPECT_GE(p.thin_axis.z(), 0.0);
+      const double off_deg = std::acos(std::min(1.0, std::abs(p.thin_axis.dot(expected)))) * 180.0 / M_PI;
+      EXPECT_LT(off_deg, kToleranceDeg) << "window " << angle << " thin axis " << p.thin_axis.transpose();
+    }
+    EXPECT_GE(found, 1u) << "window " << angle;
+  }
+}
+
 // Pos body room (header guarantee): a point of a Pos seed whose clearance to every obstacle
 // voxel (exact cube distance, brute force) is >= d_safe + 1e-4, inside the map bounds shrunk
 // by d_safe, has FaceClearance >= d_safe in its Pos-SFC. Checked on 41 points per seed on

@@ -123,9 +123,7 @@ TEST_P(WindowAngles, PlannedVerifiedAndRolled) {
   ASSERT_EQ(r.plan.status, Status::kSuccess) << r.plan.message;
   EXPECT_TRUE(r.verify.ok()) << r.verify.message;
   EXPECT_GT(r.verify.max_tilt_rad, 0.3);  // it must roll to pass a window 0.5 m high
-  const bool needs_fine = GetParam() != 45.0;
-  EXPECT_EQ(r.plan.search.att_samples_per_side, needs_fine ? 8 : 4) << r.plan.message;
-  EXPECT_EQ(r.plan.search.coarse_attempt_ms > 0.0, needs_fine);
+  EXPECT_GE(r.plan.search.att_expansions, 1u);  // through the attitude-aware lattice
 }
 
 INSTANTIATE_TEST_SUITE_P(PaperAngles, WindowAngles, ::testing::Values(35.0, 45.0, 55.0));

@@ -190,6 +190,41 @@ TEST(CorridorValidator, RouteAnchorsAreTheSeedEndsAhead) {
   EXPECT_EQ(anchors[0].route_after_m, 0.0);  // the last region's anchor: nothing after it
 }
 
+// Where the approach primitives apply: the distance to the next Att-SFC's seed (0 inside an
+// Att-SFC, infinity past the last one); the passage axes come from that Att-SFC.
+TEST(CorridorValidator, DistanceToAttitudeAwareAndPassageAxes) {
+  test::SlotScene scene = test::VerticalSlot(0.65);
+  HierarchicalCheckOptions check;
+  check.pos_safe_distance_m = BodyShape().bounding_radius();
+  auto& polytopes = scene.corridor.polytopes;
+  std::size_t first_att = polytopes.size(), last_att = 0;
+  for (std::size_t j = 0; j < polytopes.size(); ++j) {
+    if (polytopes[j].type != SegmentType::kAttitudeAware) continue;
+    first_att = std::min(first_att, j);
+    last_att = j;
+    polytopes[j].thin_axis = Eigen::Vector3d::UnitX();  // the slot's: across its width
+    polytopes[j].seed_begin -= Eigen::Vector3d(0.0, 1.0, 0.0);  // a seed along the flight (y)
+    polytopes[j].seed_end += Eigen::Vector3d(0.0, 1.0, 0.0);
+  }
+  ASSERT_GT(first_att, 0u);
+  ASSERT_LT(last_att + 1, polytopes.size());
+  const CorridorValidator validator(scene.corridor, BodyShape(), check);
+  State s;
+  s.position = polytopes[0].seed_begin;
+  EXPECT_NEAR(validator.DistanceToAttitudeAware(s, 0),
+              (polytopes[first_att].seed_begin - s.position).norm(), 1e-12);
+  EXPECT_EQ(validator.DistanceToAttitudeAware(s, first_att), 0.0);
+  EXPECT_EQ(validator.DistanceToAttitudeAware(s, last_att + 1), std::numeric_limits<double>::infinity());
+
+  Eigen::Vector3d thin, travel;
+  ASSERT_TRUE(validator.PassageAxes(first_att, &thin, &travel));
+  EXPECT_EQ(thin, Eigen::Vector3d::UnitX());
+  EXPECT_NEAR(travel.norm(), 1.0, 1e-12);
+  EXPECT_NEAR(travel.y(), 1.0, 1e-12);
+  EXPECT_TRUE(validator.PassageAxes(first_att - 1, &thin, &travel));  // the entrance
+  EXPECT_FALSE(validator.PassageAxes(last_att + 1, &thin, &travel));
+}
+
 TEST(SearchHierarchical, BudgetsEndInTimeout) {
   const test::SlotScene scene = test::VerticalSlot(0.65);
   SearchOptions options;

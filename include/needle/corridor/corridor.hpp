@@ -19,6 +19,9 @@ struct CorridorPolytope {
   SegmentType type = SegmentType::kPositionOnly;
   Eigen::Vector3d seed_begin = Eigen::Vector3d::Zero();  // the seed segment it grew from
   Eigen::Vector3d seed_end = Eigen::Vector3d::Zero();
+  // Att-SFCs: the shortest axis of the inscribed ellipsoid FIRI grew the polytope with (unit,
+  // z >= 0), the direction in which the passage is thinnest; zero where unknown (Pos-SFCs).
+  Eigen::Vector3d thin_axis = Eigen::Vector3d::Zero();
 };
 
 // Ordered sequence of polytopes from start to goal; consecutive ones overlap.

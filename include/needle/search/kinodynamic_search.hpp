@@ -28,11 +28,19 @@ struct SearchOptions {
   // u_max of Eq. 15; unset: limits.max_acceleration_mps2 (s = 2) or max_jerk_mps3 (s = 3).
   std::optional<double> max_input;
   int input_samples_per_side = 2;       // r: (2r + 1)^3 inputs on a lattice of u_max / r
-  // tau. Departure from the paper (0.2 s): 0.1 s. Why: the 0.2 s lattice places the
-  // approach to a narrow gap 0.1 m apart at the entrance speed and the search does not
-  // find the few-cm window of centre positions a rolled body needs (gap 0.50 m: ~7000
-  // expansions at 0.2 s, 23 at 0.1 s). BaseAOptions() keeps the paper's 0.2 s.
-  double primitive_duration_s = 0.1;
+  // tau of the paper (0.2 s), away from attitude-aware polytopes; see approach_*.
+  double primitive_duration_s = 0.2;
+  // tau on the approach to an attitude-aware polytope: 0.1 s where the centre is within
+  // approach_distance_m of the seed of the next Att-SFC (PrimitiveValidator::
+  // DistanceToAttitudeAware). Departure from the paper (0.2 s everywhere). Why: the 0.2 s
+  // lattice places the approach to a narrow gap 0.1 m apart at the entrance speed and the
+  // search does not find the few-cm window of centre positions a rolled body needs (gap
+  // 0.50 m: ~7000 expansions at 0.2 s, 23 at 0.1 s; at 0.2 s the 0.50 m gap and the 35 /
+  // 55 deg windows time out). Why not 0.1 s everywhere (session 3): in the forest, with no
+  // Att-SFC, it doubles the depth of the search (forest seeds 1..10: ~2300 expansions and
+  // ~75 ms search median at 0.1 s, see bench/search_bench). Off: approach_distance_m 0.
+  double approach_primitive_duration_s = 0.1;
+  double approach_distance_m = 3.0;
   std::optional<double> time_penalty;   // rho of Eq. 19; unset: 4 u_max^2 (sec. 5.2)
   double time_resolution_s = 0.02;      // res: collision-check sampling (0.02 / 0.05 s)
   // f = g + w h. w = 1 keeps the LQMT heuristic admissible (optimal w.r.t. the lattice);
@@ -121,27 +129,32 @@ struct SearchOptions {
   // rolled body accelerates sideways at a_x, so the centre's window (a few cm) is missed by
   // a 0.2 s / 0.1 m lattice. Off: the paper's single lattice.
   bool att_lattice_enabled = true;
-  // r in attitude-critical nodes: 8 (a lattice step of u_max / 8 = 1.25 m/s^2, a superset of
-  // the r = 4 lattice, so every r = 4 path is still on it). Why not 4: the roll of a window
-  // at 35 or 55 deg must be held with little sideways acceleration (the FIRI Att-SFC leaves
-  // the rolled body 2.4 cm there), i.e. tan(phi) = a_y / (a_z + g) with a small a_y and a
-  // reduced thrust; with steps of 2.5 m/s^2 the nearest such inputs roll 8-10 deg off or
-  // drift out sideways, and both windows timed out (8 s budget too). With 8 they plan and
-  // verify (clearance 0.142 / 0.092 m); 6 plans the windows but not the 0.50 m gap (no
-  // a_z = -7.5 on a 10/6 lattice). Cost: 17^3 instead of 9^3 inputs per attitude-critical
-  // expansion (gap 0.65 m: search ~3 -> ~12 ms); the forest, without Att-SFCs, is unchanged.
-  int att_input_samples_per_side = 8;
-  // Coarse lattice first: the search runs with r = att_first_samples_per_side in
-  // attitude-critical nodes on att_first_budget_fraction of the budget, and only if that
-  // finds nothing (timeout, node budget, no path) with att_input_samples_per_side on the
-  // rest. Why: most passages (the gaps, the 45 deg window, the office's doorways) plan on
-  // the r = 4 lattice, where an attitude-critical expansion tries 9^3 instead of 17^3
-  // inputs (office with raised budgets: ~12 s instead of ~77 s); the 35 / 55 deg windows
-  // need r = 8 and pay the failed first stage (0.1 of the budget: ~0.1 s of 1 s, against
-  // 19 / 26 ms with r = 8 alone). 0 (or >= att_input_samples_per_side): one stage,
-  // att_input_samples_per_side only.
-  int att_first_samples_per_side = 4;
-  double att_first_budget_fraction = 0.1;
+  // r in attitude-critical nodes: 4 (a lattice step of u_max / 4 = 2.5 m/s^2). Why not the
+  // paper's 2: the 0.50 m gap needs a_z = -7.5 (a_z + g near the minimum thrust) to roll
+  // ~72 deg. Why not finer (8, session 3): 17^3 instead of 9^3 inputs per expansion; the
+  // rolls the lattice lacks come from the passage inputs below.
+  int att_input_samples_per_side = 4;
+  // Passage inputs. Departure from the paper (a lattice only): an attitude-critical
+  // expansion also tries the accelerations that hold the body's thin axis (body z) along
+  // the passage's thin axis z_p (PrimitiveValidator::PassageAxes: the shortest axis of the
+  // Att-SFC's maximum-volume inscribed ellipsoid), rolled about the travel direction d by
+  // k att_passage_roll_step_rad (|k| <= att_passage_roll_steps), at
+  // att_passage_thrust_levels collective thrusts c spread over [c_min, c_max], plus an
+  // along-track part of m u_max / r (|m| <= att_passage_travel_steps):
+  //   a = c R_d(k step) z_p - g e3 + m (u_max / r) d
+  // (the thrust direction of Eq. 3 is then R_d(k step) z_p). Why: a window at 35 or 55 deg
+  // must be crossed rolled to its inclination with little sideways acceleration (the
+  // Att-SFC leaves the rolled body ~2 cm), i.e. tan(phi) = a_y / (a_z + g) at one exact
+  // ratio; the r = 4 lattice has no such input (both windows timed out with 8 s), r = 8
+  // has (session 3) at 17^3 inputs per expansion. The passage inputs add at most
+  // 5 x 10 x 3 = 150 inputs to the 9^3 and contain the roll the passage's shape asks for:
+  // window 35 / 55 deg with r = 4 plus these: 2 / 17 attitude-critical expansions, 2.5k / 13k
+  // primitives checked (r = 8: 5 / 13 expansions, 23k / 57k primitives). Off: the lattice only.
+  bool att_passage_inputs = true;
+  double att_passage_roll_step_rad = 0.0436;  // 2.5 deg
+  int att_passage_roll_steps = 2;
+  int att_passage_thrust_levels = 10;
+  int att_passage_travel_steps = 1;
   double att_primitive_duration_s = 0.1;  // tau in attitude-critical nodes
   double att_position_cell_m = 0.05;
   double att_velocity_cell_mps = 0.25;
@@ -208,10 +221,7 @@ struct SearchResult {
     // constant-acceleration one (included in time_ms).
     bool att_ramps = false;
     double ramp_attempt_ms = 0.0;
-    // r of the attitude-critical lattice the result was found with, and the time a failed
-    // coarse-first stage took before it (included in time_ms).
-    int att_samples_per_side = 0;
-    double coarse_attempt_ms = 0.0;
+    int att_samples_per_side = 0;  // r of the attitude-critical lattice
   } stats;
 };
 

@@ -5,6 +5,7 @@
 // corridor checks and Base-A's ellipsoid-against-map checks are two implementations.
 #include <Eigen/Core>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include "needle/collision/ellipsoid_check.hpp"
@@ -55,6 +56,17 @@ class PrimitiveValidator {
   virtual bool AttitudeCritical(const State& /*state*/, std::size_t /*region*/) const {
     return false;
   }
+  // Distance from `state` in `region` to the next attitude-aware region ahead (0 inside one,
+  // infinity when none follows): where the search uses its approach primitives.
+  virtual double DistanceToAttitudeAware(const State& /*state*/, std::size_t /*region*/) const {
+    return std::numeric_limits<double>::infinity();
+  }
+  // The attitude-aware passage a node at `region` is in or about to enter: its thin axis
+  // (unit, z >= 0) and its direction of travel (unit). False when there is none.
+  virtual bool PassageAxes(std::size_t /*region*/, Eigen::Vector3d* /*thin_axis*/,
+                           Eigen::Vector3d* /*travel*/) const {
+    return false;
+  }
   // Regions are ordered 0..num_regions()-1; the goal lies in the last one.
   // Length of the route still to go from `state` in `region` (m), or 0 when the validator
   // knows no route (then the search uses the LQMT heuristic alone).
@@ -85,6 +97,12 @@ class CorridorValidator final : public PrimitiveValidator {
   // In an Att-SFC, or in a Pos-SFC at the entrance of the next, attitude-aware one (the
   // centre inside that one and without d_safe clearance in its own).
   bool AttitudeCritical(const State& state, std::size_t region) const override;
+  // |p - seed_begin| of the first Att-SFC at or after `region`.
+  double DistanceToAttitudeAware(const State& state, std::size_t region) const override;
+  // Of the Att-SFC `region` (or, from a Pos-SFC, the next one): its thin_axis (the shortest
+  // axis of the ellipsoid FIRI inscribed, sec. 3.2.1) and its seed's direction.
+  bool PassageAxes(std::size_t region, Eigen::Vector3d* thin_axis,
+                   Eigen::Vector3d* travel) const override;
   // Along the chain of seed end points: min over the next few polytopes j >= region of
   // |p - e_j| + (the chain's length from e_j to the last seed end).
   double RemainingRouteLength(const State& state, std::size_t region) const override;
@@ -99,6 +117,7 @@ class CorridorValidator final : public PrimitiveValidator {
   HierarchicalCheckOptions options_;
   std::size_t region_lookahead_;
   std::vector<double> route_after_;  // chain length from seed end j to the last one
+  std::vector<std::size_t> next_attitude_aware_;  // first Att-SFC >= j; size() if none
 };
 
 // Base-A: the ellipsoid body against the obstacle points everywhere, one region.
