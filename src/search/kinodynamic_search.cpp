@@ -225,9 +225,24 @@ SearchOptions BaseAOptions() {
   o.integrator_order = kJerkControlOrder;
   o.att_lattice_enabled = false;  // Base-A has no attitude-aware regions: one lattice
   o.primitive_duration_s = 0.2;   // the paper's tau (sec. 5.2)
-  o.heuristic_weight = 1.0;       // plain A* with the LQMT heuristic (Liu et al. 2018)
-  o.position_cell_m = 0.1;        // Base-A's cells as before (needle's are coarser)
+  o.heuristic_weight = 1.0;       // plain A* (Liu et al. 2018; their code's epsilon default)
+  // Heuristic: route_heuristic (on by default) with EllipsoidMapValidator's per-axis
+  // distance gives max(LQMT, rho ||g - p||_inf / v_max), Liu et al.'s implementation's
+  // time bound (sikang/motion_primitive_library, env_base::cal_heur); see the validator.
+  // Duplicate cells: that implementation compares states on the lattice itself (rounded
+  // to ds = 0.01 m, dv = da = 0.1). From rest with u_max = 60, r = 2, tau = 0.2 the
+  // lattice is a = 6 m/s^2 k, v = 0.6 m/s k, p = p0 + 0.04 m k: the velocity cell 0.5 and
+  // the acceleration cell 1 (SearchOptions' default) hold one lattice value each, as there;
+  // the 0.1 m position cell merges ~2.5 lattice positions per axis, coarser than there (in
+  // Base-A's favour: fewer nodes), kept as before.
+  o.position_cell_m = 0.1;
   o.velocity_cell_mps = 0.5;
+  // Node budget: Liu et al.'s implementation has no expansion limit (planner_base.h:
+  // max_num_ = -1), so the time budget should be what stops Base-A. 200000 nodes (the
+  // default, a memory bound for needle) stopped it after 2.3-3.0 s on the forest before a
+  // 3 s budget; 2e6 nodes take ~0.6 GB.
+  constexpr std::size_t kBaseANodeBudget = 2000000;
+  o.max_nodes = kBaseANodeBudget;
   return o;  // u_max = j_max, r = 2 and rho = 4 u_max^2 follow from the defaults
 }
 
@@ -705,7 +720,8 @@ SearchResult SearchBaseA(const ObstacleMap& map, const State& start, const State
   check.min_heading_speed_mps = options.min_heading_speed_mps;
   SearchWorkspace local;
   SearchWorkspace& ws = workspace != nullptr ? *workspace : local;
-  EllipsoidMapValidator validator(map, body.half_extents(), check, &ws.impl().point_buffer);
+  EllipsoidMapValidator validator(map, body.half_extents(), check, &ws.impl().point_buffer,
+                                  goal.position);
   return KinodynamicSearch(validator, start, goal, limits, options, &ws);
 }
 

@@ -92,8 +92,10 @@ PrimitiveVerdict CorridorValidator::Check(const SegmentPolynomial& segment, std:
 EllipsoidMapValidator::EllipsoidMapValidator(const ObstacleMap& map,
                                              const Eigen::Vector3d& semi_axes,
                                              const EllipsoidCheckOptions& options,
-                                             std::vector<Eigen::Vector3d>* buffer)
-    : map_(map), semi_axes_(semi_axes), options_(options), buffer_(buffer) {
+                                             std::vector<Eigen::Vector3d>* buffer,
+                                             const Eigen::Vector3d& goal_position)
+    : map_(map), semi_axes_(semi_axes), options_(options), buffer_(buffer),
+      goal_position_(goal_position) {
   if (!(semi_axes_.array() > 0.0).all() || !semi_axes_.allFinite()) {
     throw std::invalid_argument("EllipsoidMapValidator: semi-axes must be finite and > 0");
   }
@@ -108,6 +110,11 @@ bool EllipsoidMapValidator::StateValid(const State& state) {
   if (!rotation) return false;
   return EllipsoidCollisionCheck(map_, state.position, *rotation, semi_axes_,
                                  options_.obstacle_point_radius_m, buffer_);
+}
+
+double EllipsoidMapValidator::RemainingRouteLength(const State& state,
+                                                   std::size_t /*region*/) const {
+  return (goal_position_ - state.position).lpNorm<Eigen::Infinity>();
 }
 
 bool EllipsoidMapValidator::StartValid(const State& start) { return StateValid(start); }

@@ -108,11 +108,17 @@ class EllipsoidMapValidator final : public PrimitiveValidator {
   // Throws std::invalid_argument for non-positive semi-axes or invalid options.
   EllipsoidMapValidator(const ObstacleMap& map, const Eigen::Vector3d& semi_axes,
                         const EllipsoidCheckOptions& options,
-                        std::vector<Eigen::Vector3d>* buffer);
+                        std::vector<Eigen::Vector3d>* buffer,
+                        const Eigen::Vector3d& goal_position);
   bool StartValid(const State& start) override;
   bool GoalValid(const State& goal) override;
   PrimitiveVerdict Check(const SegmentPolynomial& segment, std::size_t region, double fallback_yaw,
                          SegmentRole role) override;
+  // ||goal - p||_inf, no route: the search's route term rho L / v_max is then rho t_bar with
+  // t_bar = ||goal - p||_inf / v_max, the least time the per-axis velocity limit allows, the
+  // heuristic of Liu et al.'s implementation (motion_primitive_library, env_base::cal_heur;
+  // its LQMT variant also keeps T >= t_bar). max(LQMT, rho t_bar) stays admissible.
+  double RemainingRouteLength(const State& state, std::size_t region) const override;
   std::size_t num_regions() const override { return 1; }
   bool indexes_corridor() const override { return false; }
 
@@ -122,6 +128,7 @@ class EllipsoidMapValidator final : public PrimitiveValidator {
   Eigen::Vector3d semi_axes_;
   EllipsoidCheckOptions options_;
   std::vector<Eigen::Vector3d>* buffer_;
+  Eigen::Vector3d goal_position_;
 };
 
 }  // namespace needle
