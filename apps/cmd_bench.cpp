@@ -291,9 +291,12 @@ std::vector<Table> SuiteTable1(const BenchArgs& args) {
     // A ratio is only a ratio when both planned; a Base-A timeout gives a lower bound.
     const bool both = a.ok() && n.ok();
     ratio.push_back(both ? a.median_total_ms / n.median_total_ms : NAN);
+    // An unfinished Base-A bounds the ratio from below; an unsafe plan gives no ratio.
     if (!a.ok() && n.ok()) {
-      t.title += fmt::format("; res {:.2f}: Base-A {} after {:.0f} ms ({:.0f}x needle's time)", res, Verdict(a),
-                             a.median_total_ms, a.median_total_ms / n.median_total_ms);
+      const bool unfinished = a.plan.status != Status::kSuccess;
+      t.title += fmt::format("; res {:.2f}: Base-A {} after {:.0f} ms ({})", res, Verdict(a), a.median_total_ms,
+                             unfinished ? fmt::format("ratio > {:.0f}x", a.median_total_ms / n.median_total_ms)
+                                        : std::string("unsafe: no ratio"));
     }
   }
   if (std::isfinite(ratio[0]) || std::isfinite(ratio[1])) {
@@ -314,23 +317,83 @@ double Mean(const std::vector<double>& v) {
   return s / v.size();
 }
 
+// One planner configuration of a map suite: the paper's three methods, plus labelled
+// extra configurations of Base-A (never instead of the paper's).
+struct MapConfig {
+  std::string label;
+  PlannerOptions options;
+};
+
+// Base-A's configurations: the paper's (w = 1, plain A* with the LQMT heuristic), and the
+// greedy search of the public implementation's point-cloud ellipsoid example
+// (sikang/mpl_ros, mpl_test_node/launch/ellipsoid_planner_node/test.launch: epsilon = 2),
+// reported next to it because w = 1 rarely finishes on a 40 m map.
+constexpr double kBaseAGreedyWeight = 2.0;
+
+std::vector<MapConfig> MapConfigs(const BenchArgs& args) {
+  std::vector<MapConfig> configs;
+  PlannerOptions base_a = PlannerOptions::ForMethod(PlannerMethod::kBaseA);
+  base_a.search.time_budget_ms = args.base_a_budget_ms;
+  configs.push_back({std::string(ToString(PlannerMethod::kBaseA)), base_a});
+  PlannerOptions greedy = base_a;
+  greedy.search.heuristic_weight = kBaseAGreedyWeight;
+  configs.push_back({fmt::format("base-a (extra: w = {:g})", kBaseAGreedyWeight), greedy});
+  PlannerOptions base_b = PlannerOptions::ForMethod(PlannerMethod::kBaseB);
+  base_b.optimizer.time_budget_ms = args.base_b_budget_ms;
+  configs.push_back({std::string(ToString(PlannerMethod::kBaseB)), base_b});
+  configs.push_back({std::string(ToString(PlannerMethod::kNeedle)),
+                     PlannerOptions::ForMethod(PlannerMethod::kNeedle)});
+  return configs;
+}
+
+// The tc ratio of a configuration to needle over the seeds, honest about what finished:
+// a ratio where both planned and verified; where the other stopped without a plan
+// (timeout, node budget) while needle verified, its time spent / needle's time is a lower
+// bound of the ratio (it would have needed longer); an unsafe plan gives neither.
+std::vector<std::string> RatioRow(const std::string& label, const std::vector<CaseResult>& other,
+                                  const std::vector<CaseResult>& needle) {
+  std::vector<double> ratio, bound, at_least;
+  for (std::size_t i = 0; i < other.size(); ++i) {
+    if (!needle[i].ok()) continue;
+    const double r = other[i].median_total_ms / needle[i].median_total_ms;
+    if (other[i].ok()) {
+      ratio.push_back(r);
+      at_least.push_back(r);
+    } else if (other[i].plan.status != Status::kSuccess) {
+      bound.push_back(r);
+      at_least.push_back(r);
+    }
+  }
+  auto min_of = [](const std::vector<double>& v) {
+    return v.empty() ? NAN : *std::min_element(v.begin(), v.end());
+  };
+  auto max_of = [](const std::vector<double>& v) {
+    return v.empty() ? NAN : *std::max_element(v.begin(), v.end());
+  };
+  return {label, std::to_string(ratio.size()), F(Median(ratio), 1), F(min_of(ratio), 1), F(max_of(ratio), 1),
+          std::to_string(bound.size()), F(min_of(bound), 1), std::to_string(at_least.size()),
+          F(Median(at_least), 1)};
+}
+
 std::vector<Table> SuiteMaps(const BenchArgs& args, const std::string& scenario) {
   const int seeds = scenario == "forest" ? args.forest_seeds : 1;
   Table per_seed{scenario + ": every run", {"method", "seed", "status", "tc_ms", "te_s", "f_1e3", "nodes", "verdict"}, {}};
   Table t{scenario + " (paper Table 2)", {"method", "success", "unsafe", "tc_median_s", "te_mean_s", "f_mean_1e3", "nodes_median"}, {}};
-  Progress progress(scenario, 3 * seeds);
-  std::vector<double> medians;
-  for (PlannerMethod method : {PlannerMethod::kBaseA, PlannerMethod::kBaseB, PlannerMethod::kNeedle}) {
+  Table ratios{scenario + ": tc ratio to needle, per seed (paired): over the seeds both planned and verified; "
+                          "where the other stopped unfinished, its time spent / needle's (a lower bound)",
+               {"method", "seeds_both_safe", "ratio_median", "ratio_min", "ratio_max", "seeds_unfinished",
+                "lower_bound_min", "seeds_ratio_or_bound", "median_at_least"}, {}};
+  const std::vector<MapConfig> configs = MapConfigs(args);
+  Progress progress(scenario, configs.size() * seeds);
+  std::vector<std::vector<CaseResult>> runs(configs.size());
+  for (std::size_t c = 0; c < configs.size(); ++c) {
     std::vector<double> tc, te, f, nodes;
     int success = 0, unsafe = 0;
     for (int seed = 1; seed <= seeds; ++seed) {
       ScenarioParameters p;
       p.seed = seed;
-      PlannerOptions options = PlannerOptions::ForMethod(method);
-      if (method == PlannerMethod::kBaseA) options.search.time_budget_ms = args.base_a_budget_ms;
-      if (method == PlannerMethod::kBaseB) options.optimizer.time_budget_ms = args.base_b_budget_ms;
-      const CaseResult r = RunCase(MakeProblem(scenario, p, BodyShape()), options, 1);
-      per_seed.rows.push_back({std::string(ToString(method)), std::to_string(seed), std::string(ToString(r.plan.status)),
+      const CaseResult r = RunCase(MakeProblem(scenario, p, BodyShape()), configs[c].options, 1);
+      per_seed.rows.push_back({configs[c].label, std::to_string(seed), std::string(ToString(r.plan.status)),
                                F(r.median_total_ms), r.ok() ? F(r.plan.trajectory.duration()) : "-",
                                r.ok() ? F(r.plan.trajectory.JerkCost() / 1000.0) : "-",
                                std::to_string(r.plan.search.nodes_expanded), Verdict(r)});
@@ -342,15 +405,15 @@ std::vector<Table> SuiteMaps(const BenchArgs& args, const std::string& scenario)
         f.push_back(r.plan.trajectory.JerkCost() / 1000.0);
         nodes.push_back(static_cast<double>(r.plan.search.nodes_expanded));
       }
+      runs[c].push_back(r);
       progress.Step();
     }
-    medians.push_back(Median(tc));
-    t.rows.push_back({std::string(ToString(method)), fmt::format("{}/{}", success, seeds), std::to_string(unsafe),
+    t.rows.push_back({configs[c].label, fmt::format("{}/{}", success, seeds), std::to_string(unsafe),
                       F(Median(tc), 4), F(Mean(te)), F(Mean(f)), F(Median(nodes), 0)});
   }
-  t.title += fmt::format("; tc median ratio Base-A / needle: {}x, Base-B / needle: {}x (over the runs each method finished)",
-                         F(medians[0] / medians[2], 1), F(medians[1] / medians[2], 1));
-  return {t, per_seed};
+  const std::vector<CaseResult>& needle = runs.back();
+  for (std::size_t c = 0; c + 1 < configs.size(); ++c) ratios.rows.push_back(RatioRow(configs[c].label, runs[c], needle));
+  return {t, ratios, per_seed};
 }
 
 std::vector<Table> SuiteAblation(const BenchArgs& args) {
@@ -444,7 +507,7 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
   bench->add_option("--seeds", args->forest_seeds, "Forest seeds 1..N")->capture_default_str()->check(CLI::PositiveNumber);
   bench->add_option("--base-b-budget-ms", args->base_b_budget_ms, "Base-B's optimisation budget in forest/office (ms)")
       ->capture_default_str();
-  bench->add_option("--base-a-budget-ms", args->base_a_budget_ms, "Base-A's search budget in table1 (ms)")
+  bench->add_option("--base-a-budget-ms", args->base_a_budget_ms, "Base-A's search budget in table1, forest and office (ms)")
       ->capture_default_str();
   bench->callback([args, &exit_code] { exit_code = RunGuarded(false, [&] { return RunBench(*args); }); });
 }
