@@ -46,7 +46,8 @@ TEST(SearchBaseA, TimeBoundExpandsFewerNodesAndStaysBelowTheCost) {
   truth.boxes.push_back(test::Box(Eigen::Vector3d(2.0, -12.1, 0), Eigen::Vector3d(3, -11.9, 3)));
   const Eigen::AlignedBox3d bounds(Eigen::Vector3d(-3, -16, 0), Eigen::Vector3d(3, 16, 3));
   const ObstacleMap map(test::VoxelCloud(truth, bounds, 0.1), bounds, 0.1);
-  const State start = At(Eigen::Vector3d(-1.5, -15, 1.5)), goal = At(Eigen::Vector3d(-1.5, 15, 1.5));
+  const State start = At(Eigen::Vector3d(-1.5, -15, 1.5)),
+              goal = At(Eigen::Vector3d(-1.5, 15, 1.5));
   const VehicleLimits limits;
   const double rho = 4.0 * limits.max_jerk_mps3 * limits.max_jerk_mps3;  // sec. 5.2
   const double distance_inf = (goal.position - start.position).lpNorm<Eigen::Infinity>();
