@@ -78,8 +78,9 @@ struct SearchOptions {
   bool route_heuristic_lqmt = true;
   // Duplicate detection: nodes are the same when region, position cell, velocity cell
   // (and acceleration cell for s = 3) agree. These cells apply outside attitude-critical
-  // nodes (Pos-SFCs, where d_safe already leaves room); Liu et al.'s implementation uses
-  // comparably coarse cells. 0.1 m x 0.5 m/s made a 40 m route a state space the budget
+  // nodes (Pos-SFCs, where d_safe already leaves room). Coarser than Liu et al.'s
+  // implementation, which compares lattice states rounded to 0.01 m and 0.1 m/s (see
+  // BaseAOptions). 0.1 m x 0.5 m/s made a 40 m route a state space the budget
   // cannot cover (see heuristic_weight). 0.75, not 0.5, with the dynamic route term and
   // w = 10 (forest seeds 1..20, all verified: median expansions 2651 -> 1778, max 5819 ->
   // 4632, te median 6.34 -> 6.36 s; held-out seeds 21..30: median 1420 -> 1106, max 13070
