@@ -60,6 +60,17 @@ MoveTable::MoveTable() {
       if (sub) sub_directions[i] |= 1u << j;
     }
   }
+  for (int i = 0; i < kDirections; ++i) {
+    const Eigen::Vector3i& o = directions[i].offset;
+    reflection_of[i] = (o.x() < 0 ? 1 : 0) | (o.y() < 0 ? 2 : 0) | (o.z() < 0 ? 4 : 0);
+    for (int r = 0; r < 8; ++r) {
+      Eigen::Vector3i m = o;
+      for (int a = 0; a < 3; ++a) {
+        if ((r >> a) & 1) m(a) = -m(a);
+      }
+      reflected[r][i] = static_cast<std::uint8_t>(direction_of_cube[CubeIndex(m)]);
+    }
+  }
   for (int u = 0; u < kCubeCells; ++u) {
     for (int v = 0; v < kCubeCells; ++v) {
       const Eigen::Vector3i step = CubeOffset(v) - CubeOffset(u);

@@ -3,6 +3,7 @@
 // move model without corner cutting, its linear-offset form on the padded GuideGrid, the
 // node table, the open list, the forced-neighbour memo and the heuristics.
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -56,9 +57,30 @@ struct MoveTable {
   // The cells v with required_between[u][v] != 0 (the block neighbours of u), ascending.
   std::array<std::array<std::uint8_t, kCubeCells>, kCubeCells> neighbours{};
   std::array<int, kCubeCells> neighbour_count{};
+  // Mirror images: a reflection is a set of axes (bit a: x_a -> -x_a, kReflections of them).
+  // reflection_of[d]: the axes along which d is negative, so that reflecting by it makes every
+  // component of d >= 0; reflected[r][d]: the direction index of d reflected by r.
+  std::array<int, kDirections> reflection_of{};
+  std::array<std::array<std::uint8_t, kDirections>, 8> reflected{};
 
   MoveTable();
 };
+
+// Cube bits (over the 27 cells, index x + 3 y + 9 z) mirrored along the axes of
+// `reflection`: along axis a the layers 0 and 2 swap (a shift by 2 * 3^a), layer 1 stays.
+inline std::uint32_t ReflectCube(std::uint32_t bits, int reflection) {
+  // The cells with offset -1 (layer 0) along x, y, z.
+  constexpr std::array<std::uint32_t, 3> kLow = {0b001'001'001'001'001'001'001'001'001u,
+                                                 0b000'000'111'000'000'111'000'000'111u,
+                                                 0b000'000'000'000'000'000'111'111'111u};
+  constexpr std::array<int, 3> kShift = {2, 6, 18};
+  for (int a = 0; a < 3; ++a) {
+    if (!((reflection >> a) & 1)) continue;
+    const std::uint32_t low = kLow[a], high = kLow[a] << kShift[a];
+    bits = (bits & ~(low | high)) | ((bits & low) << kShift[a]) | ((bits & high) >> kShift[a]);
+  }
+  return bits;
+}
 
 // The move model as linear offsets on one padded grid layout (strides), with the data for
 // updating a neighbour pattern incrementally along a jump.
@@ -259,6 +281,23 @@ struct SearchOutput {
   double heuristic_ms = 0.0;
 };
 
+// Lower bounds of a path's cost from its projected length D (over the column projection)
+// and its climb Z = |dz| (both in voxels): alpha * D + beta * Z for every (alpha, beta) >= 0
+// with alpha * h + beta * v <= |move| for each move, h its projected length and v its climb:
+// (h, v, |move|) = (1, 0, 1), (sqrt 2, 0, sqrt 2), (0, 1, 1), (1, 1, sqrt 2), (sqrt 2, 1,
+// sqrt 3). A move changes D by at most h and Z by at most v, so each bound is consistent.
+// These are the vertices of that (alpha, beta) polygon that beat D alone (the LP dual of
+// covering D and Z with moves): the 3-D diagonal, the 2-D diagonal with a climb, the climb.
+struct ClimbBound {
+  double alpha, beta;
+};
+inline constexpr double kDiagonalClimbAlpha = (kSqrt3 - kSqrt2) / (kSqrt2 - 1.0);
+inline constexpr std::array<ClimbBound, 3> kClimbBounds = {
+    ClimbBound{1.0, kSqrt3 - kSqrt2},
+    ClimbBound{kDiagonalClimbAlpha, kSqrt2 - kDiagonalClimbAlpha},
+    ClimbBound{kSqrt2 - 1.0, 1.0},
+};
+
 // Heuristic in voxels; consistent, so both searches stay optimal.
 class Heuristic {
  public:
@@ -267,7 +306,12 @@ class Heuristic {
   double operator()(const Eigen::Vector3i& cell) const {
     const double octile = OctileDistance(cell, goal_);
     if (column_ == nullptr) return octile;
-    return std::max(octile, column_[(cell.x() + 1) + stride_y_ * (cell.y() + 1)]);
+    // D = column distance; the climb to the goal's height costs on top of it.
+    const double d = column_[(cell.x() + 1) + stride_y_ * (cell.y() + 1)];
+    const double z = std::abs(cell.z() - goal_.z());
+    double h = octile;
+    for (const ClimbBound& b : kClimbBounds) h = std::max(h, b.alpha * d + b.beta * z);
+    return h;
   }
 
  private:

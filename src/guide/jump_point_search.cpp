@@ -43,7 +43,10 @@ class JumpPointSearch {
   // `pattern`, reached by direction index d.
   std::uint32_t Forced(int d, std::uint32_t pattern);
   std::uint32_t ComputeForced(int d, std::uint32_t pattern) const;
+  // Distances within the block from cell p (see the definition); exact for the cells of
+  // `targets` (cube bits) up to `bound`, above `bound` for the other targets.
   void BlockDistances(int p, std::uint32_t pattern, int min_first_dimension,
+                      std::uint32_t targets, double bound,
                       std::array<double, kCubeCells>* dist) const;
   // Jumps from padded cell `from` (block occupancy `pattern`) along direction d. Returns the
   // number of steps to the jump point (> 0), or 0 when the jump runs into an obstacle (or
@@ -63,6 +66,7 @@ class JumpPointSearch {
 };
 
 void JumpPointSearch::BlockDistances(int p, std::uint32_t pattern, int min_first_dimension,
+                                     std::uint32_t targets, double bound,
                                      std::array<double, kCubeCells>* dist) const {
   // Dijkstra over the free cells of the block, never through the centre x. Only first
   // moves out of p of dimension >= min_first_dimension are allowed. Cells as bits: `done`
@@ -85,8 +89,12 @@ void JumpPointSearch::BlockDistances(int p, std::uint32_t pattern, int min_first
       const int c = std::countr_zero(rest);
       if ((*dist)[c] < (*dist)[u]) u = c;
     }
+    // Dijkstra settles in distance order: the rest is no shorter than u.
+    if ((*dist)[u] > bound) return;
     open &= ~(1u << u);
     done |= 1u << u;
+    targets &= ~(1u << u);
+    if (targets == 0) return;
     for (int i = 0; i < moves_.neighbour_count[u]; ++i) {
       const int v = moves_.neighbours[u][i];
       if ((done >> v) & 1u) continue;
@@ -105,20 +113,46 @@ std::uint32_t JumpPointSearch::ComputeForced(int d, std::uint32_t pattern) const
   // p -> x -> x + e, or equally long and starting with a higher-dimensional move than d
   // (it is then earlier in the canonical order: ties must be broken one consistent way,
   // or two nodes could each defer to the other).
-  const int p = kCubeCentre - (moves_.directions[d].cube - kCubeCentre);
-  std::array<double, kCubeCells> any_first, higher_first;
-  BlockDistances(p, pattern, 1, &any_first);
-  BlockDistances(p, pattern, moves_.directions[d].dimension + 1, &higher_first);
-  std::uint32_t forced = 0;
-  const double via_x = moves_.directions[d].length;
+  // The candidates: the allowed moves that are not natural. Most blocks near a wall leave
+  // none, or prune them all with the first Dijkstra, so the second one is run only when
+  // some candidate survives the first.
+  std::uint32_t candidates = 0;
   for (int e = 0; e < kDirections; ++e) {
     if ((moves_.sub_directions[d] >> e) & 1) continue;  // natural
     if (pattern & moves_.required[e]) continue;        // the move itself is blocked
-    const int n = moves_.directions[e].cube;
-    const double through_x = via_x + moves_.directions[e].length;
-    if (any_first[n] > through_x - kLengthSlack && higher_first[n] > through_x + kLengthSlack) {
-      forced |= 1u << e;
+    candidates |= 1u << e;
+  }
+  if (candidates == 0) return 0;
+  const int p = kCubeCentre - (moves_.directions[d].cube - kCubeCentre);
+  const double via_x = moves_.directions[d].length;
+  const auto through_x = [&](int e) { return via_x + moves_.directions[e].length; };
+  // The cube cells of the candidates, and the longest p -> x -> x + e among them.
+  const auto cells_of = [&](std::uint32_t directions, double* longest) {
+    std::uint32_t cells = 0;
+    *longest = 0.0;
+    for (std::uint32_t c = directions; c != 0; c &= c - 1) {
+      const int e = std::countr_zero(c);
+      cells |= 1u << moves_.directions[e].cube;
+      *longest = std::max(*longest, through_x(e));
     }
+    return cells;
+  };
+  double longest = 0.0;
+  std::uint32_t targets = cells_of(candidates, &longest);
+  std::array<double, kCubeCells> dist;
+  BlockDistances(p, pattern, 1, targets, longest + kLengthSlack, &dist);
+  for (std::uint32_t c = candidates; c != 0; c &= c - 1) {
+    const int e = std::countr_zero(c);
+    if (dist[moves_.directions[e].cube] <= through_x(e) - kLengthSlack) candidates &= ~(1u << e);
+  }
+  if (candidates == 0) return 0;
+  targets = cells_of(candidates, &longest);
+  BlockDistances(p, pattern, moves_.directions[d].dimension + 1, targets,
+                 longest + kLengthSlack, &dist);
+  std::uint32_t forced = 0;
+  for (std::uint32_t c = candidates; c != 0; c &= c - 1) {
+    const int e = std::countr_zero(c);
+    if (dist[moves_.directions[e].cube] > through_x(e) + kLengthSlack) forced |= 1u << e;
   }
   return forced;
 }
@@ -126,13 +160,24 @@ std::uint32_t JumpPointSearch::ComputeForced(int d, std::uint32_t pattern) const
 inline std::uint32_t JumpPointSearch::Forced(int d, std::uint32_t pattern) {
   if (pattern == 0) return 0;  // open space: every neighbour has an equal or shorter detour
   // The memo (in the workspace, kept across queries) makes the derivation run once per
-  // (direction, block occupancy) ever met.
-  const std::uint64_t key = 1 + (static_cast<std::uint64_t>(pattern) |
-                                 static_cast<std::uint64_t>(d) << kCubeCells);
-  std::uint32_t forced = 0;
-  if (ws_.memo.Find(key, &forced)) return forced;
-  forced = ComputeForced(d, pattern);
-  ws_.memo.Insert(key, forced);
+  // (direction, block occupancy) ever met, up to mirror images: the definition involves
+  // lengths and move dimensions only, so reflecting the block reflects the forced set, and
+  // the memo holds the directions with no negative component only (7 of 26).
+  const int r = moves_.reflection_of[d];
+  const int canonical_d = moves_.reflected[r][d];
+  const std::uint32_t canonical_pattern = ReflectCube(pattern, r);
+  const std::uint64_t key = 1 + (static_cast<std::uint64_t>(canonical_pattern) |
+                                 static_cast<std::uint64_t>(canonical_d) << kCubeCells);
+  std::uint32_t canonical_forced = 0;
+  if (!ws_.memo.Find(key, &canonical_forced)) {
+    canonical_forced = ComputeForced(canonical_d, canonical_pattern);
+    ws_.memo.Insert(key, canonical_forced);
+  }
+  if (r == 0) return canonical_forced;
+  std::uint32_t forced = 0;  // reflections are involutions: reflect the result back
+  for (std::uint32_t f = canonical_forced; f != 0; f &= f - 1) {
+    forced |= 1u << moves_.reflected[r][std::countr_zero(f)];
+  }
   return forced;
 }
 

@@ -107,6 +107,8 @@ TEST(GuidePath, JpsCostEqualsAStarOnRandomVoxelGrids) {
 }
 
 TEST(GuidePath, JpsCostEqualsAStarOnRandomObstacleMaps) {
+  int solved = 0, jps_fewer = 0;
+  std::size_t jps_expansions = 0, astar_expansions = 0;
   for (std::uint64_t seed = 1; seed <= 40; ++seed) {
     const test::TestWorld world = test::RandomWorld(seed, Eigen::Vector3d(8.0, 5.0, 2.0), 40);
     const ObstacleMap map = world.Map();
@@ -117,7 +119,10 @@ TEST(GuidePath, JpsCostEqualsAStarOnRandomObstacleMaps) {
     ASSERT_EQ(jps.status, astar.status) << "seed " << seed << ": " << jps.message;
     if (astar.status != Status::kSuccess) continue;
     EXPECT_NEAR(jps.cost_m, astar.cost_m, 1e-9) << "seed " << seed;
-    EXPECT_LT(jps.expansions, astar.expansions);  // the point of pruning
+    ++solved;
+    jps_expansions += jps.expansions;
+    astar_expansions += astar.expansions;
+    jps_fewer += jps.expansions < astar.expansions;
     const VoxelGrid inflated =
         map.occupancy().Inflated(GuideInflationRadius(GuideOptions{}, map.resolution()));
     ExpectValidPath(inflated, jps, world.start, world.goal);
@@ -128,6 +133,82 @@ TEST(GuidePath, JpsCostEqualsAStarOnRandomObstacleMaps) {
                 GuideOptions{}.centre_clearance_m);
     }
   }
+  // The point of pruning, over the worlds: with the column heuristic's climb term A* can
+  // walk almost straight to the goal on a world where the bound is nearly exact, and then
+  // expands fewer nodes than JPS (which expands the tied jump points around it), so the
+  // claim is made for the total and most worlds, not for every one.
+  ASSERT_GT(solved, 20);
+  EXPECT_LT(2 * jps_expansions, astar_expansions);
+  EXPECT_GE(10 * jps_fewer, 9 * solved);
+}
+
+// The forced-neighbour memo stores one mirror image per block (directions with no negative
+// component): the four diagonals of the box, both ways, send the search along directions of
+// every sign, and a wrong reflection would prune a neighbour some optimal path needs.
+TEST(GuidePath, JpsCostEqualsAStarBetweenEveryPairOfOppositeCorners) {
+  std::mt19937_64 rng(31337);
+  GuideWorkspace workspace;
+  int solved = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const Eigen::Vector3d size(1.4 + 0.2 * (trial % 3), 1.0 + 0.1 * (trial % 4),
+                               0.4 + 0.1 * (trial % 3));
+    VoxelGrid voxels = RandomVoxelGrid(&rng, size, 0.15 + 0.2 * (trial % 4) / 3.0);
+    const Eigen::Vector3i last = voxels.dims() - Eigen::Vector3i::Ones();
+    for (int corner = 0; corner < 8; ++corner) {
+      const Eigen::Vector3i from((corner & 1) ? last.x() : 0, (corner & 2) ? last.y() : 0,
+                                 (corner & 4) ? last.z() : 0);
+      voxels.SetOccupied(from, false);
+    }
+    const GuideGrid grid(voxels);
+    for (int corner = 0; corner < 8; ++corner) {
+      const Eigen::Vector3i from((corner & 1) ? last.x() : 0, (corner & 2) ? last.y() : 0,
+                                 (corner & 4) ? last.z() : 0);
+      const Eigen::Vector3d start = voxels.ToCenter(from);
+      const Eigen::Vector3d goal = voxels.ToCenter(last - from);
+      const GuideResult reference = PlanGuidePathOnGrid(
+          grid, start, goal, WithAlgorithm(GuideAlgorithm::kAStar, GuideHeuristic::kOctile),
+          nullptr);
+      const GuideResult jps = PlanGuidePathOnGrid(
+          grid, start, goal, WithAlgorithm(GuideAlgorithm::kJumpPointSearch), &workspace);
+      ASSERT_EQ(jps.status, reference.status) << "trial " << trial << " corner " << corner;
+      if (reference.status != Status::kSuccess) continue;
+      ++solved;
+      EXPECT_NEAR(jps.cost_m, reference.cost_m, 1e-9) << "trial " << trial << " corner " << corner;
+      ExpectValidPath(voxels, jps, start, goal);
+    }
+  }
+  EXPECT_GT(solved, 100);
+}
+
+// Tall random grids with the start and goal at different heights: the climb term of the
+// column heuristic (alpha * D + beta * |dz|) is what bounds the cost there, so an
+// overestimating beta shows up as a longer path than the octile A* reference.
+TEST(GuidePath, ColumnHeuristicWithClimbStaysOptimalOnTallGrids) {
+  std::mt19937_64 rng(4242);
+  GuideWorkspace workspace;
+  int solved = 0;
+  for (int trial = 0; trial < 80; ++trial) {
+    const Eigen::Vector3d size(0.8 + 0.2 * (trial % 4), 0.6 + 0.1 * (trial % 3),
+                               1.0 + 0.2 * (trial % 3));
+    const GuideGrid grid(RandomVoxelGrid(&rng, size, 0.1 + 0.2 * (trial % 4) / 3.0));
+    const VoxelGrid& voxels = grid.inflated();
+    const Eigen::Vector3d start = voxels.ToCenter({0, 0, 0});
+    const Eigen::Vector3d goal = voxels.ToCenter(voxels.dims() - Eigen::Vector3i::Ones());
+    const GuideResult reference = PlanGuidePathOnGrid(
+        grid, start, goal, WithAlgorithm(GuideAlgorithm::kAStar, GuideHeuristic::kOctile),
+        nullptr);
+    if (reference.status != Status::kSuccess) continue;
+    ++solved;
+    for (auto algorithm : {GuideAlgorithm::kJumpPointSearch, GuideAlgorithm::kAStar}) {
+      const GuideResult r = PlanGuidePathOnGrid(
+          grid, start, goal, WithAlgorithm(algorithm, GuideHeuristic::kColumnProjection),
+          &workspace);
+      ASSERT_EQ(r.status, Status::kSuccess) << "trial " << trial;
+      EXPECT_NEAR(r.cost_m, reference.cost_m, 1e-9) << "trial " << trial;
+      ExpectValidPath(voxels, r, start, goal);
+    }
+  }
+  EXPECT_GT(solved, 30);
 }
 
 // Every (algorithm, heuristic) pair against plain A* with the octile heuristic, the

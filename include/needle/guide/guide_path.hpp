@@ -45,7 +45,11 @@ enum class GuideHeuristic {
   // voxels is. Every 3-D move projects onto an allowed 2-D move that is no longer (a z
   // component only adds length), so D is a lower bound; it is computed per query by a
   // bucket-queue Dijkstra over the columns. Sees walls that span the full height (building
-  // walls, pillars), which the octile distance does not.
+  // walls, pillars), which the octile distance does not. The climb Z = |z - z_goal| adds to
+  // it: max over (alpha, beta) of alpha * D + beta * Z, the LP lower bound of covering D
+  // horizontally and Z vertically with the moves (e.g. D + (sqrt 3 - sqrt 2) Z: a 3-D
+  // diagonal is the cheapest way to climb while advancing), so a search on a thin slab (the
+  // body-clear grid) does not flood the heights above and below the path.
   kColumnProjection,
 };
 
