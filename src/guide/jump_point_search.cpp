@@ -4,7 +4,8 @@
 // a node x reached from p = x - d by the move d keeps as successors
 //   * its natural neighbours: x + e for every sub-direction e of d (e_i in {0, d_i}), the
 //     moves a canonical (higher-dimension-first) optimal path can continue with, and
-//   * its forced neighbours: x + e for any other e whose move is allowed but for which no
+//   * its forced neighbours: x + e for any other e (but -d: x - d = p is where the path
+//     came from, reached by the empty path) whose move is allowed but for which no
 //     path from p to x + e inside the 3x3x3 block around x, avoiding x, is as short as
 //     p -> x -> x + e.
 // The forced neighbours are computed from this definition (a Dijkstra over the 26 cells of
@@ -29,6 +30,15 @@ namespace {
 
 // Jump steps between two reads of the clock.
 constexpr std::size_t kClockPeriod = 1024;
+// A jump (and each sub-jump of a diagonal) stops after this many steps, and the cell it
+// reached becomes a jump point. Optimality is kept: the node's successors (the natural and
+// forced ones of its arrival direction) are the moves the jump would have gone on with,
+// and a sub-jump that stops makes its diagonal stop, as a found jump point does. Without
+// it a 3-D diagonal scans O(L^2) cells per step through its 2-D and 1-D sub-jumps in open
+// space (700k cells for one forest query); with it the open list, ordered by the
+// heuristic, decides which long runs are worth scanning. 8 was the fastest of 4..32 on the
+// forest (7k expansions, 4.3 ms, against 936 expansions, 6.4 ms, unbounded).
+constexpr int kMaxJumpSteps = 8;
 
 class JumpPointSearch {
  public:
@@ -49,8 +59,8 @@ class JumpPointSearch {
                       std::uint32_t targets, double bound,
                       std::array<double, kCubeCells>* dist) const;
   // Jumps from padded cell `from` (block occupancy `pattern`) along direction d. Returns the
-  // number of steps to the jump point (> 0), or 0 when the jump runs into an obstacle (or
-  // the time is up).
+  // number of steps to the jump point (> 0, at most kMaxJumpSteps), or 0 when the jump runs
+  // into an obstacle (or the time is up).
   int Jump(std::int64_t from, std::uint32_t pattern, int d);
   bool TimeUp();
 
@@ -116,14 +126,16 @@ std::uint32_t JumpPointSearch::ComputeForced(int d, std::uint32_t pattern) const
   // The candidates: the allowed moves that are not natural. Most blocks near a wall leave
   // none, or prune them all with the first Dijkstra, so the second one is run only when
   // some candidate survives the first.
+  const int p = kCubeCentre - (moves_.directions[d].cube - kCubeCentre);
   std::uint32_t candidates = 0;
   for (int e = 0; e < kDirections; ++e) {
     if ((moves_.sub_directions[d] >> e) & 1) continue;  // natural
     if (pattern & moves_.required[e]) continue;        // the move itself is blocked
+    // x + e = p, where the path came from: the empty path is shorter than p -> x -> p.
+    if (moves_.directions[e].cube == p) continue;
     candidates |= 1u << e;
   }
   if (candidates == 0) return 0;
-  const int p = kCubeCentre - (moves_.directions[d].cube - kCubeCentre);
   const double via_x = moves_.directions[d].length;
   const auto through_x = [&](int e) { return via_x + moves_.directions[e].length; };
   // The cube cells of the candidates, and the longest p -> x -> x + e among them.
@@ -194,13 +206,21 @@ int JumpPointSearch::Jump(std::int64_t from, std::uint32_t pattern, int d) {
   const std::uint32_t subs = moves_.sub_directions[d] & ~(1u << d);
   std::int64_t cell = from;
   std::uint32_t here = pattern;
+  // The block of the last cell checked for forced neighbours (none: the jump went on);
+  // kCubeCentre's bit is never set in a block, so the first cell is always checked.
+  std::uint32_t checked = 1u << kCubeCentre;
   for (int steps = 1;; ++steps) {
     if (here & required) return 0;  // the next move is blocked
     if (TimeUp()) return 0;
     cell += step;
     if (cell == goal_index_) return steps;
     here = ShiftedPattern(blocked_, lin_, cell, d, here);
-    if (Forced(d, here) != 0) return steps;
+    // The same block as the last cell checked (a run along a flat wall) has the same
+    // (empty) forced set: the memo look-up is skipped.
+    if (here != checked) {
+      if (Forced(d, here) != 0) return steps;
+      checked = here;
+    }
     if (diagonal) {
       // Lower-dimensional components first; any jump point they reach makes `cell` one.
       for (std::uint32_t s = subs; s != 0; s &= s - 1) {
@@ -208,6 +228,7 @@ int JumpPointSearch::Jump(std::int64_t from, std::uint32_t pattern, int d) {
         if (timed_out_) return 0;
       }
     }
+    if (steps >= kMaxJumpSteps) return steps;
   }
 }
 

@@ -140,7 +140,10 @@ bool PlanningMap::BodyClearConnected(const Eigen::Vector3d& a, const Eigen::Vect
 
 GuideResult PlanGuide(const PlanningMap& map, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
                       const PlannerOptions& options, PlannerWorkspace* workspace) {
-  GuideWorkspace* guide_workspace = workspace ? &workspace->guide : nullptr;
+  // One workspace for both attempts (a temporary one when the caller gives none): the
+  // fallback reuses the forced-neighbour memo and the tables the first attempt grew.
+  std::optional<GuideWorkspace> local;
+  GuideWorkspace* guide_workspace = workspace ? &workspace->guide : &local.emplace();
   if (options.guide_prefers_body_clearance && map.BodyClearConnected(start, goal)) {
     GuideResult clear = PlanGuidePathOnGrid(map.body_clear_guide_grid(), start, goal, options.guide, guide_workspace);
     if (clear.status == Status::kSuccess) return clear;

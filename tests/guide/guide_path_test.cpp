@@ -180,6 +180,23 @@ TEST(GuidePath, JpsCostEqualsAStarBetweenEveryPairOfOppositeCorners) {
   EXPECT_GT(solved, 100);
 }
 
+// A straight run along a flat wall (here the map's floor) has no forced neighbours: the
+// cell a jump came from is not one (it is reached by the empty path), so the jump along the
+// floor stops only every kMaxJumpSteps (8) cells, not at every cell next to the wall.
+TEST(GuidePath, JumpAlongAFlatWallDoesNotStopAtEveryCell) {
+  const VoxelGrid voxels(Eigen::AlignedBox3d(Eigen::Vector3d::Zero(), Eigen::Vector3d(4.0, 1.0, 1.0)),
+                         kResolution);
+  const Eigen::Vector3d start = voxels.ToCenter({0, 5, 0});
+  const Eigen::Vector3d goal = voxels.ToCenter({voxels.dims().x() - 1, 5, 0});
+  const GuideResult r =
+      PlanGuidePathOnGrid(voxels, start, goal, WithAlgorithm(GuideAlgorithm::kJumpPointSearch));
+  ASSERT_EQ(r.status, Status::kSuccess) << r.message;
+  EXPECT_NEAR(r.cost_m, (voxels.dims().x() - 1) * kResolution, 1e-9);
+  const int run_cells = voxels.dims().x() - 1;
+  EXPECT_LT(r.expansions, static_cast<std::size_t>(run_cells / 2));
+  ExpectValidPath(voxels, r, start, goal);
+}
+
 // Tall random grids with the start and goal at different heights: the climb term of the
 // column heuristic (alpha * D + beta * |dz|) is what bounds the cost there, so an
 // overestimating beta shows up as a longer path than the octile A* reference.
