@@ -21,13 +21,20 @@ GuideGrid::GuideGrid(VoxelGrid inflated_grid) : grid_(std::move(inflated_grid)) 
   stride_z_ = static_cast<std::int64_t>(padded_dims_.x()) * padded_dims_.y();
   blocked_.assign(static_cast<std::size_t>(size), 1);
   column_blocked_.assign(static_cast<std::size_t>(stride_z_), 1);
+  // Row by row (x fastest in both layouts): a column stays blocked while every voxel is.
+  const std::uint8_t* cells = grid_.cells();
   for (int k = 0; k < dims.z(); ++k) {
     for (int j = 0; j < dims.y(); ++j) {
+      const std::uint8_t* row =
+          cells + static_cast<std::size_t>(dims.x()) *
+                      (static_cast<std::size_t>(j) + static_cast<std::size_t>(dims.y()) * k);
+      const std::uint32_t first = PaddedIndex({0, j, k});
+      std::uint8_t* padded = blocked_.data() + first;
+      std::uint8_t* column = column_blocked_.data() + first % stride_z_;
       for (int i = 0; i < dims.x(); ++i) {
-        if (grid_.Occupied({i, j, k})) continue;
-        const std::uint32_t index = PaddedIndex({i, j, k});
-        blocked_[index] = 0;
-        column_blocked_[index % stride_z_] = 0;
+        const std::uint8_t occupied = row[i] != 0 ? 1 : 0;
+        padded[i] = occupied;
+        column[i] &= occupied;
       }
     }
   }

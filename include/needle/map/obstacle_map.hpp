@@ -40,6 +40,10 @@ class VoxelGrid {
   VoxelGrid Inflated(double radius_m, bool bounds_are_walls) const;
 
   std::size_t num_occupied() const;
+  // The cells, one byte each (0 free, else occupied), voxel (i, j, k) at
+  // i + dims.x * (j + dims.y * k): for whole-grid passes that would otherwise pay Occupied's
+  // bounds check per voxel.
+  const std::uint8_t* cells() const { return cells_.data(); }
 
  private:
   std::size_t Linear(const Eigen::Vector3i& index) const;
