@@ -37,7 +37,8 @@ constexpr std::size_t kClockPeriod = 1024;
 // it a 3-D diagonal scans O(L^2) cells per step through its 2-D and 1-D sub-jumps in open
 // space (700k cells for one forest query); with it the open list, ordered by the
 // heuristic, decides which long runs are worth scanning. 8 was the fastest of 4..32 on the
-// forest (7k expansions, 4.3 ms, against 936 expansions, 6.4 ms, unbounded).
+// forest's body-clear grid (seeds 1-10, fresh workspace, median CPU: 7.2k expansions and
+// 4.3 ms, against 936 expansions and 6.4 ms unbounded).
 constexpr int kMaxJumpSteps = 8;
 
 class JumpPointSearch {
