@@ -1,4 +1,5 @@
-// needle (guide -> corridor -> hierarchical search, s = 2) vs Base-A (ellipsoid vs KD-tree,
+// needle (the planner's guide -> corridor -> hierarchical search, s = 2, with
+// PlannerOptions' defaults) vs Base-A (ellipsoid vs KD-tree,
 // s = 3, no corridor) on identical inputs, in one run: the gap scene at 0.65 m (res 0.02
 // and 0.05 s) and forest seeds 1..5 (res 0.02 s). Counters: total_ms (needle: JPS +
 // corridor + search; Base-A: search), expanded nodes, success (1/0, and only if the
@@ -11,6 +12,7 @@
 
 #include "needle/corridor/build_corridor.hpp"
 #include "needle/guide/guide_path.hpp"
+#include "needle/planner/planner.hpp"
 #include "needle/scenario/generators.hpp"
 #include "needle/search/kinodynamic_search.hpp"
 #include "needle/verify/verifier.hpp"
@@ -56,23 +58,24 @@ void Report(benchmark::State& state, const SearchResult& r, const Scenario& s, d
 // args: scene (0 = gap 0.65, k = forest seed k), res in 1/100 s.
 void BM_Needle(benchmark::State& state) {
   const Scenario s = Scene(static_cast<int>(state.range(0)));
-  const ObstacleMap map(s.cloud, s.bounds, s.resolution_m);
-  SearchOptions options;
-  options.time_resolution_s = static_cast<double>(state.range(1)) / 100.0;
-  SearchWorkspace workspace;
+  PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  options.search.time_resolution_s = static_cast<double>(state.range(1)) / 100.0;
+  const BodyShape body;
+  const PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide, body);
+  PlannerWorkspace workspace;
   SearchResult r;
   double yaw = kHalfPi, total_ms = 0.0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
-    const GuideResult guide = PlanGuidePath(map, s.start, s.goal);
-    const CorridorResult corridor = BuildCorridor(map, guide.path, BodyShape());
+    const GuideResult guide = PlanGuide(map, s.start, s.goal, options, &workspace);
+    const CorridorResult corridor = BuildCorridor(map.map(), guide.path, body, options.corridor);
     yaw = StartYaw(s, guide.path);
     State start, goal;
     start.position = s.start;
     goal.position = s.goal;
     start.yaw = goal.yaw = yaw;
-    r = SearchHierarchical(corridor.corridor, start, goal, BodyShape(), VehicleLimits(), options,
-                           &workspace);
+    r = SearchHierarchical(corridor.corridor, start, goal, body, VehicleLimits(), options.search,
+                           &workspace.search);
     total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     benchmark::DoNotOptimize(r.cost);
   }
