@@ -26,6 +26,7 @@ constexpr double kCellSlack = 1e-9;
 using Clock = std::chrono::steady_clock;
 
 constexpr std::uint32_t kNoNode = std::numeric_limits<std::uint32_t>::max();
+constexpr std::size_t kNoRegion = std::numeric_limits<std::size_t>::max();
 constexpr std::size_t kInitialTableSize = std::size_t{1} << 14;  // power of two
 constexpr int kMaxKeyCells = 9;  // position, velocity, acceleration cells (s = 3)
 // Rehash when the table is more than half full: short probe sequences.
@@ -133,13 +134,17 @@ struct SearchWorkspace::Impl {
   Lattice coarse;    // the paper's lattice
   Lattice approach;  // the same inputs over SearchOptions::approach_primitive_duration_s
   Lattice fine;    // the attitude-aware lattice (SearchOptions::att_*)
-  Lattice passage;  // per attitude-critical expansion: SearchOptions::att_passage_*
+  // SearchOptions::att_passage_*: they depend on the region only, so they are built once
+  // per region and query (passage_region: the region they are for; kNoRegion after Reset).
+  Lattice passage;
+  std::size_t passage_region = kNoRegion;
   std::vector<Eigen::Vector3d> point_buffer;  // KD-tree query scratch (Base-A)
   std::vector<std::uint32_t> path;
 
   void Reset() {
     nodes.clear();
     heap.clear();
+    passage_region = kNoRegion;
     if (table.empty()) table.assign(kInitialTableSize, kNoNode);
     std::fill(table.begin(), table.end(), kNoNode);
   }
@@ -310,9 +315,13 @@ double RampCost(const Eigen::Vector3d& a0, const Eigen::Vector3d& u, double rho,
 }
 
 // SearchOptions::att_passage_*: a = c z - g e3 + m step d, z the passage's thin axis rolled
-// about the travel direction d, appended to `local` with costs and limits.
-void AppendPassageInputs(const Eigen::Vector3d& thin_axis, const Eigen::Vector3d& travel,
-                         const SearchOptions& o, const Lattice& lattice, Lattice* local) {
+// about the travel direction d, with their costs, into `passage` (emptied first; reused,
+// so no allocation once warm).
+void FillPassageInputs(const Eigen::Vector3d& thin_axis, const Eigen::Vector3d& travel,
+                       const SearchOptions& o, const Lattice& lattice, Lattice* passage) {
+  passage->inputs.clear();
+  passage->cost.clear();
+  passage->feasible.clear();
   if (lattice.order != 2) return;
   const VehicleLimits& l = lattice.limits;
   const double travel_step = lattice.u_max / lattice.r;
@@ -327,9 +336,9 @@ void AppendPassageInputs(const Eigen::Vector3d& thin_axis, const Eigen::Vector3d
         const Eigen::Vector3d u = c * z - kGravity * Eigen::Vector3d::UnitZ() + m * travel_step * travel;
         if ((u.cwiseAbs().array() > lattice.u_max).any()) continue;
         if (CheckConstantAcceleration(u, l) != DynamicLimitViolation::kNone) continue;
-        local->inputs.push_back(u);
-        local->cost.push_back(PrimitiveCost(u, lattice.rho, lattice.tau));  // Eq. 19
-        local->feasible.push_back(1);
+        passage->inputs.push_back(u);
+        passage->cost.push_back(PrimitiveCost(u, lattice.rho, lattice.tau));  // Eq. 19
+        passage->feasible.push_back(1);
       }
     }
   }
@@ -543,16 +552,18 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
     const double v_max = limits.max_velocity_mps + kLimitSlack;
     const Eigen::Vector3d& a0 = current.state.acceleration;
     const double ramp_step_max = limits.max_jerk_mps3 * tau + kLimitSlack;
-    ws.passage.inputs.clear();
-    ws.passage.cost.clear();
-    ws.passage.feasible.clear();
-    Eigen::Vector3d thin_axis, travel;
-    if (fine && options.att_passage_inputs &&
-        validator.PassageAxes(current.region, &thin_axis, &travel)) {
-      AppendPassageInputs(thin_axis, travel, options, lattice, &ws.passage);
+    const bool passage = fine && options.att_passage_inputs;
+    if (passage && ws.passage_region != current.region) {
+      Eigen::Vector3d thin_axis, travel;
+      if (validator.PassageAxes(current.region, &thin_axis, &travel)) {
+        FillPassageInputs(thin_axis, travel, options, lattice, &ws.passage);
+      } else {
+        ws.passage.inputs.clear();
+      }
+      ws.passage_region = current.region;
     }
     const std::size_t num_lattice = lattice.inputs.size();
-    const std::size_t num_inputs = num_lattice + ws.passage.inputs.size();
+    const std::size_t num_inputs = num_lattice + (passage ? ws.passage.inputs.size() : 0);
     for (std::size_t i = 0; i < num_inputs; ++i) {
       const bool on_lattice = i < num_lattice;
       const Lattice& from = on_lattice ? lattice : ws.passage;
