@@ -709,59 +709,36 @@ SearchResult SearchHierarchical(const Corridor& corridor, const State& start, co
   }
   SearchWorkspace local;
   SearchWorkspace* ws = workspace != nullptr ? workspace : &local;
-  // The staged search (acceleration ramps, then steps): `first` on its share of the budget,
-  // and if it finds nothing (timeout, node budget, no path), `second` on what is left. The result is
-  // the second's, with the first's time added and its failure named before the message
-  // (the names are made only then: a search that needs no fallback does not allocate).
-  struct StageNames {
-    std::string first_failed, second, success_note;
-  };
-  struct Fallback {
-    SearchResult result;
-    bool fell_back = false;  // the first stage failed and the second ran
-    double first_ms = 0.0;   // the first stage's time then
-  };
-  auto staged = [&](const SearchOptions& first, SearchOptions second, const auto& run,
-                    const auto& names) {
-    Fallback out{run(first)};
-    const Status status = out.result.status;
-    if (status != Status::kTimeout && status != Status::kNoPath) return out;
-    second.time_budget_ms = std::max(0.0, second.time_budget_ms - out.result.stats.time_ms);
-    if (!(second.time_budget_ms > 0.0)) return out;
-    const SearchResult failed = std::move(out.result);
-    out.fell_back = true;
-    out.first_ms = failed.stats.time_ms;
-    out.result = run(second);
-    out.result.stats.time_ms += out.first_ms;
-    const StageNames n = names();
-    const std::string why = n.first_failed + " (" + failed.message + ")";
-    out.result.message = out.result.status == Status::kSuccess
-                             ? why + (n.success_note.empty() ? "" : "; " + n.success_note)
-                             : why + "; " + n.second + ": " + out.result.message;
-    return out;
-  };
-  auto lattice_search = [&](const SearchOptions& o) {
+  auto search = [&](const SearchOptions& o) {
     return KinodynamicSearch(validator, start, goal, limits, o, ws);
   };
   const bool ramps = options.integrator_order == 2 && options.att_lattice_enabled &&
                      options.att_acceleration_ramps;
-  if (!ramps) return lattice_search(options);
+  if (!ramps) return search(options);
+  // Acceleration ramps first, on att_ramp_budget_fraction of the budget; if they find
+  // nothing (timeout, node budget, no path), constant-acceleration steps on what is left.
+  // The result is then the second search's, with the first's time added and its failure
+  // named before the message.
   SearchOptions ramped = options;
   ramped.time_budget_ms = options.time_budget_ms * options.att_ramp_budget_fraction;
-  if (!(options.att_ramp_budget_fraction < 1.0)) {  // ramps or nothing
-    SearchResult r = lattice_search(ramped);
-    r.stats.att_ramps = true;
-    return r;
-  }
+  SearchResult first = search(ramped);
+  first.stats.att_ramps = true;
   SearchOptions stepped = options;
   stepped.att_acceleration_ramps = false;
-  Fallback f = staged(ramped, stepped, lattice_search, [] {
-    return StageNames{"no acceleration-ramp solution", "with acceleration steps",
-                      "attitude-aware segments use acceleration steps"};
-  });
-  f.result.stats.att_ramps = !f.fell_back;
-  f.result.stats.ramp_attempt_ms = f.first_ms;
-  return f.result;
+  stepped.time_budget_ms = std::max(0.0, options.time_budget_ms - first.stats.time_ms);
+  const bool ramps_failed = first.status == Status::kTimeout || first.status == Status::kNoPath;
+  if (!ramps_failed || !(options.att_ramp_budget_fraction < 1.0) ||
+      !(stepped.time_budget_ms > 0.0)) {
+    return first;  // ramps, or nothing (a fraction of 1, or no budget left)
+  }
+  SearchResult second = search(stepped);
+  second.stats.time_ms += first.stats.time_ms;
+  second.stats.ramp_attempt_ms = first.stats.time_ms;
+  const std::string why = "no acceleration-ramp solution (" + first.message + ")";
+  second.message = second.status == Status::kSuccess
+                       ? why + "; attitude-aware segments use acceleration steps"
+                       : why + "; with acceleration steps: " + second.message;
+  return second;
 }
 
 SearchResult SearchBaseA(const ObstacleMap& map, const State& start, const State& goal,
