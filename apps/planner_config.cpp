@@ -91,6 +91,7 @@ std::vector<Field<SearchOptions>> SearchFields() {
       {"time_budget_ms", &S::time_budget_ms},
       {"max_nodes", &S::max_nodes},
       {"pos_safe_distance_m", &S::pos_safe_distance_m},
+      {"pos_vertex_fallback", &S::pos_vertex_fallback},
       {"obstacle_point_radius_m", &S::obstacle_point_radius_m},
       {"min_heading_speed_mps", &S::min_heading_speed_mps},
       {"region_lookahead", &S::region_lookahead},

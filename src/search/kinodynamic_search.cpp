@@ -687,6 +687,7 @@ SearchResult SearchHierarchical(const Corridor& corridor, const State& start, co
   check.time_resolution_s = options.time_resolution_s;
   check.pos_safe_distance_m = options.pos_safe_distance_m.value_or(body.bounding_radius());
   check.min_heading_speed_mps = options.min_heading_speed_mps;
+  check.pos_vertex_fallback = options.pos_vertex_fallback;
   CorridorValidator validator(corridor, body, check, options.region_lookahead);
   if (options.check_corridor_passage) {
     // A corridor whose junctions leave no room for the body cannot be crossed by any

@@ -96,6 +96,8 @@ struct SearchOptions {
   // d_safe (Eq. 11) in Pos-SFCs; unset: the body's bounding radius r_s, which makes a
   // position-only check a whole-body guarantee.
   std::optional<double> pos_safe_distance_m;
+  // HierarchicalCheckOptions::pos_vertex_fallback (a departure from the paper, see there).
+  bool pos_vertex_fallback = true;
   // Base-A: obstacle points as balls of this radius; unset: the map's voxel
   // half-diagonal (conservative for voxels). 0 is the paper's point test.
   std::optional<double> obstacle_point_radius_m;
