@@ -460,6 +460,19 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
     t.rows.push_back({c.label, "search + refine", "success", F(jr.attitude_deg, 1), F(jr.acceleration),
                       F(jr.fixed_attitude_deg, 1), F(r.plan.trajectory.JerkCost() / 1000.0), F(r.plan.trajectory.duration()), F(r.plan.timing.refine_ms, 3),
                       runs, Verdict(r)});
+    // The paper's Eq. 25 has no v, a, j rows (it leaves the limits to the MPC): the same
+    // search refined without them shows what the limits cost; the verifier still judges the
+    // result against the limits.
+    PlannerOptions paper = options;
+    paper.refine.limit_policy = LimitPolicy::kReport;
+    const CaseResult u = RunCase(problem, paper, args.repeats);
+    if (u.plan.status == Status::kSuccess) {
+      const JunctionJumps ju = MeasureJunctions(u.plan.trajectory, u.plan.start_yaw_rad);
+      const std::string runs_u = u.plan.refine ? fmt::format("{}/{}", u.plan.refine->runs_refined, u.plan.refine->runs) : "-";
+      t.rows.push_back({c.label, "refine, no limits (Eq. 25)", "success", F(ju.attitude_deg, 1), F(ju.acceleration),
+                        F(ju.fixed_attitude_deg, 1), F(u.plan.trajectory.JerkCost() / 1000.0), F(u.plan.trajectory.duration()),
+                        F(u.plan.timing.refine_ms, 3), runs_u, Verdict(u)});
+    }
   }
   return {t};
 }
