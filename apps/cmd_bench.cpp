@@ -174,10 +174,14 @@ double MaxRollNear(const Trajectory& t, double start_yaw, double wall_y, double 
 // Largest attitude jump (deg) and acceleration jump over the junctions of a trajectory,
 // split by whether a position-only segment takes part (what refinement may change) or both
 // sides are attitude-aware (kept as searched, Eq. 24).
+// An acceleration jump below this (m/s^2) counts as continuous (solver precision).
+constexpr double kContinuousAccelerationJump = 1e-6;
 struct JunctionJumps {
   double attitude_deg = 0.0;      // junctions with a position-only side
   double acceleration = 0.0;
   double fixed_attitude_deg = 0.0;  // attitude-aware on both sides
+  std::size_t pos_junctions = 0;             // junctions with a position-only side
+  std::size_t pos_junctions_continuous = 0;  // ... whose acceleration is continuous
 };
 JunctionJumps MeasureJunctions(const Trajectory& t, double start_yaw) {
   JunctionJumps j;
@@ -188,7 +192,12 @@ JunctionJumps MeasureJunctions(const Trajectory& t, double start_yaw) {
     yaw = YawFollowingHeading(a.velocity, a.acceleration, yaw).yaw;
     const bool fixed = t.segment(i).type() == SegmentType::kAttitudeAware &&
                        t.segment(i + 1).type() == SegmentType::kAttitudeAware;
-    if (!fixed) j.acceleration = std::max(j.acceleration, (a.acceleration - b.acceleration).norm());
+    if (!fixed) {
+      const double jump = (a.acceleration - b.acceleration).norm();
+      j.acceleration = std::max(j.acceleration, jump);
+      ++j.pos_junctions;
+      j.pos_junctions_continuous += jump < kContinuousAccelerationJump;
+    }
     const auto Ra = AttitudeFromFlatOutput(a.acceleration, yaw);
     const auto Rb = AttitudeFromFlatOutput(b.acceleration, yaw);
     if (Ra && Rb) {
@@ -418,7 +427,7 @@ std::vector<Table> SuiteMaps(const BenchArgs& args, const std::string& scenario)
 
 std::vector<Table> SuiteAblation(const BenchArgs& args) {
   Table t{"Search only vs search + refinement (paper sec. 5.1.1, Fig. 5)",
-          {"scenario", "variant", "status", "att_jump_pos_junctions_deg", "acc_jump_pos_junctions",
+          {"scenario", "variant", "status", "c2_pos_junctions", "att_jump_pos_junctions_deg", "acc_jump_pos_junctions",
            "att_jump_att_junctions_deg", "f_1e3", "te_s", "refine_ms", "runs_refined/runs", "verdict"}, {}};
   struct Case {
     std::string label, scenario;
@@ -447,17 +456,18 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
     const CaseResult r = RunCase(problem, options, args.repeats);
     progress.Step();
     if (r.plan.status != Status::kSuccess) {
-      t.rows.push_back({c.label, "both", std::string(ToString(r.plan.status)), "-", "-", "-", "-", "-", "-", "-", "-"});
+      t.rows.push_back({c.label, "both", std::string(ToString(r.plan.status)), "-", "-", "-", "-", "-", "-", "-", "-", "-"});
       continue;
     }
     const VerifyResult searched_verify = VerifyPlan(problem, r.plan.searched, r.plan.start_yaw_rad);
     const JunctionJumps js = MeasureJunctions(r.plan.searched, r.plan.start_yaw_rad);
     const JunctionJumps jr = MeasureJunctions(r.plan.trajectory, r.plan.start_yaw_rad);
-    t.rows.push_back({c.label, "search only", "success", F(js.attitude_deg, 1), F(js.acceleration),
+    auto c2 = [](const JunctionJumps& j) { return fmt::format("{}/{}", j.pos_junctions_continuous, j.pos_junctions); };
+    t.rows.push_back({c.label, "search only", "success", c2(js), F(js.attitude_deg, 1), F(js.acceleration),
                       F(js.fixed_attitude_deg, 1), F(r.plan.searched.JerkCost() / 1000.0),
                       F(r.plan.searched.duration()), "-", "-", searched_verify.ok() ? "safe" : (searched_verify.collision_free ? "LIMITS" : "COLLISION")});
     const std::string runs = r.plan.refine ? fmt::format("{}/{}", r.plan.refine->runs_refined, r.plan.refine->runs) : "-";
-    t.rows.push_back({c.label, "search + refine", "success", F(jr.attitude_deg, 1), F(jr.acceleration),
+    t.rows.push_back({c.label, "search + refine", "success", c2(jr), F(jr.attitude_deg, 1), F(jr.acceleration),
                       F(jr.fixed_attitude_deg, 1), F(r.plan.trajectory.JerkCost() / 1000.0), F(r.plan.trajectory.duration()), F(r.plan.timing.refine_ms, 3),
                       runs, Verdict(r)});
     // The paper's Eq. 25 has no v, a, j rows (it leaves the limits to the MPC): the same
@@ -469,7 +479,7 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
     if (u.plan.status == Status::kSuccess) {
       const JunctionJumps ju = MeasureJunctions(u.plan.trajectory, u.plan.start_yaw_rad);
       const std::string runs_u = u.plan.refine ? fmt::format("{}/{}", u.plan.refine->runs_refined, u.plan.refine->runs) : "-";
-      t.rows.push_back({c.label, "refine, no limits (Eq. 25)", "success", F(ju.attitude_deg, 1), F(ju.acceleration),
+      t.rows.push_back({c.label, "refine, no limits (Eq. 25)", "success", c2(ju), F(ju.attitude_deg, 1), F(ju.acceleration),
                         F(ju.fixed_attitude_deg, 1), F(u.plan.trajectory.JerkCost() / 1000.0), F(u.plan.trajectory.duration()),
                         F(u.plan.timing.refine_ms, 3), runs_u, Verdict(u)});
     }
