@@ -148,6 +148,40 @@ TEST(Planner, ForestSeedsAreVerified) {
   EXPECT_GE(success, 3);
 }
 
+// search.pos_vertex_fallback off is the paper's strict hierarchy: a Pos-SFC sample passes
+// Eq. 11 only, so no segment lying in Pos-SFCs alone is attitude-checked, and refinement
+// (whose runs are then the whole route) leaves every junction acceleration-continuous. With
+// the fallback (the default) the same seed has vertex-checked segments.
+TEST(Planner, StrictPosChecksGiveOnlyPositionOnlySegmentsInTheForest) {
+  PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  options.search.time_budget_ms = 5000.0;  // independent of the machine's load
+  ScenarioParameters p;
+  p.seed = 20;  // a seed the strict search plans (8 of seeds 1..20 within 1 s)
+  const Planned fallback = PlanScenario("forest", p, options);
+  ASSERT_EQ(fallback.plan.status, Status::kSuccess) << fallback.plan.message;
+  EXPECT_EQ(fallback.plan.corridor.stats.att_count, 0u);  // the forest has no Att-SFC
+  std::size_t vertex_checked = 0;
+  for (const auto& seg : fallback.plan.searched.segments()) {
+    vertex_checked += seg.type() == SegmentType::kAttitudeAware;
+  }
+  EXPECT_GT(vertex_checked, 0u);
+
+  options.search.pos_vertex_fallback = false;
+  const Planned strict = PlanScenario("forest", p, options);
+  ASSERT_EQ(strict.plan.status, Status::kSuccess) << strict.plan.message;
+  EXPECT_TRUE(strict.verify.ok()) << strict.verify.message;
+  for (const auto& seg : strict.plan.searched.segments()) {
+    EXPECT_EQ(seg.type(), SegmentType::kPositionOnly);
+  }
+  ASSERT_TRUE(strict.plan.refine.has_value());
+  EXPECT_EQ(strict.plan.refine->runs_refined, strict.plan.refine->runs);
+  for (std::size_t i = 0; i + 1 < strict.plan.trajectory.size(); ++i) {
+    const auto& a = strict.plan.trajectory.segment(i);
+    const auto& b = strict.plan.trajectory.segment(i + 1);
+    EXPECT_LT((a.Evaluate(a.duration(), 2) - b.Evaluate(0.0, 2)).norm(), 1e-6) << "junction " << i;
+  }
+}
+
 TEST(Planner, InvalidInputsAreReported) {
   const Scenario s = GenerateScenario("gap", {});
   const PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), GuideOptions{});
