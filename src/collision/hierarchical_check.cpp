@@ -23,20 +23,45 @@ struct BodyModel {
 
 BodyModel MakeBodyModel(const BodyShape& body) { return {body, body.is_centred_cuboid()}; }
 
-bool BodyInside(const HPolytope& polytope, const Eigen::Vector3d& position,
-                const Eigen::Matrix3d& rotation, const BodyModel& model, double margin) {
-  if (!model.cuboid) {
-    const HPolytope shrunk(polytope.A(), polytope.b().array() - margin);
-    return AttCollisionCheck(margin > 0.0 ? shrunk : polytope, position, rotation, model.body);
-  }
+// The face to test first (CorridorCheckHints): the stored one if it is a face of this
+// polytope, else face 0.
+Eigen::Index FirstFace(const Eigen::Index* hint, Eigen::Index num_faces) {
+  return hint != nullptr && *hint >= 0 && *hint < num_faces ? *hint : 0;
+}
+
+// Eq. 14 for the cuboid, the faces visited from `hint` on (cyclically); a face that rejects
+// becomes the hint. `margin` (>= 0) is asked for only once a face is not rejected without
+// it: support > slack implies support > slack - margin, so most rejections need no margin
+// (same verdict as testing every face against slack - margin).
+template <typename Margin>
+bool CuboidInside(const HPolytope& polytope, const Eigen::Vector3d& position,
+                  const Eigen::Matrix3d& rotation, const Eigen::Vector3d& h, Margin&& margin,
+                  Eigen::Index* hint) {
   const auto& A = polytope.A();
   const auto& b = polytope.b();
-  const Eigen::Vector3d& h = model.body.half_extents();
-  for (Eigen::Index i = 0; i < A.rows(); ++i) {
+  const Eigen::Index m = A.rows();
+  const Eigen::Index first = FirstFace(hint, m);
+  bool have_margin = false;
+  double inner_margin = 0.0;
+  for (Eigen::Index k = 0; k < m; ++k) {
+    const Eigen::Index i = first + k < m ? first + k : first + k - m;
     const Eigen::Vector3d normal = A.row(i).transpose();
     const Eigen::Vector3d body_normal = rotation.transpose() * normal;
     // Eq. 14 for the worst vertex of face i.
-    if (body_normal.cwiseAbs().dot(h) > b(i) - normal.dot(position) - margin) return false;
+    const double support = body_normal.cwiseAbs().dot(h);
+    const double slack = b(i) - normal.dot(position);
+    if (support > slack) {
+      if (hint != nullptr) *hint = i;
+      return false;
+    }
+    if (!have_margin) {
+      inner_margin = margin();
+      have_margin = true;
+    }
+    if (support > slack - inner_margin) {
+      if (hint != nullptr) *hint = i;
+      return false;
+    }
   }
   return true;
 }
@@ -77,6 +102,16 @@ struct Sample {
   double vertex_margin_scale = 0.0;
   double bounding_radius = 0.0;
   double VertexMargin() const;
+  // R(psi, a) of sec. 2.1, false for a flatness singularity. A sample is often tested
+  // against several polytopes (the next, the current, one further on): computed once.
+  bool Attitude(const FlatnessOptions& options, const Eigen::Matrix3d** R) const;
+
+ private:
+  // Caches of VertexMargin() and Attitude() (pure functions of the fields above).
+  mutable bool margin_known_ = false;
+  mutable double margin_ = 0.0;
+  mutable signed char attitude_state_ = -1;  // -1 unknown, 0 singular, 1 in attitude_
+  mutable Eigen::Matrix3d attitude_;
 };
 
 Sample MakeSample(const SegmentPolynomial& segment, double t, double fallback_yaw,
@@ -100,40 +135,103 @@ Sample MakeSample(const SegmentPolynomial& segment, double t, double fallback_ya
   return s;
 }
 
+bool Sample::Attitude(const FlatnessOptions& options, const Eigen::Matrix3d** R) const {
+  if (attitude_state_ < 0) {
+    attitude_state_ = AttitudeFromHeading(a, cos_yaw, sin_yaw, options, &attitude_) ? 1 : 0;
+  }
+  *R = &attitude_;
+  return attitude_state_ == 1;
+}
+
 // Between two samples dt apart a vertex leaves the chord of its sampled positions by at most
 // A dt^2 / 8 (A: its acceleration, |a| + r_s (|alpha| + |omega|^2)). |omega| is estimated by
 // |j| / c, the tilt rate of the flatness map (sec. 2.1), with a safety factor for alpha and
 // the yaw rate. The independent verifier remains the judge.
 double Sample::VertexMargin() const {
   if (segment == nullptr) return fixed_margin;
+  if (margin_known_) return margin_;
+  margin_known_ = true;
   const double c = (a + kGravity * Eigen::Vector3d::UnitZ()).norm();
   const double omega = c > 0.0 ? segment->Evaluate(t, 3).norm() / c : 0.0;
   const double vertex_acc =
       a.norm() + bounding_radius * HierarchicalCheckOptions::kRotationSafetyFactor * omega * omega;
-  return vertex_acc * vertex_margin_scale;
+  margin_ = vertex_acc * vertex_margin_scale;
+  return margin_;
 }
 
 double SampleYaw(const Sample& s) {
   return std::isnan(s.yaw) ? std::atan2(s.sin_yaw, s.cos_yaw) : s.yaw;
 }
 
-SampleCheck Classify(const CorridorPolytope& polytope, const Sample& s, const BodyModel& model,
-                     const HierarchicalCheckOptions& options) {
-  if (polytope.type == SegmentType::kPositionOnly) {
-    if (PosCollisionCheck(polytope.polytope, s.p, options.pos_safe_distance_m)) {  // Eq. 11
-      return SampleCheck::kPosition;
+// Eq. 11 and the fallback's containment test (Eq. 10) in one pass over the faces, from
+// the hint face on: e_i = a_i^T p - b_i > 0 puts the centre outside (that face becomes the
+// hint, as does one failing the probe below), e_i + d_safe > 0 takes its clearance (the same comparisons as PosCollisionCheck
+// and HPolytope::Contains). With the vertex fallback and the cuboid, a face without
+// clearance is tested at once with the rotated body (Eq. 14, no margin: support > slack
+// implies support > slack - margin), which is where a fallback sample usually fails, so
+// the rest of the scan is skipped. Every verdict is a conjunction over faces, so the order
+// changes nothing: a sample passes only after every face was tested.
+enum class CentreTest { kOutside, kFailed, kInsideWithoutClearance, kClear };
+CentreTest TestCentre(const HPolytope& polytope, const Sample& s, double safe_distance_m,
+                      const BodyModel& model, const HierarchicalCheckOptions& options,
+                      Eigen::Index* hint) {
+  const auto& A = polytope.A();
+  const auto& b = polytope.b();
+  const Eigen::Index m = A.rows();
+  const Eigen::Index first = FirstFace(hint, m);
+  const bool probe_vertices = model.cuboid && options.pos_vertex_fallback;
+  bool clear = true;
+  for (Eigen::Index k = 0; k < m; ++k) {
+    const Eigen::Index i = first + k < m ? first + k : first + k - m;
+    const double e = A.row(i).dot(s.p) - b(i);
+    if (e > 0.0) {
+      if (hint != nullptr) *hint = i;
+      return CentreTest::kOutside;
     }
+    if (clear && e + safe_distance_m > 0.0) {
+      clear = false;
+      if (probe_vertices) {
+        const Eigen::Matrix3d* R = nullptr;
+        if (!s.Attitude(options.flatness, &R)) return CentreTest::kFailed;
+        const Eigen::Vector3d normal = A.row(i).transpose();
+        const Eigen::Vector3d body_normal = R->transpose() * normal;
+        // Eq. 14 for the worst vertex of face i (CuboidInside's test without the margin).
+        if (body_normal.cwiseAbs().dot(model.body.half_extents()) > b(i) - normal.dot(s.p)) {
+          if (hint != nullptr) *hint = i;  // the next pose near this face fails here too
+          return CentreTest::kFailed;
+        }
+      }
+    }
+  }
+  return clear ? CentreTest::kClear : CentreTest::kInsideWithoutClearance;
+}
+
+// `hints`: this polytope's entries of CorridorCheckHints (null: face order 0, 1, ...).
+SampleCheck Classify(const CorridorPolytope& polytope, const Sample& s, const BodyModel& model,
+                     const HierarchicalCheckOptions& options, Eigen::Index* outside_hint = nullptr,
+                     Eigen::Index* vertex_hint = nullptr) {
+  if (polytope.type == SegmentType::kPositionOnly) {
+    const CentreTest centre = TestCentre(polytope.polytope, s, options.pos_safe_distance_m,
+                                         model, options, outside_hint);
+    if (centre == CentreTest::kClear) return SampleCheck::kPosition;  // Eq. 11
     // The fallback (see the option): the centre outside the polytope fails at once.
-    if (!options.pos_vertex_fallback || !polytope.polytope.Contains(s.p)) {
+    if (centre != CentreTest::kInsideWithoutClearance || !options.pos_vertex_fallback) {
       return SampleCheck::kFailed;
     }
   }
-  Eigen::Matrix3d R;
-  if (!AttitudeFromHeading(s.a, s.cos_yaw, s.sin_yaw, options.flatness, &R)) {
-    return SampleCheck::kFailed;
+  const Eigen::Matrix3d* R = nullptr;
+  if (!s.Attitude(options.flatness, &R)) return SampleCheck::kFailed;
+  if (model.cuboid) {
+    return CuboidInside(polytope.polytope, s.p, *R, model.body.half_extents(),
+                        [&s] { return s.VertexMargin(); }, vertex_hint)
+               ? SampleCheck::kVertices
+               : SampleCheck::kFailed;
   }
-  return BodyInside(polytope.polytope, s.p, R, model, s.VertexMargin()) ? SampleCheck::kVertices
-                                                       : SampleCheck::kFailed;
+  const double margin = s.VertexMargin();
+  const HPolytope shrunk(polytope.polytope.A(), polytope.polytope.b().array() - margin);
+  return AttCollisionCheck(margin > 0.0 ? shrunk : polytope.polytope, s.p, *R, model.body)
+             ? SampleCheck::kVertices
+             : SampleCheck::kFailed;
 }
 
 }  // namespace
@@ -217,7 +315,7 @@ CorridorSegmentCheck CheckSegmentInCorridor(const Corridor& corridor,
                                             double fallback_yaw, const BodyShape& body,
                                             const HierarchicalCheckOptions& options,
                                             bool check_start_sample, bool end_must_reach_max,
-                                            std::size_t lookahead) {
+                                            std::size_t lookahead, CorridorCheckHints* hints) {
   CorridorSegmentCheck out;
   const auto& polytopes = corridor.polytopes;
   if (start_polytope >= polytopes.size()) return out;
@@ -239,15 +337,22 @@ CorridorSegmentCheck CheckSegmentInCorridor(const Corridor& corridor,
     }
     return s;
   };
+  const bool hinted = hints != nullptr && hints->outside_face.size() == polytopes.size() &&
+                     hints->vertex_face.size() == polytopes.size();
+  auto classify_hinted = [&](std::size_t polytope, const Sample& s) {
+    return hinted ? Classify(polytopes[polytope], s, model, options,
+                             &hints->outside_face[polytope], &hints->vertex_face[polytope])
+                  : Classify(polytopes[polytope], s, model, options);
+  };
   // Early exit: the end sample must pass the check of a polytope it may be attributed to.
   // Its yaw (an atan2) is computed only for a segment that passes.
   const Sample end = sample_at(segment.duration_s);
   {
-    bool possible = Classify(polytopes[max_polytope], end, model, options) != SampleCheck::kFailed;
+    bool possible = classify_hinted(max_polytope, end) != SampleCheck::kFailed;
     if (!possible && !end_must_reach_max) {
       // Any polytope in between could hold the end; scan them (usually just the start one).
       for (std::size_t i = start_polytope; i < max_polytope && !possible; ++i) {
-        possible = Classify(polytopes[i], end, model, options) != SampleCheck::kFailed;
+        possible = classify_hinted(i, end) != SampleCheck::kFailed;
       }
     }
     if (!possible) {
@@ -268,7 +373,7 @@ CorridorSegmentCheck CheckSegmentInCorridor(const Corridor& corridor,
     if (cached && memo.check[polytope - memo.base] != kUnknown) {
       return static_cast<SampleCheck>(memo.check[polytope - memo.base]);
     }
-    const SampleCheck c = Classify(polytopes[polytope], s, model, options);
+    const SampleCheck c = classify_hinted(polytope, s);
     if (cached) memo.check[polytope - memo.base] = static_cast<signed char>(c);
     return c;
   };

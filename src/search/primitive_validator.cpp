@@ -16,6 +16,7 @@ CorridorValidator::CorridorValidator(const Corridor& corridor, const BodyShape& 
   if (region_lookahead_ < 1) throw std::invalid_argument("CorridorValidator: region_lookahead must be >= 1");
   if (corridor_.polytopes.empty()) throw std::invalid_argument("CorridorValidator: empty corridor");
   const auto& polytopes = corridor_.polytopes;
+  hints_.Reset(polytopes.size());
   route_after_.assign(polytopes.size(), 0.0);
   for (std::size_t j = polytopes.size() - 1; j-- > 0;) {
     route_after_[j] = route_after_[j + 1] + (polytopes[j + 1].seed_end - polytopes[j].seed_end).norm();
@@ -107,7 +108,7 @@ PrimitiveVerdict CorridorValidator::Check(const SegmentPolynomial& segment, std:
   const std::size_t max_region = shot ? last : region + region_lookahead_;
   const CorridorSegmentCheck c = CheckSegmentInCorridor(
       corridor_, segment, region, max_region, fallback_yaw, body_, options_,
-      /*check_start_sample=*/true, /*end_must_reach_max=*/shot, region_lookahead_);
+      /*check_start_sample=*/true, /*end_must_reach_max=*/shot, region_lookahead_, &hints_);
   PrimitiveVerdict v;
   v.collision_free = c.collision_free && (role != SegmentRole::kShot || c.last_polytope == last);
   v.end_region = c.last_polytope;

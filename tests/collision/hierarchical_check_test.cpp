@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "needle/core/flatness.hpp"
 #include "needle/core/trajectory.hpp"
 
 namespace needle {
@@ -290,6 +291,121 @@ TEST(CheckCorridorPassage, NoSegmentCrossesABlockedJunction) {
   };
   EXPECT_EQ(crossings(0.14), 0);
   EXPECT_GT(crossings(1.0), 0);  // longer than the body: room to move on level
+}
+
+// A box of random size and orientation about `centre` (6 faces).
+HPolytope RandomBox(const Eigen::Vector3d& centre, std::mt19937& rng) {
+  std::uniform_real_distribution<double> half(0.4, 2.0);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Eigen::Matrix3d R =
+      Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized().toRotationMatrix();
+  HPolytope::Matrix A(6, 3);
+  Eigen::VectorXd b(6);
+  for (int axis = 0; axis < 3; ++axis) {
+    const double h = half(rng);
+    const Eigen::Vector3d n = R.col(axis);
+    A.row(2 * axis) = n.transpose();
+    b(2 * axis) = n.dot(centre) + h;
+    A.row(2 * axis + 1) = -n.transpose();
+    b(2 * axis + 1) = -n.dot(centre) + h;
+  }
+  return HPolytope(A, b);
+}
+
+// The sample check spelled out from the public pieces: Eq. 11, the centre inside (Eq. 10),
+// R(psi, a) and Eq. 14 on the polytope shrunk by the margin.
+SampleCheck ReferenceClassify(const CorridorPolytope& polytope, const Eigen::Vector3d& p,
+                              const Eigen::Vector3d& a, double yaw, const BodyShape& body,
+                              const HierarchicalCheckOptions& options) {
+  if (polytope.type == SegmentType::kPositionOnly) {
+    if (PosCollisionCheck(polytope.polytope, p, options.pos_safe_distance_m)) {
+      return SampleCheck::kPosition;
+    }
+    if (!options.pos_vertex_fallback || !polytope.polytope.Contains(p)) return SampleCheck::kFailed;
+  }
+  const auto R = AttitudeFromFlatOutput(a, yaw, options.flatness);
+  if (!R) return SampleCheck::kFailed;
+  const double margin = options.vertex_margin_m.value_or(0.0);
+  const HPolytope shrunk(polytope.polytope.A(), polytope.polytope.b().array() - margin);
+  return AttCollisionCheck(shrunk, p, *R, body) ? SampleCheck::kVertices : SampleCheck::kFailed;
+}
+
+// ClassifySample tests a Pos-SFC's faces in one pass and probes the rotated body at the
+// first face without d_safe clearance (an early rejection): the verdicts must be those of
+// the checks one after another, over poses spread across all three outcomes.
+TEST(ClassifySample, EarlyRejectionsGiveTheFullCheckVerdict) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const BodyShape body;
+  int counts[3] = {0, 0, 0};
+  int mismatches = 0;
+  for (int trial = 0; trial < 40000; ++trial) {
+    CorridorPolytope polytope;
+    polytope.polytope = RandomBox(Eigen::Vector3d::Zero(), rng);
+    polytope.type = trial % 4 == 0 ? SegmentType::kAttitudeAware : SegmentType::kPositionOnly;
+    HierarchicalCheckOptions options;
+    options.pos_safe_distance_m = body.bounding_radius();
+    options.pos_vertex_fallback = trial % 5 != 0;
+    if (trial % 3 == 0) options.vertex_margin_m = 0.02;
+    const Eigen::Vector3d p(0.9 * unit(rng), 0.9 * unit(rng), 0.9 * unit(rng));
+    const Eigen::Vector3d a(12.0 * unit(rng), 12.0 * unit(rng), 9.0 * unit(rng));
+    const double yaw = 3.14159 * unit(rng);
+    const SampleCheck got = ClassifySample(polytope, p, a, yaw, body, options);
+    const SampleCheck want = ReferenceClassify(polytope, p, a, yaw, body, options);
+    mismatches += got != want;
+    ++counts[static_cast<int>(want)];
+  }
+  EXPECT_EQ(mismatches, 0);
+  EXPECT_GT(counts[static_cast<int>(SampleCheck::kFailed)], 1000);
+  EXPECT_GT(counts[static_cast<int>(SampleCheck::kPosition)], 1000);
+  EXPECT_GT(counts[static_cast<int>(SampleCheck::kVertices)], 1000);
+}
+
+// CorridorCheckHints change the order in which faces are tested, never a verdict: many
+// random quadratic segments through a chain of random boxes (Pos and Att), checked with one
+// hint table carried across all calls and without hints, give identical results.
+TEST(CheckSegmentInCorridor, FaceHintsDoNotChangeResults) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  Corridor corridor;
+  for (int j = 0; j < 8; ++j) {
+    CorridorPolytope c;
+    c.polytope = RandomBox(Eigen::Vector3d(0.8 * j, 0.2 * unit(rng), 0.2 * unit(rng)), rng);
+    c.type = j % 3 == 2 ? SegmentType::kAttitudeAware : SegmentType::kPositionOnly;
+    corridor.polytopes.push_back(c);
+  }
+  const BodyShape body;
+  HierarchicalCheckOptions options;
+  options.pos_safe_distance_m = body.bounding_radius();
+  CorridorCheckHints hints;
+  hints.Reset(corridor.polytopes.size());
+  int passed = 0, rejected = 0, mismatches = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    SegmentPolynomial s;
+    s.coefficients.resize(3, 3);
+    s.coefficients.col(0) = Eigen::Vector3d(2.8 + 3.0 * unit(rng), 0.5 * unit(rng), 0.5 * unit(rng));
+    s.coefficients.col(1) = Eigen::Vector3d(4.0 * unit(rng), 2.0 * unit(rng), 2.0 * unit(rng));
+    s.coefficients.col(2) = Eigen::Vector3d(6.0 * unit(rng), 6.0 * unit(rng), 4.0 * unit(rng));
+    s.duration_s = trial % 2 == 0 ? 0.2 : 0.1;
+    const std::size_t start = static_cast<std::size_t>(trial) % corridor.polytopes.size();
+    const bool shot = trial % 7 == 0;
+    const std::size_t max = shot ? corridor.polytopes.size() - 1 : start + 3;
+    const CorridorSegmentCheck plain = CheckSegmentInCorridor(
+        corridor, s, start, max, 0.3, body, options, true, shot, 3);
+    const CorridorSegmentCheck hinted = CheckSegmentInCorridor(
+        corridor, s, start, max, 0.3, body, options, true, shot, 3, &hints);
+    const bool same = plain.collision_free == hinted.collision_free &&
+                      plain.first_polytope == hinted.first_polytope &&
+                      plain.last_polytope == hinted.last_polytope &&
+                      plain.attitude_aware == hinted.attitude_aware &&
+                      plain.samples_checked == hinted.samples_checked &&
+                      (!plain.collision_free || plain.end_yaw == hinted.end_yaw);
+    mismatches += !same;
+    (plain.collision_free ? passed : rejected) += 1;
+  }
+  EXPECT_EQ(mismatches, 0);
+  EXPECT_GT(passed, 500);
+  EXPECT_GT(rejected, 500);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <optional>
 #include <cstddef>
 #include <string>
+#include <vector>
 
 #include "needle/collision/segment_polynomial.hpp"
 #include "needle/core/body_shape.hpp"
@@ -86,6 +87,23 @@ struct CorridorSegmentCheck {
   std::size_t samples_checked = 0;
 };
 
+// Face order memory of CheckSegmentInCorridor, per corridor polytope j: the face that last
+// rejected a sample of Pos-SFC j in its one-pass centre test (the centre outside, or the
+// rotated body across a face lacking d_safe; outside_face[j]) and the one a rotated body
+// vertex last crossed in the full Eq. 14 test (vertex_face[j]) are tested first. Why: a search's candidate
+// primitives from one node mostly miss the same face, so a rejection usually costs one
+// product instead of a scan (forest seed 1: ~90% of ~125k primitives are rejected). Only
+// the order changes: a sample passes only after every face was tested, so the verdicts are
+// those without hints. Entries out of range (another corridor) fall back to face 0.
+struct CorridorCheckHints {
+  std::vector<Eigen::Index> outside_face;
+  std::vector<Eigen::Index> vertex_face;
+  void Reset(std::size_t num_polytopes) {
+    outside_face.assign(num_polytopes, 0);
+    vertex_face.assign(num_polytopes, 0);
+  }
+};
+
 // Samples t = res, 2 res, ..., and always the end point t = duration (t = 0 as well when
 // `check_start_sample`; the search skips it because it is the parent's checked end).
 // Attribution (sec. 3.2.2 restricted to the corridor order): a sample belongs to the
@@ -99,6 +117,7 @@ struct CorridorSegmentCheck {
 // (pass the trajectory's initial yaw). `end_must_reach_max`: the end sample must be
 // attributed to max_polytope (the shot's rule). The end sample is tested first against the
 // polytopes it may end in, a cheap rejection of most misses before the sequential pass.
+// `hints` (may be null; sized for this corridor by the caller) is read and updated.
 CorridorSegmentCheck CheckSegmentInCorridor(const Corridor& corridor,
                                             const SegmentPolynomial& segment,
                                             std::size_t start_polytope, std::size_t max_polytope,
@@ -106,7 +125,8 @@ CorridorSegmentCheck CheckSegmentInCorridor(const Corridor& corridor,
                                             const HierarchicalCheckOptions& options,
                                             bool check_start_sample = false,
                                             bool end_must_reach_max = false,
-                                            std::size_t lookahead = 1);
+                                            std::size_t lookahead = 1,
+                                            CorridorCheckHints* hints = nullptr);
 
 // A necessary condition for any segment sequence to cross the corridor under
 // CheckSegmentInCorridor's attribution (a sample moves from polytope a on to b, a < b <=

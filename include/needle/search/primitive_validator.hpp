@@ -118,6 +118,7 @@ class CorridorValidator final : public PrimitiveValidator {
   std::size_t region_lookahead_;
   std::vector<double> route_after_;  // chain length from seed end j to the last one
   std::vector<std::size_t> next_attitude_aware_;  // first Att-SFC >= j; size() if none
+  CorridorCheckHints hints_;  // face order memory of Check (same verdicts, fewer products)
 };
 
 // Base-A: the ellipsoid body against the obstacle points everywhere, one region.
