@@ -117,9 +117,8 @@ struct Sample {
 Sample MakeSample(const SegmentPolynomial& segment, double t, double fallback_yaw,
                   double cos_fallback, double sin_fallback, double min_speed) {
   Sample s;
-  s.p = segment.Evaluate(t, 0);
-  s.a = segment.Evaluate(t, 2);
-  const Eigen::Vector3d v = segment.Evaluate(t, 1);
+  Eigen::Vector3d v;
+  segment.EvaluateUpToAcceleration(t, &s.p, &v, &s.a);
   const double speed_sq = v.x() * v.x() + v.y() * v.y();
   // YawFollowingHeading's rule (sec. 3.1): the heading above min_speed, else the fallback.
   if (speed_sq >= min_speed * min_speed && speed_sq > 0.0) {

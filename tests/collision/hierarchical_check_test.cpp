@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "needle/collision/segment_polynomial.hpp"
 #include "needle/core/flatness.hpp"
 #include "needle/core/trajectory.hpp"
 
@@ -406,6 +407,30 @@ TEST(CheckSegmentInCorridor, FaceHintsDoNotChangeResults) {
   EXPECT_EQ(mismatches, 0);
   EXPECT_GT(passed, 500);
   EXPECT_GT(rejected, 500);
+}
+
+// The one-pass p, v, a evaluation the collision samples use is bit-identical to the three
+// separate evaluations (same operations per derivative), for every degree the search makes.
+TEST(SegmentPolynomial, EvaluateUpToAccelerationMatchesEvaluate) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> unit(-10.0, 10.0);
+  int compared = 0;
+  for (int cols = 1; cols <= kMaxSegmentCoefficients; ++cols) {
+    for (int trial = 0; trial < 200; ++trial) {
+      SegmentPolynomial s;
+      s.coefficients.resize(3, cols);
+      for (int k = 0; k < cols; ++k) s.coefficients.col(k) = Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+      s.duration_s = 1.0;
+      const double t = 0.5 + 0.05 * unit(rng);
+      Eigen::Vector3d p, v, a;
+      s.EvaluateUpToAcceleration(t, &p, &v, &a);
+      EXPECT_EQ(p, s.Evaluate(t, 0));
+      EXPECT_EQ(v, s.Evaluate(t, 1));
+      EXPECT_EQ(a, s.Evaluate(t, 2));
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 200 * kMaxSegmentCoefficients);
 }
 
 }  // namespace

@@ -30,6 +30,22 @@ struct SegmentPolynomial {
     return value;
   }
 
+  // Evaluate(t, 0), (t, 1) and (t, 2) in one pass over the coefficients: each derivative
+  // gets the same operations in the same order as there, so the same values. Why: the
+  // collision check samples p, v and a at every sample of ~10^5 candidate primitives.
+  void EvaluateUpToAcceleration(double t, Eigen::Vector3d* position, Eigen::Vector3d* velocity,
+                                Eigen::Vector3d* acceleration) const {
+    Eigen::Vector3d p = Eigen::Vector3d::Zero(), v = Eigen::Vector3d::Zero(),
+                    a = Eigen::Vector3d::Zero();
+    for (int k = degree(); k >= 0; --k) {
+      p = p * t + 1.0 * coefficients.col(k);
+      if (k >= 1) v = v * t + static_cast<double>(k) * coefficients.col(k);
+      if (k >= 2) a = a * t + (static_cast<double>(k) * static_cast<double>(k - 1)) * coefficients.col(k);
+    }
+    *position = p;
+    *velocity = v;
+    *acceleration = a;
+  }
   // Throws std::invalid_argument when the segment's degree exceeds the capacity.
   static SegmentPolynomial FromSegment(const PolynomialSegment& segment);
   PolynomialSegment ToSegment(SegmentType type, std::size_t corridor_index) const;
