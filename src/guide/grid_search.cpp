@@ -176,19 +176,24 @@ void Workspace::Begin(const GuideGrid& grid) {
 }
 
 namespace {
-// Smaller f first; on ties the deeper node (larger g), which reaches the goal sooner.
-bool Later(const OpenEntry& a, const OpenEntry& b) {
-  return a.f > b.f || (a.f == b.f && a.g < b.g);
-}
+// Smaller f first; on ties the deeper node (larger g), which reaches the goal sooner. A
+// function object, not a function pointer: the heap operations inline the comparison (a
+// pointer can be called out of line for every comparison). Forest 1..20 body-clear guide,
+// fresh workspace: median CPU of per-seed minima 3.72 -> 3.66 ms, same expansions.
+struct Later {
+  bool operator()(const OpenEntry& a, const OpenEntry& b) const {
+    return a.f > b.f || (a.f == b.f && a.g < b.g);
+  }
+};
 }  // namespace
 
 void Workspace::Push(const OpenEntry& entry) {
   open.push_back(entry);
-  std::push_heap(open.begin(), open.end(), Later);
+  std::push_heap(open.begin(), open.end(), Later{});
 }
 
 OpenEntry Workspace::Pop() {
-  std::pop_heap(open.begin(), open.end(), Later);
+  std::pop_heap(open.begin(), open.end(), Later{});
   const OpenEntry top = open.back();
   open.pop_back();
   return top;
