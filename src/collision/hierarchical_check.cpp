@@ -336,11 +336,10 @@ CorridorSegmentCheck CheckSegmentInCorridor(const Corridor& corridor,
     }
     return s;
   };
-  const bool hinted = hints != nullptr && hints->outside_face.size() == polytopes.size() &&
-                     hints->vertex_face.size() == polytopes.size();
+  const bool hinted = hints != nullptr && hints->faces.size() == polytopes.size();
   auto classify_hinted = [&](std::size_t polytope, const Sample& s) {
     return hinted ? Classify(polytopes[polytope], s, model, options,
-                             &hints->outside_face[polytope], &hints->vertex_face[polytope])
+                             &hints->faces[polytope].outside, &hints->faces[polytope].vertex)
                   : Classify(polytopes[polytope], s, model, options);
   };
   // Early exit: the end sample must pass the check of a polytope it may be attributed to.

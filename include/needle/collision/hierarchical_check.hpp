@@ -89,19 +89,19 @@ struct CorridorSegmentCheck {
 
 // Face order memory of CheckSegmentInCorridor, per corridor polytope j: the face that last
 // rejected a sample of Pos-SFC j in its one-pass centre test (the centre outside, or the
-// rotated body across a face lacking d_safe; outside_face[j]) and the one a rotated body
-// vertex last crossed in the full Eq. 14 test (vertex_face[j]) are tested first. Why: a search's candidate
+// rotated body across a face lacking d_safe; faces[j].outside) and the one a rotated body
+// vertex last crossed in the full Eq. 14 test (faces[j].vertex) are tested first. Why: a search's candidate
 // primitives from one node mostly miss the same face, so a rejection usually costs one
 // product instead of a scan (forest seed 1: ~90% of ~125k primitives are rejected). Only
 // the order changes: a sample passes only after every face was tested, so the verdicts are
 // those without hints. Entries out of range (another corridor) fall back to face 0.
 struct CorridorCheckHints {
-  std::vector<Eigen::Index> outside_face;
-  std::vector<Eigen::Index> vertex_face;
-  void Reset(std::size_t num_polytopes) {
-    outside_face.assign(num_polytopes, 0);
-    vertex_face.assign(num_polytopes, 0);
-  }
+  struct Faces {
+    Eigen::Index outside = 0;
+    Eigen::Index vertex = 0;
+  };
+  std::vector<Faces> faces;  // one allocation per corridor
+  void Reset(std::size_t num_polytopes) { faces.assign(num_polytopes, Faces{}); }
 };
 
 // Samples t = res, 2 res, ..., and always the end point t = duration (t = 0 as well when
