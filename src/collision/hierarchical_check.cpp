@@ -164,8 +164,9 @@ double SampleYaw(const Sample& s) {
 
 // Eq. 11 and the fallback's containment test (Eq. 10) in one pass over the faces, from
 // the hint face on: e_i = a_i^T p - b_i > 0 puts the centre outside (that face becomes the
-// hint, as does one failing the probe below), e_i + d_safe > 0 takes its clearance (the same comparisons as PosCollisionCheck
-// and HPolytope::Contains). With the vertex fallback and the cuboid, a face without
+// hint, as does one failing the probe below), e_i + d_safe > 0 takes its clearance (the
+// same comparisons as PosCollisionCheck and HPolytope::Contains). With the vertex fallback
+// and the cuboid, a face without
 // clearance is tested at once with the rotated body (Eq. 14, no margin: support > slack
 // implies support > slack - margin), which is where a fallback sample usually fails, so
 // the rest of the scan is skipped. Every verdict is a conjunction over faces, so the order

@@ -384,7 +384,8 @@ TEST(CheckSegmentInCorridor, FaceHintsDoNotChangeResults) {
   for (int trial = 0; trial < 20000; ++trial) {
     SegmentPolynomial s;
     s.coefficients.resize(3, 3);
-    s.coefficients.col(0) = Eigen::Vector3d(2.8 + 3.0 * unit(rng), 0.5 * unit(rng), 0.5 * unit(rng));
+    s.coefficients.col(0) =
+        Eigen::Vector3d(2.8 + 3.0 * unit(rng), 0.5 * unit(rng), 0.5 * unit(rng));
     s.coefficients.col(1) = Eigen::Vector3d(4.0 * unit(rng), 2.0 * unit(rng), 2.0 * unit(rng));
     s.coefficients.col(2) = Eigen::Vector3d(6.0 * unit(rng), 6.0 * unit(rng), 4.0 * unit(rng));
     s.duration_s = trial % 2 == 0 ? 0.2 : 0.1;
@@ -419,7 +420,9 @@ TEST(SegmentPolynomial, EvaluateUpToAccelerationMatchesEvaluate) {
     for (int trial = 0; trial < 200; ++trial) {
       SegmentPolynomial s;
       s.coefficients.resize(3, cols);
-      for (int k = 0; k < cols; ++k) s.coefficients.col(k) = Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+      for (int k = 0; k < cols; ++k) {
+        s.coefficients.col(k) = Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+      }
       s.duration_s = 1.0;
       const double t = 0.5 + 0.05 * unit(rng);
       Eigen::Vector3d p, v, a;

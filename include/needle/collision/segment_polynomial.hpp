@@ -40,7 +40,9 @@ struct SegmentPolynomial {
     for (int k = degree(); k >= 0; --k) {
       p = p * t + 1.0 * coefficients.col(k);
       if (k >= 1) v = v * t + static_cast<double>(k) * coefficients.col(k);
-      if (k >= 2) a = a * t + (static_cast<double>(k) * static_cast<double>(k - 1)) * coefficients.col(k);
+      if (k >= 2) {
+        a = a * t + (static_cast<double>(k) * static_cast<double>(k - 1)) * coefficients.col(k);
+      }
     }
     *position = p;
     *velocity = v;
