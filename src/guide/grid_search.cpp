@@ -199,18 +199,15 @@ OpenEntry Workspace::Pop() {
   return top;
 }
 
-Heuristic::Heuristic(const SearchProblem& problem, Workspace* ws) : goal_(problem.goal) {
-  if (problem.heuristic != GuideHeuristic::kColumnProjection) return;
-  // Dijkstra from the goal column over the free columns, 8-connected; a diagonal move needs
-  // both side columns free (the projection of "no corner cutting"). Dial's bucket queue.
-  const GuideGrid& grid = *problem.grid;
-  const std::int64_t sy = grid.stride_y();
-  const std::size_t columns = static_cast<std::size_t>(grid.stride_z());
-  const std::uint8_t* blocked = grid.column_blocked();
-  ws->column_distance.assign(columns, kInfinity);
+namespace {
+// Exact 8-connected distances (voxels) from `goal_column` over the padded columns that are
+// not `blocked`, into `dist` (kInfinity where unreachable); a diagonal move needs both side
+// columns free (the projection of "no corner cutting"). Dial's bucket queue.
+void ColumnDijkstra(std::int64_t sy, std::size_t columns, const std::uint8_t* blocked,
+                    std::uint32_t goal_column, Workspace* ws, double* dist) {
+  std::fill(dist, dist + columns, kInfinity);
   ws->column_done.assign(columns, 0);
   for (auto& bucket : ws->buckets) bucket.clear();
-  double* dist = ws->column_distance.data();
   std::uint8_t* done = ws->column_done.data();
   const std::array<std::int64_t, 4> straight = {1, -1, sy, -sy};
   struct Diagonal {
@@ -219,7 +216,6 @@ Heuristic::Heuristic(const SearchProblem& problem, Workspace* ws) : goal_(proble
   const std::array<Diagonal, 4> diagonal = {Diagonal{1 + sy, 1, sy}, Diagonal{1 - sy, 1, -sy},
                                             Diagonal{-1 + sy, -1, sy},
                                             Diagonal{-1 - sy, -1, -sy}};
-  const auto goal_column = static_cast<std::uint32_t>((goal_.x() + 1) + sy * (goal_.y() + 1));
   dist[goal_column] = 0.0;
   ws->buckets[0].push_back(goal_column);
   for (std::size_t b = 0, empty_run = 0; empty_run < kBucketCount; ++b) {
@@ -250,8 +246,59 @@ Heuristic::Heuristic(const SearchProblem& problem, Workspace* ws) : goal_(proble
     }
     bucket.clear();
   }
-  column_ = dist;
+}
+}  // namespace
+
+void Workspace::Rekey() {
+  for (OpenEntry& entry : open) entry.f = entry.g + records[entry.record].h;
+  std::make_heap(open.begin(), open.end(), Later{});
+}
+
+Heuristic::Heuristic(const SearchProblem& problem, Workspace* ws, bool with_band)
+    : goal_(problem.goal) {
+  if (problem.heuristic != GuideHeuristic::kColumnProjection) return;
+  const GuideGrid& grid = *problem.grid;
+  const std::int64_t sy = grid.stride_y();
+  const std::int64_t sz = grid.stride_z();
+  const std::size_t columns = static_cast<std::size_t>(sz);
+  const auto goal_column = static_cast<std::uint32_t>((goal_.x() + 1) + sy * (goal_.y() + 1));
+  ws->column_distance.resize(columns);
+  ColumnDijkstra(sy, columns, grid.column_blocked(), goal_column, ws, ws->column_distance.data());
+  column_ = ws->column_distance.data();
   stride_y_ = sy;
+  goal_column_ = goal_column;
+  if (with_band) AddClimbBand(problem, ws);
+}
+
+void Heuristic::AddClimbBand(const SearchProblem& problem, Workspace* ws) {
+  if (column_ == nullptr || band_ != nullptr) return;
+  const GuideGrid& grid = *problem.grid;
+  const std::int64_t sy = grid.stride_y();
+  const std::int64_t sz = grid.stride_z();
+  const std::size_t columns = static_cast<std::size_t>(sz);
+  // The climb band (see grid_search.hpp): a column is blocked in it when every voxel with
+  // |z - z_goal| < t is (most columns are free at the goal's height and stop at once).
+  const int zg = goal_.z();
+  const int t = std::min(grid.highest_free_z() - zg, zg - grid.lowest_free_z());
+  if (t <= 0) return;
+  const std::uint8_t* blocked = grid.blocked() + sz;  // padded z = voxel z + 1
+  const std::uint8_t* column_blocked = grid.column_blocked();
+  ws->band_blocked.resize(columns);
+  std::uint8_t* band_blocked = ws->band_blocked.data();
+  for (std::size_t c = 0; c < columns; ++c) {
+    std::uint8_t blocked_in_band = 1;
+    for (int dz = 0; dz < t && !column_blocked[c]; ++dz) {
+      if (!blocked[c + sz * (zg + dz)] || !blocked[c + sz * (zg - dz)]) {
+        blocked_in_band = 0;
+        break;
+      }
+    }
+    band_blocked[c] = blocked_in_band;
+  }
+  ws->band_distance.resize(columns);
+  ColumnDijkstra(sy, columns, band_blocked, goal_column_, ws, ws->band_distance.data());
+  band_half_height_ = t;
+  band_ = ws->band_distance.data();
 }
 
 SearchOutput RunAStar(const SearchProblem& problem, Workspace* ws) {
@@ -259,7 +306,7 @@ SearchOutput RunAStar(const SearchProblem& problem, Workspace* ws) {
   const GuideGrid& grid = *problem.grid;
   ws->Begin(grid);
   const auto h0 = std::chrono::steady_clock::now();
-  const Heuristic heuristic(problem, ws);
+  const Heuristic heuristic(problem, ws, /*with_band=*/true);
   out.heuristic_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - h0).count();
   const std::uint8_t* blocked = grid.blocked();

@@ -250,6 +250,8 @@ struct Workspace {
   void GrowCells();  // doubles `cells` and re-inserts every record
   void Push(const OpenEntry& entry);
   OpenEntry Pop();
+  // After the h of the records changed: every open entry's f = g + h, and the heap rebuilt.
+  void Rekey();
 
   MoveTable moves;
   LinearMoves linear;
@@ -262,6 +264,9 @@ struct Workspace {
   std::vector<double> column_distance;
   std::vector<std::uint8_t> column_done;
   std::array<std::vector<std::uint32_t>, 3> buckets;
+  // The climb band (see Heuristic): its blocked columns and its column distances.
+  std::vector<std::uint8_t> band_blocked;
+  std::vector<double> band_distance;
 };
 
 struct SearchProblem {
@@ -298,25 +303,63 @@ inline constexpr std::array<ClimbBound, 3> kClimbBounds = {
     ClimbBound{kSqrt2 - 1.0, 1.0},
 };
 
+// The bound max over (alpha, beta) in kClimbBounds of alpha * D + beta * Z (D >= 0, Z >= 0).
+inline double ClimbLowerBound(double d, double z) {
+  double h = 0.0;
+  for (const ClimbBound& b : kClimbBounds) h = std::max(h, b.alpha * d + b.beta * z);
+  return h;
+}
+
+// The climb band of the kColumnProjection heuristic: the slab |z - z_goal| < t, t > 0. A
+// path from a node inside it either stays inside it, so its projected length is at least
+// D_t, the column distance over the projection of the band alone (a column free when one of
+// its voxels in the band is), or it leaves the band and comes back to the goal's height,
+// which is a climb of at least 2 t - |z - z_goal| while its projected length is at least D.
+// So
+//   h_t = min(bound(D_t, Z), bound(D, 2 t - Z))   inside the band (Z = |z - z_goal| < t),
+// and bound(D, Z) outside it, is a lower bound; it is consistent (a move changes D and D_t
+// by at most its projected length and Z and 2 t - Z by at most its climb, and across the
+// band's edge bound(D, t) <= |move| + bound(D_t, t - 1)), so its maximum with the other
+// bounds is too. t is the distance from the goal's height to the nearer of the lowest and
+// highest free layers of the grid: the band leaves out the top (or bottom) layers, where
+// on the body-clear slab of the forest an inflated ring's columns are still free at its
+// lateral ends. For D those columns are free, and the optimal guide climbs 9 voxels over a
+// ring and back, a cost D prices at 0: every node with f below the optimum, over the whole
+// height of the slab, was expanded (forest seeds 1..20: 10-16k expansions on 8 of them).
+// No band (t <= 0) when the goal is on the lowest or highest free layer.
 // Heuristic in voxels; consistent, so both searches stay optimal.
 class Heuristic {
  public:
-  // Prepares the heuristic for `problem` (the column Dijkstra for kColumnProjection).
-  Heuristic(const SearchProblem& problem, Workspace* workspace);
+  // Prepares the heuristic for `problem` (for kColumnProjection the column Dijkstra, and the
+  // climb band's when `with_band`).
+  Heuristic(const SearchProblem& problem, Workspace* workspace, bool with_band);
+  // Adds the climb band (kColumnProjection; no-op otherwise or when already there). The
+  // heuristic only grows, and stays consistent: a search may switch to it midway if it
+  // recomputes the h of its records and re-keys its open list (Workspace::Rekey).
+  void AddClimbBand(const SearchProblem& problem, Workspace* workspace);
+  bool has_band() const { return band_ != nullptr; }
   double operator()(const Eigen::Vector3i& cell) const {
     const double octile = OctileDistance(cell, goal_);
     if (column_ == nullptr) return octile;
     // D = column distance; the climb to the goal's height costs on top of it.
-    const double d = column_[(cell.x() + 1) + stride_y_ * (cell.y() + 1)];
-    const double z = std::abs(cell.z() - goal_.z());
-    double h = octile;
-    for (const ClimbBound& b : kClimbBounds) h = std::max(h, b.alpha * d + b.beta * z);
+    const std::int64_t column = (cell.x() + 1) + stride_y_ * (cell.y() + 1);
+    const double d = column_[column];
+    const int z = std::abs(cell.z() - goal_.z());
+    double h = std::max(octile, ClimbLowerBound(d, z));
+    // Outside the band its bound is bound(D, Z), counted above.
+    if (band_ != nullptr && z < band_half_height_) {
+      const double inside = ClimbLowerBound(band_[column], z);
+      h = std::max(h, std::min(inside, ClimbLowerBound(d, 2 * band_half_height_ - z)));
+    }
     return h;
   }
 
  private:
   Eigen::Vector3i goal_;
   const double* column_ = nullptr;
+  const double* band_ = nullptr;
+  int band_half_height_ = 0;  // t
+  std::uint32_t goal_column_ = 0;
   std::int64_t stride_y_ = 0;
 };
 

@@ -1,5 +1,6 @@
 #include "needle/guide/guide_grid.hpp"
 
+#include <algorithm>
 #include <limits>
 #include <stdexcept>
 
@@ -23,7 +24,10 @@ GuideGrid::GuideGrid(VoxelGrid inflated_grid) : grid_(std::move(inflated_grid)) 
   column_blocked_.assign(static_cast<std::size_t>(stride_z_), 1);
   // Row by row (x fastest in both layouts): a column stays blocked while every voxel is.
   const std::uint8_t* cells = grid_.cells();
+  lowest_free_z_ = dims.z();
+  highest_free_z_ = -1;
   for (int k = 0; k < dims.z(); ++k) {
+    bool layer_free = false;
     for (int j = 0; j < dims.y(); ++j) {
       const std::uint8_t* row =
           cells + static_cast<std::size_t>(dims.x()) *
@@ -35,7 +39,12 @@ GuideGrid::GuideGrid(VoxelGrid inflated_grid) : grid_(std::move(inflated_grid)) 
         const std::uint8_t occupied = row[i] != 0 ? 1 : 0;
         padded[i] = occupied;
         column[i] &= occupied;
+        layer_free = layer_free || occupied == 0;
       }
+    }
+    if (layer_free) {
+      lowest_free_z_ = std::min(lowest_free_z_, k);
+      highest_free_z_ = k;
     }
   }
 }

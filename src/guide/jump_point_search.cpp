@@ -40,6 +40,13 @@ constexpr std::size_t kClockPeriod = 1024;
 // forest's body-clear grid (seeds 1-10, fresh workspace, median CPU: 7.2k expansions and
 // 4.3 ms, against 936 expansions and 6.4 ms unbounded).
 constexpr int kMaxJumpSteps = 8;
+// The climb band of the heuristic (grid_search.hpp) costs a second column Dijkstra (about a
+// millisecond on the forest map); most queries finish in a few hundred expansions without
+// it. A search still running after this many expansions adds it and goes on with it
+// (records' h recomputed, open list re-keyed; optimal, as the heuristic stays consistent).
+// Forest seeds 1..20 on the body-clear grid: 310-840 expansions on the 8 seeds that need no
+// band, 1.9-16k on the others.
+constexpr std::size_t kClimbBandAfterExpansions = 1024;
 
 class JumpPointSearch {
  public:
@@ -237,7 +244,7 @@ SearchOutput JumpPointSearch::Run() {
   SearchOutput out;
   ws_.Begin(grid_);
   const auto h0 = std::chrono::steady_clock::now();
-  const Heuristic heuristic(problem_, &ws_);
+  Heuristic heuristic(problem_, &ws_, /*with_band=*/false);
   out.heuristic_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - h0).count();
   const std::uint32_t start = ws_.FindOrInsert(grid_.PaddedIndex(problem_.start), problem_.start);
@@ -261,6 +268,16 @@ SearchOutput JumpPointSearch::Run() {
       node.closed = true;
     }
     ++out.expansions;
+    if (out.expansions == kClimbBandAfterExpansions) {
+      const auto b0 = std::chrono::steady_clock::now();
+      heuristic.AddClimbBand(problem_, &ws_);
+      if (heuristic.has_band()) {
+        for (Record& record : ws_.records) record.h = heuristic(record.cell);
+        ws_.Rekey();
+      }
+      out.heuristic_ms +=
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - b0).count();
+    }
     const std::uint32_t index = ws_.records[top.record].index;
     const Eigen::Vector3i cell = ws_.records[top.record].cell;
     if (index == goal_index_) {

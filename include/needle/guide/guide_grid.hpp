@@ -41,6 +41,9 @@ class GuideGrid {
   const std::uint8_t* blocked() const { return blocked_.data(); }
   // Padded 2-D (x, y) projection: 0 when some voxel of the column is free, else 1.
   const std::uint8_t* column_blocked() const { return column_blocked_.data(); }
+  // Lowest and highest voxel z holding a free voxel (lowest > highest when none is free).
+  int lowest_free_z() const { return lowest_free_z_; }
+  int highest_free_z() const { return highest_free_z_; }
 
   std::uint32_t PaddedIndex(const Eigen::Vector3i& voxel) const {
     return static_cast<std::uint32_t>((voxel.x() + 1) + stride_y_ * (voxel.y() + 1) +
@@ -60,6 +63,8 @@ class GuideGrid {
   std::int64_t stride_z_ = 0;
   std::vector<std::uint8_t> blocked_;
   std::vector<std::uint8_t> column_blocked_;
+  int lowest_free_z_ = 0;
+  int highest_free_z_ = -1;
 };
 
 namespace guide_internal {

@@ -49,7 +49,11 @@ enum class GuideHeuristic {
   // it: max over (alpha, beta) of alpha * D + beta * Z, the LP lower bound of covering D
   // horizontally and Z vertically with the moves (e.g. D + (sqrt 3 - sqrt 2) Z: a 3-D
   // diagonal is the cheapest way to climb while advancing), so a search on a thin slab (the
-  // body-clear grid) does not flood the heights above and below the path.
+  // body-clear grid) does not flood the heights above and below the path. A JPS query still
+  // open after 1024 expansions adds a climb band (src/guide/grid_search.hpp): the projection
+  // of the layers near the goal's height only, which sees the columns that are free only at
+  // the top or bottom of the grid (an inflated ring on the body-clear slab) and prices the
+  // climb a path through them needs.
   kColumnProjection,
 };
 
