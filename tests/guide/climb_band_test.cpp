@@ -12,7 +12,7 @@
 #include <vector>
 
 // The heuristic is internal to the guide stage: its header is not part of the public API.
-#include "../../src/guide/grid_search.hpp"
+#include "../../src/guide/grid_search.hpp"  // private to the stage
 #include "guide/test_maps.hpp"
 #include "needle/guide/guide_path.hpp"
 
