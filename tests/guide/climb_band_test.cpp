@@ -118,6 +118,18 @@ GuideOptions Options(GuideAlgorithm algorithm, GuideHeuristic heuristic) {
   return options;
 }
 
+// The query the slab tests make: from the slab's -x end to its +x end at height z, in the
+// middle of its width, with the column heuristic.
+guide_internal::SearchProblem AcrossTheSlab(const GuideGrid& grid, int z) {
+  const Eigen::Vector3i n = grid.inflated().dims();
+  guide_internal::SearchProblem problem;
+  problem.grid = &grid;
+  problem.heuristic = GuideHeuristic::kColumnProjection;
+  problem.goal = Eigen::Vector3i(n.x() - 1, n.y() / 2, z);
+  problem.start = Eigen::Vector3i(0, n.y() / 2, z);
+  return problem;
+}
+
 // h <= exact cost-to-go at every free voxel and h(x) <= |move| + h(y) for every move.
 TEST(GuideClimbBand, HeuristicIsAConsistentLowerBoundOnPartialWallSlabs) {
   std::mt19937_64 rng(515);
@@ -127,11 +139,7 @@ TEST(GuideClimbBand, HeuristicIsAConsistentLowerBoundOnPartialWallSlabs) {
     const GuideGrid grid(SlabWithPartialWalls(&rng, 2 + trial % 5, trial % 3 == 0, z));
     const VoxelGrid& voxels = grid.inflated();
     const Eigen::Vector3i n = voxels.dims();
-    guide_internal::SearchProblem problem;
-    problem.grid = &grid;
-    problem.heuristic = GuideHeuristic::kColumnProjection;
-    problem.goal = Eigen::Vector3i(n.x() - 1, n.y() / 2, z);
-    problem.start = Eigen::Vector3i(0, n.y() / 2, z);
+    const guide_internal::SearchProblem problem = AcrossTheSlab(grid, z);
     guide_internal::Workspace workspace;
     workspace.Begin(grid);
     const guide_internal::Heuristic heuristic(problem, &workspace, /*with_band=*/true);
@@ -166,11 +174,7 @@ TEST(GuideClimbBand, SeesTheClimbOverAFullWidthPartialWall) {
     const GuideGrid grid(SlabWithPartialWalls(&rng, 1, true, z));
     const VoxelGrid& voxels = grid.inflated();
     const Eigen::Vector3i n = voxels.dims();
-    guide_internal::SearchProblem problem;
-    problem.grid = &grid;
-    problem.heuristic = GuideHeuristic::kColumnProjection;
-    problem.goal = Eigen::Vector3i(n.x() - 1, n.y() / 2, z);
-    problem.start = Eigen::Vector3i(0, n.y() / 2, z);
+    const guide_internal::SearchProblem problem = AcrossTheSlab(grid, z);
     const int t = std::min(grid.highest_free_z() - z, z - grid.lowest_free_z());
     const std::vector<double> exact = CostToGo(voxels, problem.goal);
     const double straight = n.x() - 1;
