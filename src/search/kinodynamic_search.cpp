@@ -351,6 +351,17 @@ SearchResult Fail(SearchResult r, Status status, std::string message, Clock::tim
   return r;
 }
 
+// How far a search that ran out of budget got, for its message: " (N expansions, furthest
+// region R of M)" (the region part only for a validator with more than one region).
+std::string Progress(const SearchResult::Stats& stats, const PrimitiveValidator& validator) {
+  std::string text = " (" + std::to_string(stats.nodes_expanded) + " expansions";
+  if (validator.num_regions() > 1) {
+    text += ", furthest region " + std::to_string(stats.max_region_reached) + " of " +
+            std::to_string(validator.num_regions());
+  }
+  return text + ")";
+}
+
 }  // namespace
 
 SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start,
@@ -500,7 +511,8 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
   SegmentPolynomial primitive;
   while (!ws.heap.empty()) {
     if (ElapsedMs(t0) > options.time_budget_ms) {
-      return Fail(std::move(result), Status::kTimeout, "time budget exhausted", t0);
+      return Fail(std::move(result), Status::kTimeout, "time budget exhausted" + Progress(result.stats, validator) +
+                  "; raise search.time_budget_ms (and the plan's time_budget_ms)", t0);
     }
     std::pop_heap(ws.heap.begin(), ws.heap.end(), HeapAfter{});
     const HeapEntry entry = ws.heap.back();
@@ -617,7 +629,8 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
         if (existing.closed || g >= existing.g) continue;
       } else {
         if (ws.nodes.size() >= options.max_nodes) {
-          return Fail(std::move(result), Status::kTimeout, "node budget exhausted", t0);
+          return Fail(std::move(result), Status::kTimeout,
+                      "node budget exhausted" + Progress(result.stats, validator) + "; raise search.max_nodes", t0);
         }
         index = static_cast<std::uint32_t>(ws.nodes.size());
         ws.nodes.emplace_back();

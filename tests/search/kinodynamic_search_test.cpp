@@ -233,6 +233,9 @@ TEST(SearchHierarchical, BudgetsEndInTimeout) {
                               VehicleLimits(), options);
   EXPECT_EQ(r.status, Status::kTimeout);
   EXPECT_NE(r.message.find("node"), std::string::npos);
+  // The message says how far it got and which budget to raise.
+  EXPECT_NE(r.message.find(std::to_string(r.stats.nodes_expanded) + " expansions"), std::string::npos);
+  EXPECT_NE(r.message.find("raise search.max_nodes"), std::string::npos);
   // Every expanded node was created (nodes_generated also counts improvements of a node).
   EXPECT_LE(r.stats.nodes_expanded, 50u);
   options = SearchOptions();
@@ -241,6 +244,7 @@ TEST(SearchHierarchical, BudgetsEndInTimeout) {
                          VehicleLimits(), options);
   EXPECT_EQ(r.status, Status::kTimeout);
   EXPECT_NE(r.message.find("time"), std::string::npos);
+  EXPECT_NE(r.message.find("raise search.time_budget_ms"), std::string::npos);
 }
 
 // A velocity cell wider than one primitive's velocity change would make every successor of
