@@ -29,6 +29,12 @@ Eigen::Index FirstFace(const Eigen::Index* hint, Eigen::Index num_faces) {
   return hint != nullptr && *hint >= 0 && *hint < num_faces ? *hint : 0;
 }
 
+// Eq. 14 for the worst vertex of a centred cuboid (half extents h) at attitude R against a
+// face with unit normal n: how far the body reaches beyond its centre along n.
+double CuboidSupport(const Eigen::Matrix3d& R, const Eigen::Vector3d& n, const Eigen::Vector3d& h) {
+  return (R.transpose() * n).cwiseAbs().dot(h);
+}
+
 // Eq. 14 for the cuboid, the faces visited from `hint` on (cyclically); a face that rejects
 // becomes the hint. `margin` (>= 0) is asked for only once a face is not rejected without
 // it: support > slack implies support > slack - margin, so most rejections need no margin
@@ -46,9 +52,7 @@ bool CuboidInside(const HPolytope& polytope, const Eigen::Vector3d& position,
   for (Eigen::Index k = 0; k < m; ++k) {
     const Eigen::Index i = first + k < m ? first + k : first + k - m;
     const Eigen::Vector3d normal = A.row(i).transpose();
-    const Eigen::Vector3d body_normal = rotation.transpose() * normal;
-    // Eq. 14 for the worst vertex of face i.
-    const double support = body_normal.cwiseAbs().dot(h);
+    const double support = CuboidSupport(rotation, normal, h);
     const double slack = b(i) - normal.dot(position);
     if (support > slack) {
       if (hint != nullptr) *hint = i;
@@ -194,9 +198,8 @@ CentreTest TestCentre(const HPolytope& polytope, const Sample& s, double safe_di
         const Eigen::Matrix3d* R = nullptr;
         if (!s.Attitude(options.flatness, &R)) return CentreTest::kFailed;
         const Eigen::Vector3d normal = A.row(i).transpose();
-        const Eigen::Vector3d body_normal = R->transpose() * normal;
-        // Eq. 14 for the worst vertex of face i (CuboidInside's test without the margin).
-        if (body_normal.cwiseAbs().dot(model.body.half_extents()) > b(i) - normal.dot(s.p)) {
+        // CuboidInside's test of face i without the margin.
+        if (CuboidSupport(*R, normal, model.body.half_extents()) > b(i) - normal.dot(s.p)) {
           if (hint != nullptr) *hint = i;  // the next pose near this face fails here too
           return CentreTest::kFailed;
         }
