@@ -32,6 +32,11 @@ constexpr double kBodyRoomTolerance = 1e-4;
 constexpr int kBisectionSteps = 40;                // 1e-12 of the chord in the parameter
 constexpr double kMinPieceParameter = 1e-9;        // shorter pieces (of the chord) are dropped
 constexpr double kMinChordStepVoxels = 0.25;       // ChordIsClear's shortest step (voxels)
+constexpr double kStraightAngleDeg = 180.0;        // att_seed_align_min_skew_deg: off
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+// att_seed_align_min_skew_deg: each round's polytope has its own thin axis, a little turned
+// by the oblique faces the previous chord gave; a few rounds settle it.
+constexpr int kMaxSeedAlignRounds = 3;
 // Guide re-centring: pushes per sample, the shortest trial step (voxels), and the smallest
 // component of the push direction across the guide that still moves a sample.
 constexpr int kRecentreMaxIterations = 24;
@@ -290,6 +295,9 @@ std::string CorridorOptions::Validate() const {
   }
   if (!(firi_final_stretch >= 1.0) || !std::isfinite(firi_final_stretch)) {
     return "CorridorOptions.firi_final_stretch must be finite and >= 1";
+  }
+  if (!(att_seed_align_min_skew_deg >= 0.0 && att_seed_align_min_skew_deg <= kStraightAngleDeg)) {
+    return "CorridorOptions.att_seed_align_min_skew_deg must be in [0, 180]";
   }
   if (!(recentre_margin_m >= 0.0) || !std::isfinite(recentre_margin_m)) {
     return "CorridorOptions.recentre_margin_m must be finite and >= 0";
@@ -583,7 +591,8 @@ CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Ve
         firi.min_volume_growth = options.firi_min_volume_growth;
         firi.final_stretch = options.firi_final_stretch;
         const auto firi_t0 = std::chrono::steady_clock::now();
-        auto grown = GrowPolytopeFiri(seed.a, seed.b, box, map.resolution(), voxels, firi);
+        Seed att = seed;
+        auto grown = GrowPolytopeFiri(att.a, att.b, box, map.resolution(), voxels, firi);
         result.stats.firi_ms += MillisecondsSince(firi_t0);
         if (!grown.ok) return seed_error();
         result.stats.fallback_planes += grown.fallback_planes;
@@ -592,14 +601,51 @@ CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Ve
         // The passage's thin axis: the shortest axis of the final polytope's MVIE (warm-started
         // from FIRI's last, loose one; FIRI's own gave the search's passage inputs a worse
         // roll: window 35 deg 22 attitude-critical expansions against 2).
-        const std::optional<Ellipsoid> inscribed =
-            MaxVolumeInscribedEllipsoid(grown.polytope, grown.ellipsoid);
-        push(seed, std::move(grown.polytope));
-        if (inscribed) {
+        auto inscribed_of = [&](const FiriResult& g) {
+          return MaxVolumeInscribedEllipsoid(g.polytope, g.ellipsoid);
+        };
+        std::optional<Ellipsoid> inscribed = inscribed_of(grown);
+        auto thin_axis_of = [](const Ellipsoid& e) {
           // Eigenvalues ascending: column 0 is the shortest semi-axis.
-          const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> axes(inscribed->shape);
+          const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> axes(e.shape);
           const Eigen::Vector3d thin = axes.eigenvectors().col(0).normalized();
-          result.corridor.polytopes.back().thin_axis = thin.z() < 0.0 ? Eigen::Vector3d(-thin) : thin;
+          return Eigen::Vector3d(thin.z() < 0.0 ? Eigen::Vector3d(-thin) : thin);
+        };
+        // CorridorOptions::att_seed_align_min_skew_deg: a seed that crosses the passage
+        // obliquely is laid again through the MVIE's centre, across the thin axis, and the
+        // polytope grown again from it (kept when FIRI succeeds on the new, free chord inside
+        // the box and the polytope still holds the guide's chord).
+        const bool align = options.att_seed_align_min_skew_deg < kStraightAngleDeg;
+        for (int round = 0; align && inscribed && round < kMaxSeedAlignRounds; ++round) {
+          const Eigen::Vector3d n = thin_axis_of(*inscribed);
+          const Eigen::Vector3d d = (att.b - att.a).normalized();
+          const Eigen::Vector3d across = d - d.dot(n) * n;
+          const double skew = std::asin(std::min(1.0, std::abs(d.dot(n))));
+          if (!(across.norm() > 0.0 && skew > options.att_seed_align_min_skew_deg * kDegToRad)) break;
+          const Eigen::Vector3d u = across.normalized();
+          const Eigen::Vector3d c = inscribed->centre;
+          Seed aligned = att;
+          aligned.a = c + (att.a - c).dot(u) * u;
+          aligned.b = c + (att.b - c).dot(u) * u;
+          if (!box.contains(aligned.a) || !box.contains(aligned.b) || !chord_ok(aligned.a, aligned.b)) break;
+          const auto align_t0 = std::chrono::steady_clock::now();
+          FiriResult regrown = GrowPolytopeFiri(aligned.a, aligned.b, box, map.resolution(), voxels, firi);
+          result.stats.firi_ms += MillisecondsSince(align_t0);
+          // The polytope must still hold the guide's chord, which its neighbours overlap.
+          if (!regrown.ok || !regrown.polytope.Contains(seed.a) || !regrown.polytope.Contains(seed.b)) break;
+          std::optional<Ellipsoid> reinscribed = inscribed_of(regrown);
+          if (!reinscribed) break;
+          result.stats.fallback_planes += regrown.fallback_planes;
+          result.stats.firi_iterations += static_cast<std::size_t>(regrown.iterations);
+          result.stats.firi_newton_steps += regrown.newton_steps;
+          ++result.stats.aligned_att_seeds;
+          att = aligned;
+          grown = std::move(regrown);
+          inscribed = std::move(reinscribed);
+        }
+        push(att, std::move(grown.polytope));
+        if (inscribed) {
+          result.corridor.polytopes.back().thin_axis = thin_axis_of(*inscribed);
         }
         continue;
       }

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -338,6 +340,21 @@ TEST(BuildCorridor, GuideThroughAWallIsRejected) {
   EXPECT_NE(r.message.find("obstacle"), std::string::npos);
 }
 
+// The office's wall planes: the centre lines of the ground truth's 0.2 m thick slabs, as
+// (axis, coordinate).
+std::vector<std::pair<int, double>> OfficeWallPlanes(const Scenario& s) {
+  constexpr double kWallHalfM = 0.1;
+  std::vector<std::pair<int, double>> walls;
+  for (const GroundTruthBox& box : s.ground_truth.boxes) {
+    for (int axis = 0; axis < 2; ++axis) {
+      if (std::abs(box.half_extents(axis) - kWallHalfM) < kTol && box.half_extents(1 - axis) > kWallHalfM) {
+        walls.emplace_back(axis, box.center(axis));
+      }
+    }
+  }
+  return walls;
+}
+
 // The office's doorways (issue #4): the wall-hugging JPS guide made whole corridor
 // stretches attitude-aware and split the interval at a door's corner into two FIRI wedges
 // whose overlap held no body pose. With the re-centred guide every junction has room for
@@ -362,16 +379,8 @@ TEST(BuildCorridor, OfficeDoorwaysHaveRoomForTheBody) {
     ASSERT_TRUE(ChebyshevCenter(IntersectPolytopes(p.polytope, q.polytope), &radius, kTol)) << i;
     EXPECT_GE(radius, pos_p || pos_q ? std::min(body_ball, r.d_safe_m) : body_ball) << "junction " << i;
   }
-  // Wall planes: the centre lines of the ground truth's 0.2 m thick full-height slabs.
-  constexpr double kWallHalfM = 0.1, kDoorwaySeedMaxM = 3.0;
-  std::vector<std::pair<int, double>> walls;
-  for (const GroundTruthBox& box : s.ground_truth.boxes) {
-    for (int axis = 0; axis < 2; ++axis) {
-      if (std::abs(box.half_extents(axis) - kWallHalfM) < kTol && box.half_extents(1 - axis) > kWallHalfM) {
-        walls.emplace_back(axis, box.center(axis));
-      }
-    }
-  }
+  constexpr double kDoorwaySeedMaxM = 3.0;
+  const std::vector<std::pair<int, double>> walls = OfficeWallPlanes(s);
   ASSERT_GE(r.corridor.count(SegmentType::kAttitudeAware), 1u);
   for (const CorridorPolytope& p : r.corridor.polytopes) {
     if (p.type != SegmentType::kAttitudeAware) continue;
@@ -390,6 +399,67 @@ TEST(BuildCorridor, OfficeDoorwaysHaveRoomForTheBody) {
   ASSERT_EQ(old.status, Status::kSuccess) << old.message;
   EXPECT_GT(old.stats.att_junctions_without_room, 0u);
   EXPECT_EQ(old.stats.recentred_samples, 0u);
+}
+
+// Att seeds laid across their doorway (CorridorOptions::att_seed_align_min_skew_deg). JPS
+// crosses the doorway from corridor 1 into the middle room at 45 deg; FIRI's ellipsoid
+// followed that chord and its plane at the door jamb came out slanted into the opening, so
+// that no level body fitted the Att-SFC in the doorway's wall plane (the search then had to
+// pitch steeply through the junction). With the alignment every seed is within the bound of
+// the plane across its thin axis, and a level body (no tilt, yaw 0: the square body's
+// extents are those of a square crossing) fits each Att-SFC somewhere in the wall plane
+// near the seed's crossing (all eight vertices inside, Eq. 14); without it, some doorway
+// holds no such body.
+TEST(BuildCorridor, OfficeAttSeedsCrossTheirDoorwaysSquarely) {
+  const Scenario s = GenerateScenario("office", {});
+  const ObstacleMap map(s.cloud, s.bounds, s.resolution_m);
+  const GuideResult guide = PlanGuidePath(map, s.start, s.goal);
+  ASSERT_EQ(guide.status, Status::kSuccess) << guide.message;
+  const std::vector<std::pair<int, double>> walls = OfficeWallPlanes(s);
+  const BodyShape body;
+  constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+  constexpr double kScanHalfM = 0.5, kScanStepM = 0.01;
+  // Does the level body fit p somewhere within kScanHalfM along the wall of a seed crossing?
+  auto level_body_fits_in_doorway = [&](const CorridorPolytope& p) {
+    const Eigen::Vector3d d = p.seed_end - p.seed_begin;
+    for (const auto& [axis, at] : walls) {
+      const double ta = p.seed_begin(axis) - at, tb = p.seed_end(axis) - at;
+      if (ta * tb >= 0.0) continue;
+      const Eigen::Vector3d q = p.seed_begin + ta / (ta - tb) * d;
+      for (double t = -kScanHalfM; t <= kScanHalfM; t += kScanStepM) {
+        Eigen::Vector3d c = q;
+        c(1 - axis) += t;
+        bool inside = true;
+        for (const Eigen::Vector3d& v : body.vertices()) inside = inside && p.polytope.Contains(c + v);
+        if (inside) return true;
+      }
+    }
+    return false;
+  };
+  CorridorOptions options;
+  options.time_budget_ms = std::numeric_limits<double>::infinity();
+  const CorridorResult r = BuildCorridor(map, guide.path, body, options);
+  ExpectSafeCorridor(map, r, "office");
+  EXPECT_GT(r.stats.aligned_att_seeds, 0u);
+  ASSERT_GE(r.corridor.count(SegmentType::kAttitudeAware), 1u);
+  for (const CorridorPolytope& p : r.corridor.polytopes) {
+    if (p.type != SegmentType::kAttitudeAware) continue;
+    const Eigen::Vector3d d = (p.seed_end - p.seed_begin).normalized();
+    ASSERT_GT(p.thin_axis.norm(), 0.0);
+    EXPECT_LE(std::abs(d.dot(p.thin_axis)), std::sin(options.att_seed_align_min_skew_deg * kDegToRad) + 1e-9)
+        << "seed " << p.seed_begin.transpose() << " -> " << p.seed_end.transpose();
+    EXPECT_TRUE(level_body_fits_in_doorway(p)) << "seed " << p.seed_begin.transpose();
+  }
+  CorridorOptions off = options;
+  off.att_seed_align_min_skew_deg = 180.0;
+  const CorridorResult old = BuildCorridor(map, guide.path, body, off);
+  ExpectSafeCorridor(map, old, "office, no alignment");
+  EXPECT_EQ(old.stats.aligned_att_seeds, 0u);
+  bool all_fit = true;
+  for (const CorridorPolytope& p : old.corridor.polytopes) {
+    if (p.type == SegmentType::kAttitudeAware) all_fit = all_fit && level_body_fits_in_doorway(p);
+  }
+  EXPECT_FALSE(all_fit);
 }
 
 TEST(BuildCorridor, OptionsAreValidated) {
@@ -418,6 +488,9 @@ TEST(BuildCorridor, OptionsAreValidated) {
   o = CorridorOptions{};
   o.recentre_max_shift_m = -1.0;
   EXPECT_NE(o.Validate().find("recentre_max_shift_m"), std::string::npos);
+  o = CorridorOptions{};
+  o.att_seed_align_min_skew_deg = 181.0;
+  EXPECT_NE(o.Validate().find("att_seed_align_min_skew_deg"), std::string::npos);
   o = CorridorOptions{};
   const test::TestWorld world = test::SlotWorld(0.65);
   const ObstacleMap map = world.Map();

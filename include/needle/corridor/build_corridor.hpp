@@ -121,6 +121,16 @@ struct CorridorOptions {
   // Final RsI of an Att-SFC in the last MVIE's metric with its two long semi-axes scaled by
   // this (see FiriOptions::final_stretch); 1 = plain FIRI.
   double firi_final_stretch = 3.0;
+  // Att seeds across the passage (our extension): when an Att seed's chord is more than
+  // this off the plane normal to its polytope's thin axis (the shortest axis of the MVIE,
+  // CorridorPolytope::thin_axis), the seed is laid again through the MVIE's centre, in that
+  // plane (its ends the old ones projected onto the new line), and the polytope grown again
+  // from it. Why: JPS crosses a doorway diagonally (office: 45 deg through the doorway from
+  // corridor 1 into the middle room); FIRI's ellipsoid follows the chord and its tangent
+  // plane at the door jamb comes out slanted, cutting into the opening: a level body fitted
+  // the Pos-SFC before it up to 15.6 m and the Att-SFC from 16.3 m on, so the search had to
+  // find a steep pitch through the junction (42k of its 59k expansions). 180: off.
+  double att_seed_align_min_skew_deg = 3.0;
   // Guide re-centring (step 1b in the header): attitude-aware samples are pushed across the
   // guide, away from their nearest obstacle, until their clearance reaches r_s +
   // recentre_margin_m (or they moved recentre_max_shift_m); the new path (simplified within
@@ -179,6 +189,7 @@ struct CorridorResult {
     std::size_t firi_newton_steps = 0;   // their MVIE Newton steps (last build)
     std::size_t pos_seed_splits = 0;     // extra Pos pieces from body-room splits (last build)
     std::size_t recentred_samples = 0;   // guide samples moved by re-centring (0: guide as given)
+    std::size_t aligned_att_seeds = 0;   // Att seeds laid again across the passage (last build)
     double recentre_ms = 0.0;            // re-centring the guide (part of total_ms)
   } stats;
 };
