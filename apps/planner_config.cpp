@@ -126,6 +126,7 @@ std::vector<Field<CorridorOptions>> CorridorFields() {
       {"firi_max_iterations", &C::firi_max_iterations},
       {"firi_min_volume_growth", &C::firi_min_volume_growth},
       {"firi_final_stretch", &C::firi_final_stretch},
+      {"att_seed_align_min_skew_deg", &C::att_seed_align_min_skew_deg},
       {"recentre_guide", &C::recentre_guide},
       {"recentre_margin_m", &C::recentre_margin_m},
       {"recentre_max_shift_m", &C::recentre_max_shift_m},
@@ -184,6 +185,8 @@ void ApplyPlannerConfig(const std::string& yaml_text, const std::string& origin,
         Apply(entry.second, origin + ": planner.guide", GuideFields(), &options->guide);
       } else if (key == "time_budget_ms") {
         options->time_budget_ms = FiniteDouble(entry.second, where);
+      } else if (key == "search_budget_per_passage_ms") {
+        options->search_budget_per_passage_ms = FiniteDouble(entry.second, where);
       } else if (key == "refine") {
         options->refine_enabled = entry.second.as<bool>();
       } else if (key == "guide_prefers_body_clearance") {

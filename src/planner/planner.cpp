@@ -107,6 +107,9 @@ std::string PlannerOptions::Validate() const {
   if (!(std::isfinite(time_budget_ms) && time_budget_ms >= 0.0)) {
     return "time_budget_ms must be finite and >= 0";
   }
+  if (!(std::isfinite(search_budget_per_passage_ms) && search_budget_per_passage_ms >= 0.0)) {
+    return "search_budget_per_passage_ms must be finite and >= 0";
+  }
   if (auto m = guide.Validate(); !m.empty()) return "guide." + m;
   if (auto m = corridor.Validate(); !m.empty()) return "corridor." + m;
   if (auto m = search.Validate(); !m.empty()) return "search." + m;
@@ -236,7 +239,10 @@ PlanResult PlanTrajectory(const PlanningMap& planning_map, const State& start, c
   // 3. Hierarchical kinodynamic search (sec. 3.2.2, Algorithm 1).
   SearchOptions search_options = options.search;
   search_options.pos_safe_distance_m = result.corridor.d_safe_m;
-  search_options.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, search_options.time_budget_ms);
+  const double passages = static_cast<double>(result.corridor.corridor.count(SegmentType::kAttitudeAware));
+  search_options.time_budget_ms = RemainingBudgetMs(
+      options.time_budget_ms, t0,
+      search_options.time_budget_ms + passages * options.search_budget_per_passage_ms);
   const auto ts = Clock::now();
   SearchResult search = SearchHierarchical(result.corridor.corridor, start_state, goal_state, body,
                                            limits, search_options, workspace ? &workspace->search : nullptr);

@@ -1,5 +1,6 @@
 // The office (issue #4): the planner's corridor through the building's doorways leaves room
-// for the body at every junction, so the search's passage check no longer ends the plan.
+// for the body at every junction, so the search's passage check no longer ends the plan,
+// and the plan fits the shipped budgets.
 #include <gtest/gtest.h>
 
 #include "common/plan_scenario.hpp"
@@ -39,25 +40,25 @@ TEST(Office, CorridorThroughTheDoorwaysIsPassable) {
   EXPECT_FALSE(CheckCorridorPassage(old.corridor, body, check, options.search.region_lookahead).passable);
 }
 
-// The whole plan through that corridor, checked by the independent verifier. The search
-// needs ~46k expansions here, beyond its default 1 s budget, so the budgets are raised (a
-// cap, not a timing assertion: the node budget keeps the test deterministic), and the
-// attitude-critical lattice is the r = 4 one only (the default tries it on a tenth of the
-// budget and then r = 8, which the 35 / 55 deg windows need; with r = 8 this plan also
-// succeeds and verifies, in ~75 s here instead of ~12 s).
-TEST(Office, PlansAVerifiedTrajectoryWithALargerSearchBudget) {
-  constexpr double kBudgetMs = 120000.0;
-  constexpr std::size_t kMaxNodes = 600000;
-  constexpr int kAttitudeLatticeSamplesPerSide = 4;
+// The whole plan through that corridor with the shipped settings, checked by the
+// independent verifier. Only the search's time budget is raised, so that the outcome does
+// not depend on the machine's load; the expansion count, which is deterministic, is what
+// shows that the plan fits the shipped budget (1 s + 0.5 s per Att-SFC,
+// PlannerOptions::search_budget_per_passage_ms, 4.5 s for the office's seven doorways):
+// 9152 expansions, 1.8-2.4 s of search on the shared 2-core machine. Before the Att seeds
+// were laid across their doorways (CorridorOptions::att_seed_align_min_skew_deg) the same
+// plan took 59278 expansions, most of them pitching through one slanted doorway junction.
+TEST(Office, PlansAVerifiedTrajectoryWithTheShippedSettings) {
+  constexpr double kLoadIndependentBudgetMs = 60000.0;
+  constexpr std::size_t kMaxExpansions = 15000;
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
-  options.time_budget_ms = kBudgetMs;
-  options.search.time_budget_ms = kBudgetMs;
-  options.search.max_nodes = kMaxNodes;
-  options.search.att_input_samples_per_side = kAttitudeLatticeSamplesPerSide;
+  options.search.time_budget_ms = kLoadIndependentBudgetMs;
   const testing_support::Planned r = testing_support::PlanScenario("office", {}, options);
   ASSERT_EQ(r.plan.status, Status::kSuccess) << r.plan.message;
   EXPECT_TRUE(r.verify.ok()) << r.verify.message << " clearance " << r.verify.min_clearance_m;
   EXPECT_GE(r.plan.corridor.corridor.count(SegmentType::kAttitudeAware), 1u);
+  EXPECT_LE(r.plan.search.nodes_expanded, kMaxExpansions);
+  EXPECT_GT(r.plan.corridor.stats.aligned_att_seeds, 0u);
 }
 
 }  // namespace

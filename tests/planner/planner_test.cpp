@@ -211,6 +211,11 @@ TEST(Planner, InvalidInputsAreReported) {
   tiny_budget.time_budget_ms = 1e-6;
   const PlanResult t = PlanTrajectory(map, start, goal, BodyShape(), VehicleLimits{}, tiny_budget);
   EXPECT_EQ(t.status, Status::kTimeout) << t.message;
+  PlannerOptions negative_share;
+  negative_share.search_budget_per_passage_ms = -1.0;
+  const PlanResult n = PlanTrajectory(map, start, goal, BodyShape(), VehicleLimits{}, negative_share);
+  EXPECT_EQ(n.status, Status::kInvalidInput);
+  EXPECT_NE(n.message.find("search_budget_per_passage_ms"), std::string::npos) << n.message;
 }
 
 TEST(Planner, BaseARunsThroughTheSameFacade) {

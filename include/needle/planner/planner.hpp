@@ -52,6 +52,16 @@ struct PlannerOptions {
   bool guide_prefers_body_clearance = true;
   // Time for the whole plan; each stage gets what is left of it (0 = stages' own budgets).
   double time_budget_ms = 0.0;
+  // With time_budget_ms 0, the search's own budget (search.time_budget_ms) grows by this for
+  // every Att-SFC of the corridor. Departure from the paper (which states no budgets). Why:
+  // an expansion in the attitude-aware lattice tries ~880 inputs with whole-body checks, and
+  // a corridor with more passages needs more of them; the office's seven doorways took 20 to
+  // 1450 of them each, 9152 expansions (7156 attitude-critical) and 1.8-2.4 s of search on
+  // the shared 2-core machine, beyond the 1 s default (forest seed 1, no Att-SFC: 1352
+  // expansions in 78 ms). 500: 1 s + 7 x 0.5 s leaves the office about twice what it used.
+  // The forest (no Att-SFC) and the gap / window scenes (one each, planned in under 20 ms)
+  // see a different budget only when they fail. 0: the search's budget as given.
+  double search_budget_per_passage_ms = 500.0;
 
   // Defaults of the paper for the method (Base-A: jerk control, u_max = 60 m/s^3).
   static PlannerOptions ForMethod(PlannerMethod method);
