@@ -20,7 +20,9 @@
 //              some 0.55-0.65 m (narrower than a 0.70 m span, never below 0.45 m); desks,
 //              cabinets and shelves along the room walls and desk islands inside. Start
 //              (3, 3, 1.2) and goal (57, 42, 1.2) in rooms at opposite corners, joined by a
-//              route of ordinary doorways.
+//              route of ordinary doorways. Only the size is the paper's (sec. 5.2, "60 m x
+//              45 m x 3 m indoor map"); the layout is ours and its route longer than the
+//              paper's te 5.91 s allows (about 49 m at 10 m/s; ours: 82.7 m, seven doorways).
 //   gap        x in [-3, 3], y in [0, 8], z in [0, 3]; a 0.2 m wall centred on y = 4 with one
 //              full-height vertical slot of width `gap_width_m` centred on x = 0.
 //              Start (0, 1, 1.5), goal (0, 7, 1.5).
