@@ -157,7 +157,7 @@ void AddPlannerOptions(CLI::App& app, PlannerArgs& args) {
   app.add_flag("--no-refine", args.no_refine, "Return the searched trajectory without refinement");
   app.add_option("--time-budget-ms", args.time_budget_ms, "Time budget of the whole plan (ms); 0 = stage defaults");
   app.add_option("--planner-config", args.config_path,
-                 "YAML file with a 'planner' section: any guide/corridor/search option by name");
+                 "YAML file with a 'planner' section: any guide/corridor/search/refine option by name");
 }
 
 PlannerOptions ResolvePlannerOptions(const PlannerArgs& args, const Problem& problem) {
@@ -222,6 +222,16 @@ nlohmann::json PlanSummary(const PlanResult& plan, const std::optional<VerifyRes
                  {"att_ramps", plan.search.att_ramps},
                  {"ramp_attempt_ms", plan.search.ramp_attempt_ms},
                  {"att_samples_per_side", plan.search.att_samples_per_side}};
+  if (plan.refine) {
+    j["refine"] = {{"runs", plan.refine->runs},
+                   {"runs_refined", plan.refine->runs_refined},
+                   {"runs_split", plan.refine->runs_split},
+                   {"runs_fallback", plan.refine->runs_fallback},
+                   {"runs_retimed", plan.refine->runs_retimed},
+                   {"max_retime_scale", plan.refine->max_retime_scale},
+                   {"pieces_over_limits", plan.refine->pieces_over_limits},
+                   {"time_ms", plan.refine->time_ms}};
+  }
   if (plan.optimizer) {
     j["optimizer"] = {{"iterations", plan.optimizer->iterations},
                       {"attempts", plan.optimizer->attempts},

@@ -2,7 +2,8 @@
 // of the stage options, by the field's own name, grouped by stage:
 //   planner:
 //     time_budget_ms: 500
-//     refine: true
+//     refine: true                          # or a map of RefineOptions fields:
+//     refine:   {enabled: true, limit_policy: enforce, max_retime_scale: 3}
 //     guide:    {centre_clearance_m: 0.1}
 //     corridor: {max_seed_length_m: 2.0, d_safe_m: 0.5}
 //     search:   {primitive_duration_s: 0.2, heuristic_weight: 5}
@@ -17,6 +18,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -158,6 +160,73 @@ std::vector<Field<WholeBodyOptimizerOptions>> OptimizerFields() {
   };
 }
 
+std::vector<Field<RefineOptions>> RefineFields() {
+  using R = RefineOptions;
+  return {
+      {"samples_per_piece", &R::samples_per_piece},
+      {"max_sample_interval_s", &R::max_sample_interval_s},
+      {"solver_margin_m", &R::solver_margin_m},
+      {"max_sample_doublings", &R::max_sample_doublings},
+      {"limit_margin_fraction", &R::limit_margin_fraction},
+      {"activation_distance_m", &R::activation_distance_m},
+      {"max_constraint_rounds", &R::max_constraint_rounds},
+      {"admm_max_iterations", &R::admm_max_iterations},
+      {"admm_tolerance", &R::admm_tolerance},
+      {"admm_rho", &R::admm_rho},
+      {"admm_sigma", &R::admm_sigma},
+      {"admm_alpha", &R::admm_alpha},
+      {"admm_check_interval", &R::admm_check_interval},
+      {"retime_enabled", &R::retime_enabled},
+      {"retime_scale_growth", &R::retime_scale_growth},
+      {"max_retime_scale", &R::max_retime_scale},
+      {"retime_admm_max_iterations", &R::retime_admm_max_iterations},
+      {"retime_stop_when_worse", &R::retime_stop_when_worse},
+      {"split_failing_runs", &R::split_failing_runs},
+      {"max_run_splits", &R::max_run_splits},
+  };
+}
+
+// An enumeration by name: `names` lists (name, value); anything else is an error naming them.
+template <class E>
+E ParseNamed(const YAML::Node& node, const std::string& key, const std::vector<std::pair<const char*, E>>& names) {
+  const std::string text = node.as<std::string>();
+  std::string known;
+  for (const auto& [name, value] : names) {
+    if (text == name) return value;
+    known += (known.empty() ? "" : ", ") + std::string(name);
+  }
+  throw CliError(Status::kInvalidInput, key + ": '" + text + "' is not one of " + known);
+}
+
+// `refine: true|false`, or a map: `enabled`, the two enumerations and any RefineFields() name.
+// d_safe_m and the limits are not keys: the planner takes them from the corridor and the
+// problem, so that refinement holds what the search held.
+void ApplyRefine(const YAML::Node& node, const std::string& prefix, PlannerOptions* options) {
+  if (node.IsScalar()) {
+    options->refine_enabled = node.as<bool>();
+    return;
+  }
+  if (!node.IsMap()) throw CliError(Status::kInvalidInput, prefix + ": must be a bool or a map");
+  YAML::Node fields(YAML::NodeType::Map);
+  for (const auto& entry : node) {
+    const std::string name = entry.first.as<std::string>();
+    const std::string key = prefix + "." + name;
+    if (name == "enabled") {
+      options->refine_enabled = entry.second.as<bool>();
+    } else if (name == "limit_policy") {
+      options->refine.limit_policy =
+          ParseNamed<LimitPolicy>(entry.second, key, {{"enforce", LimitPolicy::kEnforce}, {"report", LimitPolicy::kReport}});
+    } else if (name == "start_acceleration" || name == "goal_acceleration") {
+      const BoundaryAcceleration value = ParseNamed<BoundaryAcceleration>(
+          entry.second, key, {{"zero", BoundaryAcceleration::kZero}, {"searched", BoundaryAcceleration::kSearched}});
+      (name == "start_acceleration" ? options->refine.start_acceleration : options->refine.goal_acceleration) = value;
+    } else {
+      fields[name] = entry.second;
+    }
+  }
+  Apply(fields, prefix, RefineFields(), &options->refine);
+}
+
 }  // namespace
 
 void ApplyPlannerConfig(const std::string& yaml_text, const std::string& origin,
@@ -185,7 +254,7 @@ void ApplyPlannerConfig(const std::string& yaml_text, const std::string& origin,
       } else if (key == "time_budget_ms") {
         options->time_budget_ms = FiniteDouble(entry.second, where);
       } else if (key == "refine") {
-        options->refine_enabled = entry.second.as<bool>();
+        ApplyRefine(entry.second, origin + ": planner.refine", options);
       } else if (key == "guide_prefers_body_clearance") {
         options->guide_prefers_body_clearance = entry.second.as<bool>();
       } else if (key == "time_resolution_s" || key == "primitive_duration_s" ||

@@ -48,6 +48,7 @@ std::string TempFile(const std::string& name, const std::string& content) {
 
 constexpr int kExitPlanningFailed = 1;
 constexpr int kExitInvalidInput = 2;
+constexpr int kExitUnsafe = 3;  // the verifier rejected the trajectory
 
 TEST(Cli, HelpAndVersion) {
   EXPECT_EQ(RunNeedle("--help").exit_code, 0);
@@ -170,6 +171,46 @@ TEST(Cli, PlannerConfigSetsAnyStageOptionAndRejectsBadKeys) {
   EXPECT_EQ(r.exit_code, kExitInvalidInput);
 }
 
+TEST(Cli, PlannerConfigSetsRefineOptions) {
+  // Default refinement holds the limits: the JSON reports its runs and no piece beyond them.
+  RunResult r = RunNeedle("plan gap --gap-width 0.65 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  ASSERT_TRUE(j.contains("refine")) << r.out;
+  EXPECT_GE(j["refine"]["runs_refined"].get<int>(), 1);
+  EXPECT_EQ(j["refine"]["pieces_over_limits"].get<int>(), 0);
+  EXPECT_EQ(j["refine"]["runs"].get<int>(),
+            j["refine"]["runs_refined"].get<int>() + j["refine"]["runs_split"].get<int>() +
+                j["refine"]["runs_fallback"].get<int>());
+
+  // The paper's Eq. 25 (no limit rows) from the file: pieces beyond the limits, which the
+  // verifier rejects (exit 3), and the plan still says what it is.
+  const std::string paper = TempFile("needle_cli_refine_report.yaml", "planner:\n  refine: {limit_policy: report}\n");
+  r = RunNeedle("plan gap --gap-width 0.65 --planner-config " + paper + " --json");
+  j = nlohmann::json::parse(r.out);
+  EXPECT_GT(j["refine"]["pieces_over_limits"].get<int>(), 0) << r.out;
+  EXPECT_FALSE(j["verify"]["limits_ok"].get<bool>());
+  EXPECT_EQ(r.exit_code, kExitUnsafe);
+
+  // enabled: false is the map form of `refine: false`.
+  const std::string off = TempFile("needle_cli_refine_off.yaml", "planner:\n  refine: {enabled: false}\n");
+  r = RunNeedle("plan gap --gap-width 0.65 --planner-config " + off + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_FALSE(nlohmann::json::parse(r.out).contains("refine"));
+
+  for (const std::string& bad : {std::string("planner:\n  refine: {limit_policy: maybe}\n"),
+                                 std::string("planner:\n  refine: {d_safe_m: 0.1}\n"),
+                                 std::string("planner:\n  refine: {samples_per_piece: 1}\n"),
+                                 std::string("planner:\n  refine: {max_retime_scale: .nan}\n"),
+                                 std::string("planner:\n  refine: [1, 2]\n")}) {
+    const std::string path = TempFile("needle_cli_refine_bad.yaml", bad);
+    r = RunNeedle("plan gap --planner-config " + path + " --json");
+    EXPECT_EQ(r.exit_code, kExitInvalidInput) << bad << r.out;
+    EXPECT_NE(nlohmann::json::parse(r.out)["message"].get<std::string>().find("refine"), std::string::npos)
+        << bad << r.out;
+  }
+}
+
 TEST(Cli, BaseBRunsThroughTheSameContract) {
   const RunResult r = RunNeedle("plan gap --gap-width 0.8 --method base-b --json");
   const auto j = nlohmann::json::parse(r.out);
@@ -192,7 +233,7 @@ TEST(Cli, PlannedTrajectoryFileVerifiesAndTamperedOneFails) {
   EXPECT_TRUE(nlohmann::json::parse(r.out)["verify"]["collision_free"].get<bool>());
   // The same trajectory through a narrower slot collides: the verifier must say so.
   r = RunNeedle("verify gap --gap-width 0.3 -t " + path + " --json");
-  EXPECT_EQ(r.exit_code, 3) << r.out;
+  EXPECT_EQ(r.exit_code, kExitUnsafe) << r.out;
   EXPECT_FALSE(nlohmann::json::parse(r.out)["verify"]["collision_free"].get<bool>());
 }
 
