@@ -13,6 +13,7 @@
 
 #include "cli_common.hpp"
 #include "needle/core/flatness.hpp"
+#include "needle/flight/closed_loop.hpp"
 #include "needle/viz/svg_plot.hpp"
 
 namespace needle::cli {
@@ -428,7 +429,20 @@ std::vector<Table> SuiteMaps(const BenchArgs& args, const std::string& scenario)
 std::vector<Table> SuiteAblation(const BenchArgs& args) {
   Table t{"Search only vs search + refinement (paper sec. 5.1.1, Fig. 5)",
           {"scenario", "variant", "status", "c2_pos_junctions", "att_jump_pos_junctions_deg", "acc_jump_pos_junctions",
-           "att_jump_att_junctions_deg", "f_1e3", "te_s", "refine_ms", "runs_refined/runs", "verdict"}, {}};
+           "att_jump_att_junctions_deg", "f_1e3", "te_s", "refine_ms", "runs_refined/runs", "verdict",
+           "flown_contacts", "flown_max_error_m"}, {}};
+  // Each variant is also flown closed loop (DF-MPC on the MuJoCo vehicle, default vehicle,
+  // no noise or wind): whether the vehicle can follow the reference is what the junctions
+  // cost in the end.
+  auto flown = [](const Problem& problem, const Trajectory& reference, double start_yaw) {
+    const FlightResult f = FlyScenario(problem.scenario, reference, start_yaw);
+    if (f.status != Status::kSuccess) return std::vector<std::string>{std::string(ToString(f.status)), "-"};
+    return std::vector<std::string>{std::to_string(f.contact_count), F(f.tracking.position_max_m, 3)};
+  };
+  auto with = [](std::vector<std::string> row, const std::vector<std::string>& more) {
+    row.insert(row.end(), more.begin(), more.end());
+    return row;
+  };
   struct Case {
     std::string label, scenario;
     ScenarioParameters p;
@@ -456,20 +470,23 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
     const CaseResult r = RunCase(problem, options, args.repeats);
     progress.Step();
     if (r.plan.status != Status::kSuccess) {
-      t.rows.push_back({c.label, "both", std::string(ToString(r.plan.status)), "-", "-", "-", "-", "-", "-", "-", "-", "-"});
+      t.rows.push_back({c.label, "both", std::string(ToString(r.plan.status)), "-", "-", "-", "-", "-", "-", "-", "-", "-", "-", "-"});
       continue;
     }
     const VerifyResult searched_verify = VerifyPlan(problem, r.plan.searched, r.plan.start_yaw_rad);
     const JunctionJumps js = MeasureJunctions(r.plan.searched, r.plan.start_yaw_rad);
     const JunctionJumps jr = MeasureJunctions(r.plan.trajectory, r.plan.start_yaw_rad);
     auto c2 = [](const JunctionJumps& j) { return fmt::format("{}/{}", j.pos_junctions_continuous, j.pos_junctions); };
-    t.rows.push_back({c.label, "search only", "success", c2(js), F(js.attitude_deg, 1), F(js.acceleration),
-                      F(js.fixed_attitude_deg, 1), F(r.plan.searched.JerkCost() / 1000.0),
-                      F(r.plan.searched.duration()), "-", "-", searched_verify.ok() ? "safe" : (searched_verify.collision_free ? "LIMITS" : "COLLISION")});
+    t.rows.push_back(with({c.label, "search only", "success", c2(js), F(js.attitude_deg, 1), F(js.acceleration),
+                           F(js.fixed_attitude_deg, 1), F(r.plan.searched.JerkCost() / 1000.0),
+                           F(r.plan.searched.duration()), "-", "-",
+                           searched_verify.ok() ? "safe" : (searched_verify.collision_free ? "LIMITS" : "COLLISION")},
+                          flown(problem, r.plan.searched, r.plan.start_yaw_rad)));
     const std::string runs = r.plan.refine ? fmt::format("{}/{}", r.plan.refine->runs_refined, r.plan.refine->runs) : "-";
-    t.rows.push_back({c.label, "search + refine", "success", c2(jr), F(jr.attitude_deg, 1), F(jr.acceleration),
-                      F(jr.fixed_attitude_deg, 1), F(r.plan.trajectory.JerkCost() / 1000.0), F(r.plan.trajectory.duration()), F(r.plan.timing.refine_ms, 3),
-                      runs, Verdict(r)});
+    t.rows.push_back(with({c.label, "search + refine", "success", c2(jr), F(jr.attitude_deg, 1), F(jr.acceleration),
+                           F(jr.fixed_attitude_deg, 1), F(r.plan.trajectory.JerkCost() / 1000.0),
+                           F(r.plan.trajectory.duration()), F(r.plan.timing.refine_ms, 3), runs, Verdict(r)},
+                          flown(problem, r.plan.trajectory, r.plan.start_yaw_rad)));
     // The paper's Eq. 25 has no v, a, j rows (it leaves the limits to the MPC): the same
     // search refined without them shows what the limits cost; the verifier still judges the
     // result against the limits.
@@ -479,9 +496,10 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
     if (u.plan.status == Status::kSuccess) {
       const JunctionJumps ju = MeasureJunctions(u.plan.trajectory, u.plan.start_yaw_rad);
       const std::string runs_u = u.plan.refine ? fmt::format("{}/{}", u.plan.refine->runs_refined, u.plan.refine->runs) : "-";
-      t.rows.push_back({c.label, "refine, no limits (Eq. 25)", "success", c2(ju), F(ju.attitude_deg, 1), F(ju.acceleration),
-                        F(ju.fixed_attitude_deg, 1), F(u.plan.trajectory.JerkCost() / 1000.0), F(u.plan.trajectory.duration()),
-                        F(u.plan.timing.refine_ms, 3), runs_u, Verdict(u)});
+      t.rows.push_back(with({c.label, "refine, no limits (Eq. 25)", "success", c2(ju), F(ju.attitude_deg, 1),
+                             F(ju.acceleration), F(ju.fixed_attitude_deg, 1), F(u.plan.trajectory.JerkCost() / 1000.0),
+                             F(u.plan.trajectory.duration()), F(u.plan.timing.refine_ms, 3), runs_u, Verdict(u)},
+                            flown(problem, u.plan.trajectory, u.plan.start_yaw_rad)));
     }
   }
   return {t};
