@@ -221,6 +221,8 @@ nlohmann::json PlanSummary(const PlanResult& plan, const std::optional<VerifyRes
                  {"shot_ms", plan.search.shot_time_ms},
                  {"att_ramps", plan.search.att_ramps},
                  {"ramp_attempt_ms", plan.search.ramp_attempt_ms},
+                 {"acceleration_steps_bounded", plan.search.acceleration_steps_bounded},
+                 {"step_attempt_ms", plan.search.step_attempt_ms},
                  {"att_samples_per_side", plan.search.att_samples_per_side}};
   if (plan.refine) {
     j["refine"] = {{"runs", plan.refine->runs},

@@ -427,22 +427,10 @@ std::vector<Table> SuiteMaps(const BenchArgs& args, const std::string& scenario)
 }
 
 std::vector<Table> SuiteAblation(const BenchArgs& args) {
-  Table t{"Search only vs search + refinement (paper sec. 5.1.1, Fig. 5)",
+  Table t{"Search only vs search + refinement (paper sec. 5.1.1, Fig. 5), each flown closed loop",
           {"scenario", "variant", "status", "c2_pos_junctions", "att_jump_pos_junctions_deg", "acc_jump_pos_junctions",
            "att_jump_att_junctions_deg", "f_1e3", "te_s", "refine_ms", "runs_refined/runs", "verdict",
            "flown_contacts", "flown_max_error_m"}, {}};
-  // Each variant is also flown closed loop (DF-MPC on the MuJoCo vehicle, default vehicle,
-  // no noise or wind): whether the vehicle can follow the reference is what the junctions
-  // cost in the end.
-  auto flown = [](const Problem& problem, const Trajectory& reference, double start_yaw) {
-    const FlightResult f = FlyScenario(problem.scenario, reference, start_yaw);
-    if (f.status != Status::kSuccess) return std::vector<std::string>{std::string(ToString(f.status)), "-"};
-    return std::vector<std::string>{std::to_string(f.contact_count), F(f.tracking.position_max_m, 3)};
-  };
-  auto with = [](std::vector<std::string> row, const std::vector<std::string>& more) {
-    row.insert(row.end(), more.begin(), more.end());
-    return row;
-  };
   struct Case {
     std::string label, scenario;
     ScenarioParameters p;
@@ -463,6 +451,25 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
     p.seed = seed;
     cases.push_back({fmt::format("forest {}", seed), "forest", p});
   }
+  // One row: the junctions of `trajectory`, its cost, the verifier's verdict, and the flight
+  // (DF-MPC on the MuJoCo vehicle, default vehicle, no noise or wind): whether the vehicle can
+  // follow the reference is what the junctions cost in the end.
+  auto add_row = [&](const Case& c, const Problem& problem, const std::string& variant, const Trajectory& trajectory,
+                     double start_yaw, const std::string& refine_ms, const std::string& runs, const std::string& verdict) {
+    const JunctionJumps j = MeasureJunctions(trajectory, start_yaw);
+    std::vector<std::string> row = {c.label, variant, "success", fmt::format("{}/{}", j.pos_junctions_continuous, j.pos_junctions),
+                                    F(j.attitude_deg, 1), F(j.acceleration), F(j.fixed_attitude_deg, 1),
+                                    F(trajectory.JerkCost() / 1000.0), F(trajectory.duration()), refine_ms, runs, verdict};
+    const FlightResult f = FlyScenario(problem.scenario, trajectory, start_yaw);
+    row.push_back(f.status == Status::kSuccess ? std::to_string(f.contact_count) : std::string(ToString(f.status)));
+    row.push_back(f.status == Status::kSuccess ? F(f.tracking.position_max_m, 3) : "-");
+    t.rows.push_back(std::move(row));
+  };
+  auto add_refined = [&](const Case& c, const Problem& problem, const std::string& variant, const CaseResult& r) {
+    if (r.plan.status != Status::kSuccess) return;
+    const std::string runs = r.plan.refine ? fmt::format("{}/{}", r.plan.refine->runs_refined, r.plan.refine->runs) : "-";
+    add_row(c, problem, variant, r.plan.trajectory, r.plan.start_yaw_rad, F(r.plan.timing.refine_ms, 3), runs, Verdict(r));
+  };
   Progress progress("ablation", cases.size());
   for (const auto& c : cases) {
     const Problem problem = MakeProblem(c.scenario, c.p, BodyShape());
@@ -474,33 +481,20 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
       continue;
     }
     const VerifyResult searched_verify = VerifyPlan(problem, r.plan.searched, r.plan.start_yaw_rad);
-    const JunctionJumps js = MeasureJunctions(r.plan.searched, r.plan.start_yaw_rad);
-    const JunctionJumps jr = MeasureJunctions(r.plan.trajectory, r.plan.start_yaw_rad);
-    auto c2 = [](const JunctionJumps& j) { return fmt::format("{}/{}", j.pos_junctions_continuous, j.pos_junctions); };
-    t.rows.push_back(with({c.label, "search only", "success", c2(js), F(js.attitude_deg, 1), F(js.acceleration),
-                           F(js.fixed_attitude_deg, 1), F(r.plan.searched.JerkCost() / 1000.0),
-                           F(r.plan.searched.duration()), "-", "-",
-                           searched_verify.ok() ? "safe" : (searched_verify.collision_free ? "LIMITS" : "COLLISION")},
-                          flown(problem, r.plan.searched, r.plan.start_yaw_rad)));
-    const std::string runs = r.plan.refine ? fmt::format("{}/{}", r.plan.refine->runs_refined, r.plan.refine->runs) : "-";
-    t.rows.push_back(with({c.label, "search + refine", "success", c2(jr), F(jr.attitude_deg, 1), F(jr.acceleration),
-                           F(jr.fixed_attitude_deg, 1), F(r.plan.trajectory.JerkCost() / 1000.0),
-                           F(r.plan.trajectory.duration()), F(r.plan.timing.refine_ms, 3), runs, Verdict(r)},
-                          flown(problem, r.plan.trajectory, r.plan.start_yaw_rad)));
+    add_row(c, problem, "search only", r.plan.searched, r.plan.start_yaw_rad, "-", "-",
+            searched_verify.ok() ? "safe" : (searched_verify.collision_free ? "LIMITS" : "COLLISION"));
+    add_refined(c, problem, "search + refine", r);
     // The paper's Eq. 25 has no v, a, j rows (it leaves the limits to the MPC): the same
     // search refined without them shows what the limits cost; the verifier still judges the
     // result against the limits.
     PlannerOptions paper = options;
     paper.refine.limit_policy = LimitPolicy::kReport;
-    const CaseResult u = RunCase(problem, paper, args.repeats);
-    if (u.plan.status == Status::kSuccess) {
-      const JunctionJumps ju = MeasureJunctions(u.plan.trajectory, u.plan.start_yaw_rad);
-      const std::string runs_u = u.plan.refine ? fmt::format("{}/{}", u.plan.refine->runs_refined, u.plan.refine->runs) : "-";
-      t.rows.push_back(with({c.label, "refine, no limits (Eq. 25)", "success", c2(ju), F(ju.attitude_deg, 1),
-                             F(ju.acceleration), F(ju.fixed_attitude_deg, 1), F(u.plan.trajectory.JerkCost() / 1000.0),
-                             F(u.plan.trajectory.duration()), F(u.plan.timing.refine_ms, 3), runs_u, Verdict(u)},
-                            flown(problem, u.plan.trajectory, u.plan.start_yaw_rad)));
-    }
+    add_refined(c, problem, "refine, no limits (Eq. 25)", RunCase(problem, paper, args.repeats));
+    // The paper's lattice: any acceleration step between primitives (SearchOptions::
+    // bound_acceleration_steps off), refined as by default.
+    PlannerOptions lattice = options;
+    lattice.search.bound_acceleration_steps = false;
+    add_refined(c, problem, "paper's lattice + refine", RunCase(problem, lattice, args.repeats));
   }
   return {t};
 }

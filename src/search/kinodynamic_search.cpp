@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -70,6 +71,10 @@ struct Node {
   std::uint32_t region = 0;
   SegmentType type = SegmentType::kPositionOnly;
   bool closed = false;
+  // SearchOptions::bound_acceleration_steps: reached from a bounded expansion (or the root),
+  // so its own successors are bounded too where no attitude-aware polytope lies ahead. The
+  // first expansion after a passage is free: it leaves the passage's acceleration at once.
+  bool steps_bounded = true;
   NodeKey key;
 };
 
@@ -222,6 +227,10 @@ std::string SearchOptions::Validate() const {
   if (!positive(shot_duration_step)) return "shot_duration_step must be finite and > 0";
   if (max_shot_duration_steps < 0) return "max_shot_duration_steps must be >= 0";
   if (region_lookahead < 1) return "region_lookahead must be >= 1";
+  if (!positive(max_acceleration_step_mps2)) return "max_acceleration_step_mps2 must be finite and > 0";
+  if (!(acceleration_step_budget_fraction > 0.0 && acceleration_step_budget_fraction <= 1.0)) {
+    return "acceleration_step_budget_fraction must be in (0, 1]";
+  }
   if (!(att_ramp_budget_fraction > 0.0 && att_ramp_budget_fraction <= 1.0)) {
     return "att_ramp_budget_fraction must be in (0, 1]";
   }
@@ -242,6 +251,7 @@ SearchOptions BaseAOptions() {
   SearchOptions o;
   o.integrator_order = kJerkControlOrder;
   o.att_lattice_enabled = false;  // Base-A has no attitude-aware regions: one lattice
+  o.bound_acceleration_steps = false;  // jerk control: its acceleration is continuous anyway
   o.primitive_duration_s = 0.2;   // the paper's tau (sec. 5.2)
   o.heuristic_weight = 1.0;       // plain A* (Liu et al. 2018; their code's epsilon default)
   // Heuristic: route_heuristic (on by default) with EllipsoidMapValidator's per-axis
@@ -483,6 +493,7 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
   // segment never follows another one with an acceleration step (refinement, which keeps
   // them, only smooths junctions with position-only segments).
   const bool ramps = use_fine && order == 2 && options.att_acceleration_ramps;
+  const bool bounded_steps = order == 2 && options.bound_acceleration_steps;
   const double ramp_cell = ws.fine.u_max / std::max(1, ws.fine.r);
   auto is_ramp_node = [&](bool fine_node, SegmentType reached_by) {
     return ramps && (fine_node || reached_by == SegmentType::kAttitudeAware);
@@ -555,10 +566,15 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
 
     stats.att_expansions += fine;
     // SearchOptions::approach_*: shorter primitives near the next attitude-aware polytope.
-    const bool approaching =
-        !fine && use_approach &&
-        validator.DistanceToAttitudeAware(current.state, current.region) < options.approach_distance_m;
+    const double to_attitude_aware =
+        fine ? 0.0 : validator.DistanceToAttitudeAware(current.state, current.region);
+    const bool approaching = !fine && use_approach && to_attitude_aware < options.approach_distance_m;
     const Lattice& lattice = fine ? ws.fine : (approaching ? ws.approach : ws.coarse);
+    // SearchOptions::bound_acceleration_steps: where no attitude-aware polytope lies ahead.
+    const bool bounded_expansion = bounded_steps && std::isinf(to_attitude_aware);
+    const double acceleration_step = bounded_expansion && current.steps_bounded
+                                         ? options.max_acceleration_step_mps2 + kLimitSlack
+                                         : std::numeric_limits<double>::infinity();
     const double tau = lattice.tau;
     const Eigen::Vector3d& v0 = current.state.velocity;
     const double v_max = limits.max_velocity_mps + kLimitSlack;
@@ -600,6 +616,7 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
         // s = 2: a = u is constant (checked once per input); v is linear, so it is extreme
         // at the end points, and v0 is the parent's accepted end velocity.
         if (!from.feasible[j]) continue;
+        if (((u - a0).cwiseAbs().array() > acceleration_step).any()) continue;
         if (((v0 + u * tau).cwiseAbs().array() > v_max).any()) continue;
         primitive = PrimitiveSegment(current.state, u, order, tau);
       } else {
@@ -647,6 +664,7 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
       n.duration_s = tau;
       n.region = static_cast<std::uint32_t>(verdict.end_region);
       n.type = verdict.type;
+      n.steps_bounded = bounded_expansion;
       stats.max_region_reached = std::max(stats.max_region_reached, verdict.end_region);
       ws.heap.push_back({g + w * heuristic(end, verdict.end_region), g, index});
       std::push_heap(ws.heap.begin(), ws.heap.end(), HeapAfter{});
@@ -723,8 +741,35 @@ SearchResult SearchHierarchical(const Corridor& corridor, const State& start, co
   }
   SearchWorkspace local;
   SearchWorkspace* ws = workspace != nullptr ? workspace : &local;
-  auto search = [&](const SearchOptions& o) {
+  auto search_once = [&](const SearchOptions& o) {
     return KinodynamicSearch(validator, start, goal, limits, o, ws);
+  };
+  // SearchOptions::bound_acceleration_steps: the bounded lattice first, on
+  // acceleration_step_budget_fraction of the budget; if it finds nothing, the paper's lattice
+  // on what is left (the result then has the first's time added and its failure named).
+  auto search = [&](const SearchOptions& o) {
+    if (o.integrator_order != 2 || !o.bound_acceleration_steps) return search_once(o);
+    SearchOptions bounded = o;
+    bounded.time_budget_ms = o.time_budget_ms * o.acceleration_step_budget_fraction;
+    SearchResult first = search_once(bounded);
+    first.stats.acceleration_steps_bounded = true;
+    SearchOptions paper = o;
+    paper.bound_acceleration_steps = false;
+    paper.time_budget_ms = std::max(0.0, o.time_budget_ms - first.stats.time_ms);
+    const bool failed = first.status == Status::kTimeout || first.status == Status::kNoPath;
+    if (!failed || !(o.acceleration_step_budget_fraction < 1.0) || !(paper.time_budget_ms > 0.0)) {
+      return first;
+    }
+    SearchResult second = search_once(paper);
+    second.stats.time_ms += first.stats.time_ms;
+    second.stats.step_attempt_ms = first.stats.time_ms;
+    char bound_text[32];
+    std::snprintf(bound_text, sizeof bound_text, "%g", o.max_acceleration_step_mps2);
+    const std::string why =
+        std::string("no solution with acceleration steps <= ") + bound_text + " m/s^2 (" + first.message + ")";
+    second.message = second.status == Status::kSuccess ? why + "; the paper's lattice has larger steps"
+                                                       : why + "; with the paper's lattice: " + second.message;
+    return second;
   };
   const bool ramps = options.integrator_order == 2 && options.att_lattice_enabled &&
                      options.att_acceleration_ramps;

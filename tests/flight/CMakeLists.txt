@@ -1,1 +1,1 @@
-needle_add_test(flight LIBS needle_flight needle_scenario needle_verify)
+needle_add_test(flight LIBS needle_flight needle_planner needle_scenario needle_verify)

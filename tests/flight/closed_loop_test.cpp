@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/plan_scenario.hpp"
 #include "needle/flight/waypoint_trajectory.hpp"
 #include "needle/scenario/generators.hpp"
 
@@ -99,6 +100,25 @@ TEST(ClosedLoopTest, DragFeedForwardImprovesAggressiveTracking) {
   ASSERT_EQ(a.status, Status::kSuccess);
   ASSERT_EQ(b.status, Status::kSuccess);
   EXPECT_LT(a.tracking.position_rmse_m, 0.5 * b.tracking.position_rmse_m);
+}
+
+// The planner's forest plans (guide, corridors, search with bounded acceleration steps,
+// refinement) fly closed loop without contact. With the paper's lattice (steps up to 2 a_max,
+// bench ablation) seeds 1 and 5 of these touch trees and diverge, and 3 and 4 graze one.
+TEST(ClosedLoopTest, PlannedForestFliesWithoutContact) {
+  PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  options.search.time_budget_ms = 5000.0;  // independent of the machine's load
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    ScenarioParameters p;
+    p.seed = seed;
+    const testing_support::Planned planned = testing_support::PlanScenario("forest", p, options);
+    ASSERT_EQ(planned.plan.status, Status::kSuccess) << "seed " << seed << ": " << planned.plan.message;
+    EXPECT_TRUE(planned.verify.ok()) << "seed " << seed;
+    const FlightResult f = FlyScenario(planned.scenario, planned.plan.trajectory, planned.plan.start_yaw_rad);
+    ASSERT_EQ(f.status, Status::kSuccess) << "seed " << seed << ": " << f.message;
+    EXPECT_EQ(f.contact_count, 0u) << "seed " << seed << ", first contact at " << f.first_contact_time_s.value_or(-1.0);
+    EXPECT_LT(f.tracking.position_max_m, 0.5) << "seed " << seed;
+  }
 }
 
 // A reference straight through a wall: the engine reports the hull touching it.

@@ -182,6 +182,63 @@ TEST(Planner, StrictPosChecksGiveOnlyPositionOnlySegmentsInTheForest) {
   }
 }
 
+// The largest per-axis acceleration step over the junctions of a searched trajectory's
+// primitives, the start's (at rest, a = 0) included; the last junction, into the LQMT shot,
+// is not a lattice step and is left out.
+double LargestPrimitiveStep(const Trajectory& searched) {
+  double largest = searched.segment(0).Evaluate(0.0, 2).cwiseAbs().maxCoeff();
+  for (std::size_t i = 0; i + 2 < searched.size(); ++i) {
+    const auto& a = searched.segment(i);
+    const auto& b = searched.segment(i + 1);
+    largest = std::max(largest, (b.Evaluate(0.0, 2) - a.Evaluate(a.duration(), 2)).cwiseAbs().maxCoeff());
+  }
+  return largest;
+}
+
+// search.bound_acceleration_steps (the default): in the forest (no passage ahead anywhere)
+// consecutive primitives differ by at most max_acceleration_step_mps2 per axis; the paper's
+// lattice steps further on the same seed.
+TEST(Planner, AccelerationStepsAreBoundedAwayFromPassages) {
+  PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  options.search.time_budget_ms = 5000.0;  // independent of the machine's load
+  ScenarioParameters p;
+  p.seed = 2;
+  const Planned bounded = PlanScenario("forest", p, options);
+  ASSERT_EQ(bounded.plan.status, Status::kSuccess) << bounded.plan.message;
+  EXPECT_TRUE(bounded.verify.ok()) << bounded.verify.message;
+  EXPECT_TRUE(bounded.plan.search.acceleration_steps_bounded);
+  EXPECT_GT(bounded.plan.searched.size(), 3u);
+  EXPECT_LE(LargestPrimitiveStep(bounded.plan.searched), options.search.max_acceleration_step_mps2 + 1e-9);
+
+  options.search.bound_acceleration_steps = false;
+  const Planned paper = PlanScenario("forest", p, options);
+  ASSERT_EQ(paper.plan.status, Status::kSuccess) << paper.plan.message;
+  EXPECT_TRUE(paper.verify.ok()) << paper.verify.message;
+  EXPECT_FALSE(paper.plan.search.acceleration_steps_bounded);
+  EXPECT_GT(LargestPrimitiveStep(paper.plan.searched), options.search.max_acceleration_step_mps2 + 1e-6);
+}
+
+// A bound no primitive sequence meets (from rest only u = 0 is within 0.1 m/s^2 of a = 0,
+// and that successor is its parent's duplicate) leaves the bounded search without a path;
+// the paper's lattice then plans, and the result says so.
+TEST(Planner, UnboundedLatticeTakesOverWhenTheBoundedSearchFails) {
+  PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  options.search.time_budget_ms = 5000.0;
+  options.search.max_acceleration_step_mps2 = 0.1;
+  ScenarioParameters p;
+  p.seed = 2;
+  const Planned r = PlanScenario("forest", p, options);
+  ASSERT_EQ(r.plan.status, Status::kSuccess) << r.plan.message;
+  EXPECT_TRUE(r.verify.ok()) << r.verify.message;
+  EXPECT_FALSE(r.plan.search.acceleration_steps_bounded);
+  EXPECT_GT(r.plan.search.step_attempt_ms, 0.0);
+  EXPECT_NE(r.plan.message.find("no solution with acceleration steps <= 0.1 m/s^2"), std::string::npos)
+      << r.plan.message;
+
+  options.search.acceleration_step_budget_fraction = 1.0;  // bounded or nothing
+  EXPECT_EQ(PlanScenario("forest", p, options).plan.status, Status::kNoPath);
+}
+
 TEST(Planner, InvalidInputsAreReported) {
   const Scenario s = GenerateScenario("gap", {});
   const PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), GuideOptions{});

@@ -28,6 +28,26 @@ struct SearchOptions {
   // u_max of Eq. 15; unset: limits.max_acceleration_mps2 (s = 2) or max_jerk_mps3 (s = 3).
   std::optional<double> max_input;
   int input_samples_per_side = 2;       // r: (2r + 1)^3 inputs on a lattice of u_max / r
+  // Bounded acceleration steps (s = 2; a departure from the paper, whose lattice lets one
+  // primitive follow another with any input, steps of up to 2 u_max per axis). Where no
+  // attitude-aware polytope lies ahead (so the coarse lattice; the whole forest), a successor's
+  // input may differ from the node's acceleration by at most max_acceleration_step_mps2 per
+  // axis (the root's acceleration is the start's, 0 at rest). Why: an acceleration step is
+  // an attitude step, and the fixed, vertex-checked chains refinement keeps (Eq. 24) carry
+  // the steps of up to 28 m/s^2 that a jerk-limited vehicle cannot follow. Measured (`needle
+  // fly forest --seed N`, N = 1..20, DF-MPC on the MuJoCo vehicle): with the paper's lattice
+  // 20/20 plans verify but 6/20 fly without contact (two diverge); with steps <= 5 m/s^2 (one
+  // lattice spacing, u_max / r) 19/20 plan and all 19 fly without contact, te median 6.55 ->
+  // 8.31 s, guide-to-refinement time unchanged; <= 10 m/s^2: 13/20 clean, te 7.32 s. Not near
+  // passages: there the search must be free to set up the passage state (bounded approach
+  // primitives of 0.1 s land in their parent's velocity cell: gaps and windows find no path),
+  // and the flown passages are limited by the attitude-aware chain itself.
+  bool bound_acceleration_steps = true;
+  double max_acceleration_step_mps2 = 5.0;
+  // The bounded search gets this share of time_budget_ms; if it finds nothing (the bound
+  // prunes states that hybrid-A*'s duplicate cells cannot give back: forest seed 6), the rest
+  // goes to the paper's lattice (Stats::acceleration_steps_bounded false). 1: bounded or nothing.
+  double acceleration_step_budget_fraction = 0.25;
   // tau of the paper (0.2 s), away from attitude-aware polytopes; see approach_*.
   double primitive_duration_s = 0.2;
   // tau on the approach to an attitude-aware polytope: 0.1 s where the centre is within
@@ -224,6 +244,11 @@ struct SearchResult {
     // constant-acceleration one (included in time_ms).
     bool att_ramps = false;
     double ramp_attempt_ms = 0.0;
+    // The result's coarse-lattice steps are bounded (bound_acceleration_steps and the bounded
+    // search succeeded), and the time a failed bounded search took before the paper's lattice
+    // (included in time_ms).
+    bool acceleration_steps_bounded = false;
+    double step_attempt_ms = 0.0;
     int att_samples_per_side = 0;  // r of the attitude-critical lattice
   } stats;
 };
