@@ -14,12 +14,19 @@ std::string ReferenceOptions::Validate() const {
   if (!(min_heading_speed_mps > 0.0) || !std::isfinite(min_heading_speed_mps)) {
     return "min_heading_speed_mps must be finite and > 0";
   }
+  // A period that divides 2 pi: 2 pi / period is a whole number (1, 2, 4, ...).
+  constexpr double kTwoPi = 2.0 * std::numbers::pi;
+  constexpr double kDivisorTolerance = 1e-9;
+  const double turns = kTwoPi / yaw_symmetry_period_rad;
+  if (!(yaw_symmetry_period_rad > 0.0) || !std::isfinite(turns) ||
+      std::abs(turns - std::round(turns)) > kDivisorTolerance) {
+    return "yaw_symmetry_period_rad must divide 2 pi (pi for a cuboid, 2 pi for none)";
+  }
   return "";
 }
 
-double UnwrapNear(double angle, double reference) {
-  constexpr double kTwoPi = 2.0 * std::numbers::pi;
-  const double offset = std::remainder(angle - reference, kTwoPi);  // in [-pi, pi]
+double UnwrapNear(double angle, double reference, double period) {
+  const double offset = std::remainder(angle - reference, period);  // in [-period/2, period/2]
   return reference + offset;
 }
 
@@ -47,7 +54,7 @@ std::span<const ReferenceSample> ReferenceSampler::Sample(double time_s, double 
     }
     const HeadingYaw heading = YawFollowingHeading(sample.state.velocity, sample.state.acceleration,
                                                    previous_yaw, options_.min_heading_speed_mps);
-    sample.state.yaw = UnwrapNear(heading.yaw, previous_yaw);
+    sample.state.yaw = UnwrapNear(heading.yaw, previous_yaw, options_.yaw_symmetry_period_rad);
     sample.yaw_rate_radps = heading.yaw_rate;
     previous_yaw = sample.state.yaw;
   }

@@ -114,12 +114,59 @@ TEST(ReferenceTest, YawFollowsHeadingUnwrappedOverSeveralLaps) {
   EXPECT_GT(anchor, 4.0 * kPi);  // unwrapped through more than two laps
 }
 
+TEST(ReferenceTest, UnwrapNearWithAPeriodStaysWithinHalfOfIt) {
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> angle(-20.0, 20.0);
+  for (double period : {kPi, kPi / 2.0}) {
+    for (int i = 0; i < 1000; ++i) {
+      const double a = angle(rng);
+      const double ref = angle(rng);
+      const double u = UnwrapNear(a, ref, period);
+      EXPECT_LE(std::abs(u - ref), period / 2.0 + 1e-12);
+      EXPECT_NEAR(std::remainder(u - a, period), 0.0, 1e-9);
+    }
+  }
+}
+
+// A straight line whose velocity reverses (v_x from -1 to +1 m/s): the heading turns by pi.
+// With the cuboid's half-turn symmetry (the default) the yaw holds; without it (2 pi) the
+// reference asks for the half turn.
+TEST(ReferenceTest, AReversalKeepsTheYawUnderTheBodysHalfTurnSymmetry) {
+  Trajectory line;
+  line.Append(Hermite(Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(-1, 0, 0), Eigen::Vector3d(0, 0, 1),
+                      Eigen::Vector3d(1, 0, 0), 2.0));
+  auto yaw_span = [&](const ReferenceOptions& options) {
+    ReferenceSampler sampler(line, options);
+    const auto samples = sampler.Sample(0.0, 0.0);
+    double lo = samples[0].state.yaw, hi = lo;
+    for (const auto& s : samples) {
+      if (s.state.velocity.head<2>().norm() < 2.0 * options.min_heading_speed_mps) continue;
+      lo = std::min(lo, s.state.yaw);
+      hi = std::max(hi, s.state.yaw);
+    }
+    return hi - lo;
+  };
+  ReferenceOptions options;
+  options.horizon_steps = 13;  // 1.95 s: both sides of the reversal at t = 1 s
+  EXPECT_LT(yaw_span(options), 1e-9);
+  options.yaw_symmetry_period_rad = 2.0 * kPi;
+  EXPECT_NEAR(yaw_span(options), kPi, 1e-9);
+}
+
 TEST(ReferenceTest, RejectsBadOptions) {
   ReferenceOptions options;
   options.step_s = 0.0;
   EXPECT_NE(options.Validate(), "");
   EXPECT_THROW(ReferenceSampler(Circle(1.0, 1.0, 1.0, 8), options), std::invalid_argument);
   EXPECT_THROW(ReferenceSampler(Trajectory{}), std::invalid_argument);
+  for (double bad : {0.0, 1.0, -kPi, std::nan("")}) {
+    options = ReferenceOptions();
+    options.yaw_symmetry_period_rad = bad;
+    EXPECT_NE(options.Validate().find("yaw_symmetry_period_rad"), std::string::npos) << bad;
+  }
+  options = ReferenceOptions();
+  options.yaw_symmetry_period_rad = kPi / 2.0;  // a square body
+  EXPECT_EQ(options.Validate(), "");
 }
 
 }  // namespace

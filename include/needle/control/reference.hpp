@@ -1,6 +1,7 @@
 #pragma once
 // Reference sampling for the DF-MPC (paper sec. 4): the planned trajectory sampled at the
 // controller's prediction instants t + k dt, k = 0..N, with the yaw following the heading.
+#include <numbers>
 #include <span>
 #include <string>
 #include <vector>
@@ -20,6 +21,12 @@ struct ReferenceOptions {
   int horizon_steps = 16;              // N (paper sec. 5.3); N + 1 samples are produced
   double step_s = 0.15;                // dt between samples (paper sec. 5.3)
   double min_heading_speed_mps = 0.1;  // below this horizontal speed the yaw is held
+  // The yaw is taken modulo this period, at the value nearest the previous sample's: the
+  // body is a cuboid, which occupies the same space after a half turn about its z axis, so
+  // the heading yaw psi and psi + pi are equally safe, and a velocity that reverses (its
+  // heading turns by pi, e.g. a refined run that backs up before it leaves) does not ask
+  // the vehicle for a half turn. 2 pi: the heading itself. Must divide 2 pi.
+  double yaw_symmetry_period_rad = std::numbers::pi;
 
   std::string Validate() const;
 };
@@ -34,8 +41,8 @@ class ReferenceSampler {
   // Samples at time_s + k * step_s, k = 0..N. Past the trajectory's end the final position
   // is held with zero velocity, acceleration and jerk. The yaw follows the horizontal
   // heading atan2(v_y, v_x) (YawFollowingHeading, with its rate) and is unwrapped so that
-  // sample 0 lies within pi of `anchor_yaw_rad` (e.g. the vehicle's current yaw) and each
-  // sample within pi of the previous one; where the heading is undefined (slow, hovering,
+  // sample 0 lies within half a yaw_symmetry_period_rad of `anchor_yaw_rad` (e.g. the
+  // vehicle's current yaw) and each sample within half a period of the previous one; where the heading is undefined (slow, hovering,
   // after the end) the previous yaw (for sample 0: the anchor) is held with zero rate.
   // The span stays valid until the next call.
   std::span<const ReferenceSample> Sample(double time_s, double anchor_yaw_rad);
@@ -49,7 +56,8 @@ class ReferenceSampler {
   std::vector<ReferenceSample> samples_;
 };
 
-// The angle equal to `angle` modulo 2 pi that lies in (reference - pi, reference + pi].
-double UnwrapNear(double angle, double reference);
+// The angle equal to `angle` modulo `period` (default 2 pi) that lies within period / 2 of
+// `reference`.
+double UnwrapNear(double angle, double reference, double period = 2.0 * std::numbers::pi);
 
 }  // namespace needle
