@@ -744,60 +744,64 @@ SearchResult SearchHierarchical(const Corridor& corridor, const State& start, co
   auto search_once = [&](const SearchOptions& o) {
     return KinodynamicSearch(validator, start, goal, limits, o, ws);
   };
-  // SearchOptions::bound_acceleration_steps: the bounded lattice first, on
-  // acceleration_step_budget_fraction of the budget; if it finds nothing, the paper's lattice
-  // on what is left (the result then has the first's time added and its failure named).
+  // A restricted search first, on `fraction` of the budget; if it finds nothing (timeout,
+  // node budget, no path), the unrestricted one on what is left. The result is then the
+  // second's, with the first's time added (and kept in *attempt_ms) and its failure named
+  // before the message (`failure()`, called only then: nothing is allocated on the way);
+  // flag marks a result of the restricted search.
+  struct Fallback {
+    double fraction;
+    bool SearchResult::Stats::*flag;
+    double SearchResult::Stats::*attempt_ms;
+    const char* success_note;  // what the unrestricted result has instead
+    const char* unrestricted;  // the unrestricted search's name
+  };
+  auto with_fallback = [](auto&& run, const SearchOptions& restricted, SearchOptions unrestricted,
+                          const Fallback& f, auto&& failure) {
+    SearchOptions first_options = restricted;
+    first_options.time_budget_ms = restricted.time_budget_ms * f.fraction;
+    SearchResult first = run(first_options);
+    first.stats.*f.flag = true;
+    unrestricted.time_budget_ms = std::max(0.0, restricted.time_budget_ms - first.stats.time_ms);
+    const bool failed = first.status == Status::kTimeout || first.status == Status::kNoPath;
+    if (!failed || !(f.fraction < 1.0) || !(unrestricted.time_budget_ms > 0.0)) {
+      return first;  // restricted, or nothing (a fraction of 1, or no budget left)
+    }
+    SearchResult second = run(unrestricted);
+    second.stats.time_ms += first.stats.time_ms;
+    second.stats.*f.attempt_ms = first.stats.time_ms;
+    const std::string why = failure() + " (" + first.message + ")";
+    second.message = second.status == Status::kSuccess
+                         ? why + "; " + f.success_note
+                         : why + "; with " + f.unrestricted + ": " + second.message;
+    return second;
+  };
+  // SearchOptions::bound_acceleration_steps: the bounded lattice, then the paper's.
   auto search = [&](const SearchOptions& o) {
     if (o.integrator_order != 2 || !o.bound_acceleration_steps) return search_once(o);
-    SearchOptions bounded = o;
-    bounded.time_budget_ms = o.time_budget_ms * o.acceleration_step_budget_fraction;
-    SearchResult first = search_once(bounded);
-    first.stats.acceleration_steps_bounded = true;
     SearchOptions paper = o;
     paper.bound_acceleration_steps = false;
-    paper.time_budget_ms = std::max(0.0, o.time_budget_ms - first.stats.time_ms);
-    const bool failed = first.status == Status::kTimeout || first.status == Status::kNoPath;
-    if (!failed || !(o.acceleration_step_budget_fraction < 1.0) || !(paper.time_budget_ms > 0.0)) {
-      return first;
-    }
-    SearchResult second = search_once(paper);
-    second.stats.time_ms += first.stats.time_ms;
-    second.stats.step_attempt_ms = first.stats.time_ms;
-    char bound_text[32];
-    std::snprintf(bound_text, sizeof bound_text, "%g", o.max_acceleration_step_mps2);
-    const std::string why =
-        std::string("no solution with acceleration steps <= ") + bound_text + " m/s^2 (" + first.message + ")";
-    second.message = second.status == Status::kSuccess ? why + "; the paper's lattice has larger steps"
-                                                       : why + "; with the paper's lattice: " + second.message;
-    return second;
+    return with_fallback(search_once, o, paper,
+                         {o.acceleration_step_budget_fraction, &SearchResult::Stats::acceleration_steps_bounded,
+                          &SearchResult::Stats::step_attempt_ms, "the paper's lattice has larger steps",
+                          "the paper's lattice"},
+                         [&] {
+                           char bound[32];
+                           std::snprintf(bound, sizeof bound, "%g", o.max_acceleration_step_mps2);
+                           return std::string("no solution with acceleration steps <= ") + bound + " m/s^2";
+                         });
   };
   const bool ramps = options.integrator_order == 2 && options.att_lattice_enabled &&
                      options.att_acceleration_ramps;
   if (!ramps) return search(options);
-  // Acceleration ramps first, on att_ramp_budget_fraction of the budget; if they find
-  // nothing (timeout, node budget, no path), constant-acceleration steps on what is left.
-  // The result is then the second search's, with the first's time added and its failure
-  // named before the message.
-  SearchOptions ramped = options;
-  ramped.time_budget_ms = options.time_budget_ms * options.att_ramp_budget_fraction;
-  SearchResult first = search(ramped);
-  first.stats.att_ramps = true;
+  // Acceleration ramps first, then constant-acceleration steps.
   SearchOptions stepped = options;
   stepped.att_acceleration_ramps = false;
-  stepped.time_budget_ms = std::max(0.0, options.time_budget_ms - first.stats.time_ms);
-  const bool ramps_failed = first.status == Status::kTimeout || first.status == Status::kNoPath;
-  if (!ramps_failed || !(options.att_ramp_budget_fraction < 1.0) ||
-      !(stepped.time_budget_ms > 0.0)) {
-    return first;  // ramps, or nothing (a fraction of 1, or no budget left)
-  }
-  SearchResult second = search(stepped);
-  second.stats.time_ms += first.stats.time_ms;
-  second.stats.ramp_attempt_ms = first.stats.time_ms;
-  const std::string why = "no acceleration-ramp solution (" + first.message + ")";
-  second.message = second.status == Status::kSuccess
-                       ? why + "; attitude-aware segments use acceleration steps"
-                       : why + "; with acceleration steps: " + second.message;
-  return second;
+  return with_fallback(search, options, stepped,
+                       {options.att_ramp_budget_fraction, &SearchResult::Stats::att_ramps,
+                        &SearchResult::Stats::ramp_attempt_ms, "attitude-aware segments use acceleration steps",
+                        "acceleration steps"},
+                       [] { return std::string("no acceleration-ramp solution"); });
 }
 
 SearchResult SearchBaseA(const ObstacleMap& map, const State& start, const State& goal,

@@ -198,12 +198,17 @@ double LargestPrimitiveStep(const Trajectory& searched) {
 // search.bound_acceleration_steps (the default): in the forest (no passage ahead anywhere)
 // consecutive primitives differ by at most max_acceleration_step_mps2 per axis; the paper's
 // lattice steps further on the same seed.
-TEST(Planner, AccelerationStepsAreBoundedAwayFromPassages) {
-  PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
-  options.search.time_budget_ms = 5000.0;  // independent of the machine's load
+// Forest seed 2 with the given options (a budget independent of the machine's load).
+Planned PlanForestSeed2(PlannerOptions options) {
+  options.search.time_budget_ms = 5000.0;
   ScenarioParameters p;
   p.seed = 2;
-  const Planned bounded = PlanScenario("forest", p, options);
+  return PlanScenario("forest", p, options);
+}
+
+TEST(Planner, AccelerationStepsAreBoundedAwayFromPassages) {
+  PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  const Planned bounded = PlanForestSeed2(options);
   ASSERT_EQ(bounded.plan.status, Status::kSuccess) << bounded.plan.message;
   EXPECT_TRUE(bounded.verify.ok()) << bounded.verify.message;
   EXPECT_TRUE(bounded.plan.search.acceleration_steps_bounded);
@@ -211,7 +216,7 @@ TEST(Planner, AccelerationStepsAreBoundedAwayFromPassages) {
   EXPECT_LE(LargestPrimitiveStep(bounded.plan.searched), options.search.max_acceleration_step_mps2 + 1e-9);
 
   options.search.bound_acceleration_steps = false;
-  const Planned paper = PlanScenario("forest", p, options);
+  const Planned paper = PlanForestSeed2(options);
   ASSERT_EQ(paper.plan.status, Status::kSuccess) << paper.plan.message;
   EXPECT_TRUE(paper.verify.ok()) << paper.verify.message;
   EXPECT_FALSE(paper.plan.search.acceleration_steps_bounded);
@@ -223,11 +228,8 @@ TEST(Planner, AccelerationStepsAreBoundedAwayFromPassages) {
 // the paper's lattice then plans, and the result says so.
 TEST(Planner, UnboundedLatticeTakesOverWhenTheBoundedSearchFails) {
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
-  options.search.time_budget_ms = 5000.0;
   options.search.max_acceleration_step_mps2 = 0.1;
-  ScenarioParameters p;
-  p.seed = 2;
-  const Planned r = PlanScenario("forest", p, options);
+  const Planned r = PlanForestSeed2(options);
   ASSERT_EQ(r.plan.status, Status::kSuccess) << r.plan.message;
   EXPECT_TRUE(r.verify.ok()) << r.verify.message;
   EXPECT_FALSE(r.plan.search.acceleration_steps_bounded);
@@ -236,7 +238,7 @@ TEST(Planner, UnboundedLatticeTakesOverWhenTheBoundedSearchFails) {
       << r.plan.message;
 
   options.search.acceleration_step_budget_fraction = 1.0;  // bounded or nothing
-  EXPECT_EQ(PlanScenario("forest", p, options).plan.status, Status::kNoPath);
+  EXPECT_EQ(PlanForestSeed2(options).plan.status, Status::kNoPath);
 }
 
 TEST(Planner, InvalidInputsAreReported) {
