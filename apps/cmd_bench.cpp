@@ -351,6 +351,12 @@ std::vector<MapConfig> MapConfigs(const BenchArgs& args) {
   PlannerOptions base_b = PlannerOptions::ForMethod(PlannerMethod::kBaseB);
   base_b.optimizer.time_budget_ms = args.base_b_budget_ms;
   configs.push_back({std::string(ToString(PlannerMethod::kBaseB)), base_b});
+  // The paper's lattice (any acceleration step between primitives), then needle's default
+  // (bounded steps away from passages, SearchOptions::bound_acceleration_steps), last: the
+  // ratios are taken to it.
+  PlannerOptions paper_lattice = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  paper_lattice.search.bound_acceleration_steps = false;
+  configs.push_back({"needle (paper's lattice)", paper_lattice});
   configs.push_back({std::string(ToString(PlannerMethod::kNeedle)),
                      PlannerOptions::ForMethod(PlannerMethod::kNeedle)});
   return configs;
