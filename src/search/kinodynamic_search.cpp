@@ -71,10 +71,6 @@ struct Node {
   std::uint32_t region = 0;
   SegmentType type = SegmentType::kPositionOnly;
   bool closed = false;
-  // SearchOptions::bound_acceleration_steps: reached from a bounded expansion (or the root),
-  // so its own successors are bounded too where no attitude-aware polytope lies ahead. The
-  // first expansion after a passage is free: it leaves the passage's acceleration at once.
-  bool steps_bounded = true;
   NodeKey key;
 };
 
@@ -566,15 +562,13 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
 
     stats.att_expansions += fine;
     // SearchOptions::approach_*: shorter primitives near the next attitude-aware polytope.
-    const double to_attitude_aware =
-        fine ? 0.0 : validator.DistanceToAttitudeAware(current.state, current.region);
-    const bool approaching = !fine && use_approach && to_attitude_aware < options.approach_distance_m;
+    const bool approaching =
+        !fine && use_approach &&
+        validator.DistanceToAttitudeAware(current.state, current.region) < options.approach_distance_m;
     const Lattice& lattice = fine ? ws.fine : (approaching ? ws.approach : ws.coarse);
-    // SearchOptions::bound_acceleration_steps: where no attitude-aware polytope lies ahead.
-    const bool bounded_expansion = bounded_steps && std::isinf(to_attitude_aware);
-    const double acceleration_step = bounded_expansion && current.steps_bounded
-                                         ? options.max_acceleration_step_mps2 + kLimitSlack
-                                         : std::numeric_limits<double>::infinity();
+    // SearchOptions::bound_acceleration_steps (position-only corridors: SearchHierarchical).
+    const double acceleration_step = bounded_steps ? options.max_acceleration_step_mps2 + kLimitSlack
+                                                   : std::numeric_limits<double>::infinity();
     const double tau = lattice.tau;
     const Eigen::Vector3d& v0 = current.state.velocity;
     const double v_max = limits.max_velocity_mps + kLimitSlack;
@@ -664,7 +658,6 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
       n.duration_s = tau;
       n.region = static_cast<std::uint32_t>(verdict.end_region);
       n.type = verdict.type;
-      n.steps_bounded = bounded_expansion;
       stats.max_region_reached = std::max(stats.max_region_reached, verdict.end_region);
       ws.heap.push_back({g + w * heuristic(end, verdict.end_region), g, index});
       std::push_heap(ws.heap.begin(), ws.heap.end(), HeapAfter{});
@@ -776,11 +769,15 @@ SearchResult SearchHierarchical(const Corridor& corridor, const State& start, co
                          : why + "; with " + f.unrestricted + ": " + second.message;
     return second;
   };
-  // SearchOptions::bound_acceleration_steps: the bounded lattice, then the paper's.
+  // SearchOptions::bound_acceleration_steps: in a corridor without attitude-aware polytopes,
+  // the bounded lattice, then the paper's; elsewhere the paper's.
+  const bool position_only_corridor = corridor.count(SegmentType::kAttitudeAware) == 0;
   auto search = [&](const SearchOptions& o) {
-    if (o.integrator_order != 2 || !o.bound_acceleration_steps) return search_once(o);
     SearchOptions paper = o;
     paper.bound_acceleration_steps = false;
+    if (o.integrator_order != 2 || !o.bound_acceleration_steps || !position_only_corridor) {
+      return search_once(paper);
+    }
     return with_fallback(search_once, o, paper,
                          {o.acceleration_step_budget_fraction, &SearchResult::Stats::acceleration_steps_bounded,
                           &SearchResult::Stats::step_attempt_ms, "the paper's lattice has larger steps",

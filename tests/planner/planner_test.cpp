@@ -221,6 +221,13 @@ TEST(Planner, AccelerationStepsAreBoundedAwayFromPassages) {
   EXPECT_TRUE(paper.verify.ok()) << paper.verify.message;
   EXPECT_FALSE(paper.plan.search.acceleration_steps_bounded);
   EXPECT_GT(LargestPrimitiveStep(paper.plan.searched), options.search.max_acceleration_step_mps2 + 1e-6);
+
+  ScenarioParameters gap;
+  gap.gap_width_m = 0.65;
+  const Planned passage = PlanScenario("gap", gap, PlannerOptions::ForMethod(PlannerMethod::kNeedle));
+  ASSERT_EQ(passage.plan.status, Status::kSuccess) << passage.plan.message;
+  EXPECT_GE(passage.plan.corridor.stats.att_count, 1u);
+  EXPECT_FALSE(passage.plan.search.acceleration_steps_bounded);
 }
 
 // A bound no primitive sequence meets (from rest only u = 0 is within 0.1 m/s^2 of a = 0,

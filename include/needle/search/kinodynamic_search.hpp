@@ -29,19 +29,20 @@ struct SearchOptions {
   std::optional<double> max_input;
   int input_samples_per_side = 2;       // r: (2r + 1)^3 inputs on a lattice of u_max / r
   // Bounded acceleration steps (s = 2; a departure from the paper, whose lattice lets one
-  // primitive follow another with any input, steps of up to 2 u_max per axis). Where no
-  // attitude-aware polytope lies ahead (so the coarse lattice; the whole forest), a successor's
-  // input may differ from the node's acceleration by at most max_acceleration_step_mps2 per
-  // axis (the root's acceleration is the start's, 0 at rest). Why: an acceleration step is
-  // an attitude step, and the fixed, vertex-checked chains refinement keeps (Eq. 24) carry
-  // the steps of up to 28 m/s^2 that a jerk-limited vehicle cannot follow. Measured (`needle
-  // fly forest --seed N`, N = 1..20, DF-MPC on the MuJoCo vehicle): with the paper's lattice
-  // 20/20 plans verify but 6/20 fly without contact (two diverge); with steps <= 5 m/s^2 (one
-  // lattice spacing, u_max / r) 19/20 plan and all 19 fly without contact, te median 6.55 ->
-  // 8.31 s, guide-to-refinement time unchanged; <= 10 m/s^2: 13/20 clean, te 7.32 s. Not near
-  // passages: there the search must be free to set up the passage state (bounded approach
-  // primitives of 0.1 s land in their parent's velocity cell: gaps and windows find no path),
-  // and the flown passages are limited by the attitude-aware chain itself.
+  // primitive follow another with any input, steps of up to 2 u_max per axis). In a corridor
+  // without attitude-aware polytopes (the forest), a successor's input may differ from the
+  // node's acceleration by at most max_acceleration_step_mps2 per axis (the root's
+  // acceleration is the start's, 0 at rest). Why: an acceleration step is an attitude step,
+  // and the fixed, vertex-checked chains refinement keeps (Eq. 24) carry the steps of up to
+  // 28 m/s^2 that a jerk-limited vehicle cannot follow. Measured (`needle fly forest --seed
+  // N`, N = 1..20, DF-MPC on the MuJoCo vehicle): with the paper's lattice 20/20 plans verify
+  // but 6/20 fly without contact (two diverge); with steps <= 5 m/s^2 (one lattice spacing,
+  // u_max / r) 20/20 verify and 19/20 fly without contact (seed 6 falls back, below), te
+  // median 6.55 -> 8.28 s; <= 10 m/s^2: 13/20 clean, te 7.32 s. Not with passages: bounded
+  // 0.1 s approach primitives land in their parent's velocity cell (gaps and windows find no
+  // path); bounded only after the last passage, the office's search ran out of its share of
+  // the budget before that passage; and a passage's flight is limited by its own
+  // attitude-aware chain, which the bound does not touch.
   bool bound_acceleration_steps = true;
   double max_acceleration_step_mps2 = 5.0;
   // The bounded search gets this share of time_budget_ms; if it finds nothing (the bound
