@@ -44,12 +44,21 @@ struct Table {
     }
   }
 
+  // RFC 4180: a cell with a comma, a quote or a line break is quoted, its quotes doubled
+  // (variant labels such as "refine, no limits (Eq. 25)" have commas).
+  static std::string CsvCell(const std::string& cell) {
+    if (cell.find_first_of(",\"\n") == std::string::npos) return cell;
+    std::string quoted = "\"";
+    for (char ch : cell) quoted += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+    return quoted + "\"";
+  }
+
   void WriteCsv(const std::string& path) const {
     std::ofstream out(path);
-    for (std::size_t c = 0; c < columns.size(); ++c) out << (c ? "," : "") << columns[c];
+    for (std::size_t c = 0; c < columns.size(); ++c) out << (c ? "," : "") << CsvCell(columns[c]);
     out << "\n";
     for (const auto& r : rows) {
-      for (std::size_t c = 0; c < r.size(); ++c) out << (c ? "," : "") << r[c];
+      for (std::size_t c = 0; c < r.size(); ++c) out << (c ? "," : "") << CsvCell(r[c]);
       out << "\n";
     }
     if (!out) throw CliError(Status::kInvalidInput, "cannot write '" + path + "'");
