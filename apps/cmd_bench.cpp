@@ -514,6 +514,82 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
   return {t};
 }
 
+// Closed-loop flights of the planner's plans (DF-MPC on the MuJoCo vehicle: default vehicle,
+// no noise or wind): the forest seeds with the default search and with the paper's lattice,
+// and the gaps and windows. A row counts the plans that verified and those flown without a
+// contact (MuJoCo's), with the median te and the largest tracking error.
+std::vector<Table> SuiteFlight(const BenchArgs& args) {
+  Table t{"Planned and flown closed loop (DF-MPC on the MuJoCo vehicle)",
+          {"scenario", "planner", "plans", "verified", "flown_without_contact", "contacts_total", "te_median_s",
+           "max_error_median_m"}, {}};
+  Table per_run{"flight: every run", {"scenario", "planner", "status", "verdict", "contacts", "first_contact_s",
+                                       "max_error_m", "te_s"}, {}};
+  struct Case {
+    std::string label, scenario;
+    std::vector<ScenarioParameters> parameters;
+  };
+  std::vector<Case> cases;
+  {
+    Case forest{fmt::format("forest 1..{}", args.forest_seeds), "forest", {}};
+    for (int seed = 1; seed <= args.forest_seeds; ++seed) {
+      ScenarioParameters p;
+      p.seed = static_cast<std::uint64_t>(seed);
+      forest.parameters.push_back(p);
+    }
+    cases.push_back(forest);
+  }
+  for (double w : {0.80, 0.65, 0.50}) {
+    ScenarioParameters p;
+    p.gap_width_m = w;
+    cases.push_back({fmt::format("gap {:.2f}", w), "gap", {p}});
+  }
+  for (double a : {35.0, 45.0, 55.0}) {
+    ScenarioParameters p;
+    p.window_angle_deg = a;
+    cases.push_back({fmt::format("window {:.0f}", a), "window", {p}});
+  }
+  PlannerOptions paper_lattice = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  paper_lattice.search.bound_acceleration_steps = false;
+  const std::vector<std::pair<std::string, PlannerOptions>> planners = {
+      {"needle", PlannerOptions::ForMethod(PlannerMethod::kNeedle)}, {"needle (paper's lattice)", paper_lattice}};
+  std::size_t total = 0;
+  for (const auto& c : cases) total += c.parameters.size() * planners.size();
+  Progress progress("flight", total);
+  for (const auto& c : cases) {
+    for (const auto& [name, options] : planners) {
+      std::size_t planned = 0, verified = 0, clean = 0, contacts = 0;
+      std::vector<double> te, error;
+      for (const ScenarioParameters& p : c.parameters) {
+        const Problem problem = MakeProblem(c.scenario, p, BodyShape());
+        const CaseResult r = RunCase(problem, options, 1);
+        progress.Step();
+        const std::string label = c.scenario == "forest" ? fmt::format("forest {}", p.seed) : c.label;
+        if (r.plan.status != Status::kSuccess) {
+          per_run.rows.push_back({label, name, std::string(ToString(r.plan.status)), "-", "-", "-", "-", "-"});
+          continue;
+        }
+        ++planned;
+        verified += r.ok();
+        const FlightResult f = FlyScenario(problem.scenario, r.plan.trajectory, r.plan.start_yaw_rad);
+        const bool flown = f.status == Status::kSuccess;
+        clean += flown && f.contact_free() && r.ok();
+        contacts += f.contact_count;
+        te.push_back(r.plan.trajectory.duration());
+        if (flown) error.push_back(f.tracking.position_max_m);
+        per_run.rows.push_back({label, name, flown ? "flown" : std::string(ToString(f.status)), Verdict(r),
+                                std::to_string(f.contact_count),
+                                f.first_contact_time_s ? F(*f.first_contact_time_s) : "-",
+                                flown ? F(f.tracking.position_max_m, 3) : "-", F(r.plan.trajectory.duration())});
+      }
+      const std::size_t n = c.parameters.size();
+      t.rows.push_back({c.label, name, fmt::format("{}/{}", planned, n), fmt::format("{}/{}", verified, n),
+                        fmt::format("{}/{}", clean, n), std::to_string(contacts), F(Median(te)),
+                        F(Median(error), 3)});
+    }
+  }
+  return {t, per_run};
+}
+
 int RunBench(const BenchArgs& args) {
   std::vector<Table> tables;
   if (args.suite == "gap") tables = SuiteGap(args);
@@ -522,6 +598,7 @@ int RunBench(const BenchArgs& args) {
   else if (args.suite == "forest") tables = SuiteMaps(args, "forest");
   else if (args.suite == "office") tables = SuiteMaps(args, "office");
   else if (args.suite == "ablation") tables = SuiteAblation(args);
+  else if (args.suite == "flight") tables = SuiteFlight(args);
   else throw CliError(Status::kInvalidInput, "unknown bench suite '" + args.suite + "'");
   std::filesystem::create_directories(args.csv_dir);
   for (std::size_t i = 0; i < tables.size(); ++i) {
@@ -549,9 +626,9 @@ int RunBench(const BenchArgs& args) {
 void RegisterBenchCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* bench = app.add_subcommand("bench", "Reproduce the paper's experiments (tables on stdout, CSV files)");
-  bench->add_option("suite", args->suite, "gap, window, table1, forest, office or ablation")
+  bench->add_option("suite", args->suite, "gap, window, table1, forest, office, ablation or flight")
       ->required()
-      ->check(CLI::IsMember({"gap", "window", "table1", "forest", "office", "ablation"}));
+      ->check(CLI::IsMember({"gap", "window", "table1", "forest", "office", "ablation", "flight"}));
   bench->add_option("--csv-dir", args->csv_dir, "Folder for the CSV files")->capture_default_str();
   bench->add_option("--repeats", args->repeats, "Plans per case for the median time")->capture_default_str()->check(CLI::PositiveNumber);
   bench->add_option("--seeds", args->forest_seeds, "Forest seeds 1..N")->capture_default_str()->check(CLI::PositiveNumber);

@@ -104,7 +104,7 @@ TEST(ClosedLoopTest, DragFeedForwardImprovesAggressiveTracking) {
 
 // The planner's forest plans (guide, corridors, search with bounded acceleration steps,
 // refinement) fly closed loop without contact. With the paper's lattice (steps up to 2 a_max,
-// bench ablation) seeds 1 and 5 of these touch trees and diverge, and 3 and 4 graze one.
+// `needle bench flight`) seed 5 of these hits a tree and diverges, and 3 and 4 graze one.
 TEST(ClosedLoopTest, PlannedForestFliesWithoutContact) {
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
   options.search.time_budget_ms = 5000.0;  // independent of the machine's load

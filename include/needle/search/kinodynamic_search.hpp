@@ -36,9 +36,10 @@ struct SearchOptions {
   // and the fixed, vertex-checked chains refinement keeps (Eq. 24) carry the steps of up to
   // 28 m/s^2 that a jerk-limited vehicle cannot follow. Measured (`needle fly forest --seed
   // N`, N = 1..20, DF-MPC on the MuJoCo vehicle): with the paper's lattice 20/20 plans verify
-  // but 6/20 fly without contact (two diverge); with steps <= 5 m/s^2 (one lattice spacing,
-  // u_max / r) 20/20 verify and 19/20 fly without contact (seed 6 falls back, below), te
-  // median 6.55 -> 8.28 s; <= 10 m/s^2: 13/20 clean, te 7.32 s. Not with passages: bounded
+  // but 6/20 fly without contact (7/20 with ReferenceOptions::yaw_symmetry_period_rad; two
+  // diverge); with steps <= 5 m/s^2 (one lattice spacing, u_max / r) 20/20 verify and 19/20
+  // fly without contact (seed 6 falls back, below), te median 6.55 -> 8.28 s (`needle bench
+  // flight`); <= 10 m/s^2: 13/20 clean, te 7.32 s. Not with passages: bounded
   // 0.1 s approach primitives land in their parent's velocity cell (gaps and windows find no
   // path); bounded only after the last passage, the office's search ran out of its share of
   // the budget before that passage; and a passage's flight is limited by its own
