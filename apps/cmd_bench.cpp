@@ -349,6 +349,14 @@ struct MapConfig {
 // reported next to it because w = 1 rarely finishes on a 40 m map.
 constexpr double kBaseAGreedyWeight = 2.0;
 
+// needle with the paper's lattice: any acceleration step between primitives
+// (SearchOptions::bound_acceleration_steps off), everything else as by default.
+PlannerOptions NeedleWithPaperLattice() {
+  PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  options.search.bound_acceleration_steps = false;
+  return options;
+}
+
 std::vector<MapConfig> MapConfigs(const BenchArgs& args) {
   std::vector<MapConfig> configs;
   PlannerOptions base_a = PlannerOptions::ForMethod(PlannerMethod::kBaseA);
@@ -360,12 +368,9 @@ std::vector<MapConfig> MapConfigs(const BenchArgs& args) {
   PlannerOptions base_b = PlannerOptions::ForMethod(PlannerMethod::kBaseB);
   base_b.optimizer.time_budget_ms = args.base_b_budget_ms;
   configs.push_back({std::string(ToString(PlannerMethod::kBaseB)), base_b});
-  // The paper's lattice (any acceleration step between primitives), then needle's default
-  // (bounded steps away from passages, SearchOptions::bound_acceleration_steps), last: the
-  // ratios are taken to it.
-  PlannerOptions paper_lattice = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
-  paper_lattice.search.bound_acceleration_steps = false;
-  configs.push_back({"needle (paper's lattice)", paper_lattice});
+  // The paper's lattice, then needle's default (bounded steps in position-only corridors),
+  // last: the ratios are taken to it.
+  configs.push_back({"needle (paper's lattice)", NeedleWithPaperLattice()});
   configs.push_back({std::string(ToString(PlannerMethod::kNeedle)),
                      PlannerOptions::ForMethod(PlannerMethod::kNeedle)});
   return configs;
@@ -505,11 +510,7 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
     PlannerOptions paper = options;
     paper.refine.limit_policy = LimitPolicy::kReport;
     add_refined(c, problem, "refine, no limits (Eq. 25)", RunCase(problem, paper, args.repeats));
-    // The paper's lattice: any acceleration step between primitives (SearchOptions::
-    // bound_acceleration_steps off), refined as by default.
-    PlannerOptions lattice = options;
-    lattice.search.bound_acceleration_steps = false;
-    add_refined(c, problem, "paper's lattice + refine", RunCase(problem, lattice, args.repeats));
+    add_refined(c, problem, "paper's lattice + refine", RunCase(problem, NeedleWithPaperLattice(), args.repeats));
   }
   return {t};
 }
@@ -548,10 +549,8 @@ std::vector<Table> SuiteFlight(const BenchArgs& args) {
     p.window_angle_deg = a;
     cases.push_back({fmt::format("window {:.0f}", a), "window", {p}});
   }
-  PlannerOptions paper_lattice = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
-  paper_lattice.search.bound_acceleration_steps = false;
   const std::vector<std::pair<std::string, PlannerOptions>> planners = {
-      {"needle", PlannerOptions::ForMethod(PlannerMethod::kNeedle)}, {"needle (paper's lattice)", paper_lattice}};
+      {"needle", PlannerOptions::ForMethod(PlannerMethod::kNeedle)}, {"needle (paper's lattice)", NeedleWithPaperLattice()}};
   std::size_t total = 0;
   for (const auto& c : cases) total += c.parameters.size() * planners.size();
   Progress progress("flight", total);

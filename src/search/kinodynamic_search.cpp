@@ -489,7 +489,9 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
   // segment never follows another one with an acceleration step (refinement, which keeps
   // them, only smooths junctions with position-only segments).
   const bool ramps = use_fine && order == 2 && options.att_acceleration_ramps;
+  // SearchOptions::bound_acceleration_steps (position-only corridors: SearchHierarchical).
   const bool bounded_steps = order == 2 && options.bound_acceleration_steps;
+  const double acceleration_step = options.max_acceleration_step_mps2 + kLimitSlack;
   const double ramp_cell = ws.fine.u_max / std::max(1, ws.fine.r);
   auto is_ramp_node = [&](bool fine_node, SegmentType reached_by) {
     return ramps && (fine_node || reached_by == SegmentType::kAttitudeAware);
@@ -566,9 +568,6 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
         !fine && use_approach &&
         validator.DistanceToAttitudeAware(current.state, current.region) < options.approach_distance_m;
     const Lattice& lattice = fine ? ws.fine : (approaching ? ws.approach : ws.coarse);
-    // SearchOptions::bound_acceleration_steps (position-only corridors: SearchHierarchical).
-    const double acceleration_step = bounded_steps ? options.max_acceleration_step_mps2 + kLimitSlack
-                                                   : std::numeric_limits<double>::infinity();
     const double tau = lattice.tau;
     const Eigen::Vector3d& v0 = current.state.velocity;
     const double v_max = limits.max_velocity_mps + kLimitSlack;
@@ -610,7 +609,7 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
         // s = 2: a = u is constant (checked once per input); v is linear, so it is extreme
         // at the end points, and v0 is the parent's accepted end velocity.
         if (!from.feasible[j]) continue;
-        if (((u - a0).cwiseAbs().array() > acceleration_step).any()) continue;
+        if (bounded_steps && ((u - a0).cwiseAbs().array() > acceleration_step).any()) continue;
         if (((v0 + u * tau).cwiseAbs().array() > v_max).any()) continue;
         primitive = PrimitiveSegment(current.state, u, order, tau);
       } else {
