@@ -495,10 +495,16 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
       if (!first_failing) first_failing = verdict.segment;
       // Retiming helps a span that lacks time (its violation shrinks as it slows down). One
       // whose violation of the same limit grows with the scale is made worse by it: the
-      // boundary velocities stay while the span slows, so it swings wider. Stop there.
-      const bool worse = scale > 1.0 && verdict.failure == previous.failure &&
-                         verdict.failure != RefineFailure::kCorridor &&
-                         verdict.amount > kRetimeWorseningRatio * previous.amount;
+      // boundary velocities stay while the span slows, so it swings wider. Stop there. A
+      // slowed span that leaves its corridor stops at once, for the same reason: between
+      // fixed end velocities a longer span overshoots further (forest seeds 1..20,
+      // bench/refine_bench: of 583 spans that left the corridor at a scale above 1, none
+      // certified at a larger one, and their attempts took 23% of the solve time).
+      const bool worse =
+          scale > 1.0 &&
+          (verdict.failure == RefineFailure::kCorridor ||
+           (verdict.failure == previous.failure &&
+            verdict.amount > kRetimeWorseningRatio * previous.amount));
       previous = verdict;
       history += std::string(history.empty() ? "" : ", ") + std::string(ToString(verdict.failure)) +
                  " (segment " + std::to_string(verdict.segment) + ", " +

@@ -160,8 +160,9 @@ struct RefineOptions {
   double max_retime_scale = 3.0;
   int retime_admm_max_iterations = 300;
   // Stop retiming a span once a larger scale violated the same limit (v, a, j, thrust, tilt)
-  // by more than the previous one: slowing down between fixed boundary velocities makes it
-  // swing wider, so larger scales are not tried (they cost a QP each and do not succeed).
+  // by more than the previous one, or left its corridor at a scale above 1: slowing down
+  // between fixed boundary velocities makes it swing wider, so larger scales are not tried
+  // (they cost a QP each and do not succeed).
   bool retime_stop_when_worse = true;
 
   // Splitting. A run that fails at every scale keeps the segment that failed (at the
