@@ -22,6 +22,7 @@ constexpr double kNoisePositionStdM = 0.01;
 constexpr double kNoiseVelocityStdMps = 0.03;
 constexpr double kNoiseAttitudeStdRad = 0.005;
 constexpr double kNoiseBodyRateStdRadps = 0.02;
+constexpr double kNoiseAccelerometerStdMps2 = 0.1;
 constexpr double kUsPerMs = 1e3;
 
 struct FlyArgs {
@@ -99,6 +100,7 @@ ScenarioFlightOptions MakeFlightOptions(const FlyArgs& args, const Problem& prob
     o.vehicle.estimate_noise.velocity_std_mps = kNoiseVelocityStdMps;
     o.vehicle.estimate_noise.attitude_std_rad = kNoiseAttitudeStdRad;
     o.vehicle.estimate_noise.body_rate_std_radps = kNoiseBodyRateStdRadps;
+    o.vehicle.estimate_noise.accelerometer_std_mps2 = kNoiseAccelerometerStdMps2;
   }
   o.vehicle.wind.gust_std_mps = args.wind_gust_mps;
   if (!args.wind_mean.empty()) {
@@ -290,7 +292,7 @@ void RegisterFlyCommand(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   fly->add_option("--wind", args->wind_gust_mps, "Wind gusts: standard deviation per axis (m/s)")->capture_default_str();
   fly->add_option("--wind-mean", args->wind_mean, "Mean wind x,y,z (m/s)");
-  fly->add_flag("--noise", args->noise, "Add state-estimate noise (1 cm, 3 cm/s, 0.005 rad, 0.02 rad/s)");
+  fly->add_flag("--noise", args->noise, "Add state-estimate noise (1 cm, 3 cm/s, 0.005 rad, 0.02 rad/s, accelerometer 0.1 m/s^2)");
   fly->add_option("--sim-seed", args->sim_seed, "Seed of the estimate noise and the gusts")->capture_default_str();
   fly->callback([args, &exit_code] { exit_code = RunGuarded(args->json, [&] { return RunFly(*args); }); });
 }

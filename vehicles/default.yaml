@@ -24,6 +24,7 @@ estimate_noise:                              # Gaussian, standard deviations; 0 
   velocity_std_mps: 0.0
   attitude_std_rad: 0.0
   body_rate_std_radps: 0.0
+  accelerometer_std_mps2: 0.0
 wind:
   mean_mps: [0.0, 0.0, 0.0]
   gust_std_mps: 0.0                          # Ornstein-Uhlenbeck gust, stationary std

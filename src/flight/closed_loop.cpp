@@ -118,6 +118,10 @@ std::string FlightOptions::Validate() const {
   if (!attitude_gain_per_s.allFinite() || (attitude_gain_per_s.array() < 0.0).any()) {
     return "attitude_gain_per_s must be finite and >= 0";
   }
+  if (!std::isfinite(disturbance_observer_time_constant_s) ||
+      disturbance_observer_time_constant_s < 0.0) {
+    return "disturbance_observer_time_constant_s must be finite and >= 0";
+  }
   if (!std::isfinite(divergence_error_m) || divergence_error_m <= 0.0) {
     return "divergence_error_m must be positive and finite";
   }
@@ -191,6 +195,11 @@ FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajecto
   result.log.reserve(steps);
   double commanded_thrust = sim.state().rotor_thrusts_n.sum() / vehicle.mass_kg;
   Eigen::Vector3d predicted_acceleration = initial.acceleration;
+  Eigen::Vector3d disturbance = Eigen::Vector3d::Zero();  // the observer's estimate (m/s^2)
+  const double observer_gain =
+      options.disturbance_observer_time_constant_s > 0.0
+          ? std::min(1.0, period_s / options.disturbance_observer_time_constant_s)
+          : 0.0;
   result.status = Status::kSuccess;
   const auto wall_start = std::chrono::steady_clock::now();
   for (std::size_t k = 0; k < steps; ++k) {
@@ -218,6 +227,8 @@ FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajecto
         x.acceleration = predicted_acceleration;
         break;
     }
+    // The disturbance observer (FlightOptions): what the vehicle does against what was planned.
+    disturbance += observer_gain * (estimate.acceleration_mps2 - predicted_acceleration - disturbance);
     const auto samples = sampler.Sample(t, x.yaw);
     const auto solve_start = std::chrono::steady_clock::now();
     const MpcResult solved = mpc.Solve(x, samples);
@@ -229,10 +240,10 @@ FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajecto
     }
     if (solved.status == Status::kTimeout) ++result.qp_timeouts;
     VehicleCommand command = solved.command;
-    if (options.drag_feedforward) {
-      Eigen::Vector3d a = solved.command_acceleration;
+    if (options.drag_feedforward || observer_gain > 0.0) {
+      Eigen::Vector3d a = solved.command_acceleration - disturbance;
       Eigen::Vector3d j = solved.jerk_command;
-      FeedDragForward(vehicle, x.velocity, &a, &j);
+      if (options.drag_feedforward) FeedDragForward(vehicle, x.velocity, &a, &j);
       command = ComputeVehicleCommand(a, j, samples[0].state.yaw, samples[0].yaw_rate_radps,
                                       options.mpc.flatness);
     }

@@ -305,8 +305,8 @@ void QuadrotorSim::UpdateState() {
       Eigen::Quaterniond(data_->qpos[3], data_->qpos[4], data_->qpos[5], data_->qpos[6]).normalized();
   s.body_rates_radps = Eigen::Vector3d(data_->qvel[3], data_->qvel[4], data_->qvel[5]);
   const mjtNum* acc = data_->sensordata + model_->accelerometer_adr();
-  s.acceleration_mps2 = s.attitude * Eigen::Vector3d(acc[0], acc[1], acc[2]) -
-                        kGravity * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d specific_force(acc[0], acc[1], acc[2]);  // body frame
+  s.acceleration_mps2 = s.attitude * specific_force - kGravity * Eigen::Vector3d::UnitZ();
   s.rotor_speeds_radps = rotor_speed_;
   s.rotor_thrusts_n = vehicle.rotor.thrust_coefficient_n_per_radps2 * rotor_speed_.cwiseAbs2();
   s.wind_mps = vehicle.wind.mean_mps + gust_;
@@ -325,6 +325,13 @@ void QuadrotorSim::UpdateState() {
   estimate_.velocity_mps += draw(noise.velocity_std_mps);
   estimate_.attitude = (estimate_.attitude * SmallRotation(draw(noise.attitude_std_rad))).normalized();
   estimate_.body_rates_radps += draw(noise.body_rate_std_radps);
+  // What the vehicle knows of its acceleration: the accelerometer in its estimated attitude
+  // (the truth's when neither is noisy).
+  if (noise.attitude_std_rad > 0.0 || noise.accelerometer_std_mps2 > 0.0) {
+    estimate_.acceleration_mps2 =
+        estimate_.attitude * (specific_force + draw(noise.accelerometer_std_mps2)) -
+        kGravity * Eigen::Vector3d::UnitZ();
+  }
 }
 
 SimResult QuadrotorSim::result() const { return stats_; }

@@ -175,6 +175,10 @@ std::string VehicleParams::Validate() const {
     return MustBeNonNegative("estimate_noise.body_rate_std_radps",
                              estimate_noise.body_rate_std_radps);
   }
+  if (!NonNegative(estimate_noise.accelerometer_std_mps2)) {
+    return MustBeNonNegative("estimate_noise.accelerometer_std_mps2",
+                             estimate_noise.accelerometer_std_mps2);
+  }
   for (int i = 0; i < 3; ++i) {
     if (!Finite(wind.mean_mps(i))) return "wind.mean_mps must be finite";
   }
@@ -242,6 +246,7 @@ VehicleParams ParseVehicleParams(const std::string& yaml_text) {
     p.estimate_noise.velocity_std_mps = s.Double("velocity_std_mps");
     p.estimate_noise.attitude_std_rad = s.Double("attitude_std_rad");
     p.estimate_noise.body_rate_std_radps = s.Double("body_rate_std_radps");
+    p.estimate_noise.accelerometer_std_mps2 = s.Double("accelerometer_std_mps2");
     s.Finish();
   }
   {
@@ -306,6 +311,8 @@ std::string VehicleParamsToYaml(const VehicleParams& p) {
   out << YAML::Key << "velocity_std_mps" << YAML::Value << p.estimate_noise.velocity_std_mps;
   out << YAML::Key << "attitude_std_rad" << YAML::Value << p.estimate_noise.attitude_std_rad;
   out << YAML::Key << "body_rate_std_radps" << YAML::Value << p.estimate_noise.body_rate_std_radps;
+  out << YAML::Key << "accelerometer_std_mps2" << YAML::Value
+      << p.estimate_noise.accelerometer_std_mps2;
   out << YAML::EndMap;
   out << YAML::Key << "wind" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "mean_mps" << YAML::Value;

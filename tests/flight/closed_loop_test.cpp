@@ -102,6 +102,27 @@ TEST(ClosedLoopTest, DragFeedForwardImprovesAggressiveTracking) {
   EXPECT_LT(a.tracking.position_rmse_m, 0.5 * b.tracking.position_rmse_m);
 }
 
+// The acceleration-disturbance observer (FlightOptions::disturbance_observer_time_constant_s)
+// removes what the MPC's triple integrator leaves out: on the aggressive reference, in still
+// air and in a steady 3 m/s wind, the default (observer on) tracks with less than 0.7 times
+// the position RMSE of the observer off (measured: 0.032 vs 0.061 m, 0.090 vs 0.173 m).
+TEST(ClosedLoopTest, DisturbanceObserverCutsTrackingErrorInStillAirAndWind) {
+  const Trajectory reference = AggressiveReference().trajectory;
+  const Scenario scene = GenerateScenario("aggressive");
+  for (const double wind_mps : {0.0, 3.0}) {
+    ScenarioFlightOptions on, off;
+    on.vehicle.wind.mean_mps = off.vehicle.wind.mean_mps = Eigen::Vector3d(wind_mps, 0.0, 0.0);
+    off.flight.disturbance_observer_time_constant_s = 0.0;
+    const FlightResult a = FlyScenario(scene, reference, 0.0, on);
+    const FlightResult b = FlyScenario(scene, reference, 0.0, off);
+    ASSERT_EQ(a.status, Status::kSuccess) << a.message;
+    ASSERT_EQ(b.status, Status::kSuccess) << b.message;
+    EXPECT_TRUE(a.contact_free()) << "wind " << wind_mps;
+    EXPECT_LT(a.tracking.position_rmse_m, 0.7 * b.tracking.position_rmse_m) << "wind " << wind_mps;
+    EXPECT_LT(a.tracking.position_max_m, 0.7 * b.tracking.position_max_m) << "wind " << wind_mps;
+  }
+}
+
 // The planner's forest plans (guide, corridors, search with bounded acceleration steps,
 // refinement) fly closed loop without contact. With the paper's lattice (steps up to 2 a_max,
 // `needle bench flight`) seed 5 of these hits a tree and diverges, and 3 and 4 graze one.
@@ -212,6 +233,11 @@ TEST(ClosedLoopTest, InvalidOptionsAreReported) {
   r = FlyScenario(FreeSpace(), Gentle(), 0.0, options);
   EXPECT_EQ(r.status, Status::kInvalidInput);
   EXPECT_NE(r.message.find("control_rate_hz"), std::string::npos);
+  options = {};
+  options.flight.disturbance_observer_time_constant_s = -0.1;
+  r = FlyScenario(FreeSpace(), Gentle(), 0.0, options);
+  EXPECT_EQ(r.status, Status::kInvalidInput);
+  EXPECT_NE(r.message.find("disturbance_observer_time_constant_s"), std::string::npos);
   options = {};
   options.flight.control_rate_hz = 50.0;  // does divide it
   EXPECT_EQ(FlyScenario(FreeSpace(), Gentle(), 0.0, options).status, Status::kSuccess);

@@ -357,6 +357,26 @@ TEST(QuadrotorSim, NoiseAndWindAreSeededAndShaped) {
   EXPECT_GT((a.state().position_m - Eigen::Vector3d(0, 0, 5)).norm(), 0.01);
 }
 
+// The estimate's acceleration is the accelerometer in the estimated attitude: exact without
+// noise, and off by about the configured accelerometer noise with it.
+TEST(QuadrotorSim, EstimatedAccelerationIsTheNoisyAccelerometer) {
+  VehicleParams p;
+  QuadrotorSim clean(Model(p));
+  p.estimate_noise.accelerometer_std_mps2 = 0.2;
+  QuadrotorSim noisy(Model(p));
+  double sum_sq = 0.0;
+  const int steps = 500;
+  for (QuadrotorSim* sim : {&clean, &noisy}) sim->Reset(Hovering({0, 0, 5}));
+  for (int k = 0; k < steps; ++k) {
+    for (QuadrotorSim* sim : {&clean, &noisy}) {
+      sim->Step(BodyRateCommand{kGravity, Eigen::Vector3d::Zero()}, 0.01);
+    }
+    EXPECT_EQ(clean.estimate().acceleration_mps2, clean.state().acceleration_mps2);
+    sum_sq += (noisy.estimate().acceleration_mps2 - noisy.state().acceleration_mps2).squaredNorm();
+  }
+  EXPECT_NEAR(std::sqrt(sum_sq / (3 * steps)), 0.2, 0.02);
+}
+
 TEST(QuadrotorSim, ResetReproducesARun) {
   const VehicleParams vehicle;
   const FlatInputReplay replay(test::Circle(2.0, 1.5, 1.0, 2.0),

@@ -24,7 +24,7 @@ const std::vector<std::string> kLeafKeys = {
     "aero.rotor_drag_vertical_nspm", "aero.body_drag_ns2pm2", "rate_controller.rate_hz",
     "rate_controller.gain_per_s", "command_latency_s", "estimate_noise.position_std_m",
     "estimate_noise.velocity_std_mps", "estimate_noise.attitude_std_rad",
-    "estimate_noise.body_rate_std_radps", "wind.mean_mps", "wind.gust_std_mps",
+    "estimate_noise.body_rate_std_radps", "estimate_noise.accelerometer_std_mps2", "wind.mean_mps", "wind.gust_std_mps",
     "wind.gust_time_constant_s"};
 
 std::string LeafName(const std::string& dotted) {

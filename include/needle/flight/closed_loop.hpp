@@ -62,6 +62,21 @@ struct FlightOptions {
   // only through the acceleration a_0) a yaw error would turn the roll and pitch rates about
   // the wrong axes. Well below the rate loop's bandwidth (20 1/s in vehicles/default.yaml).
   Eigen::Vector3d attitude_gain_per_s{8.0, 8.0, 4.0};
+  // Acceleration-disturbance observer (our addition; the paper's MPC has none): the MPC's
+  // model is a perfect triple integrator, so whatever the vehicle model leaves out (drag not
+  // cancelled by the feed-forward, thrust lag, wind) is a persistent acceleration error the
+  // MPC only sees once it has become a position error. The observer low-pass filters
+  // d = a_measured - a_expected (the estimate's acceleration, i.e. the accelerometer in the
+  // estimated attitude, against the acceleration the MPC planned for this instant) with
+  // this time constant, and the thrust is asked for a - d: a disturbance estimate cancelled
+  // in the command, as offset-free MPC does with its disturbance model (Pannocchia and
+  // Rawlings, AIChE J. 2003), here on the acceleration. Measured with `needle fly` on the default vehicle, off -> on: aggressive
+  // position RMSE 0.061 -> 0.032 m (max 0.097 -> 0.050 m), with 3 m/s mean wind 0.173 ->
+  // 0.090 m, with gusts of 2 m/s 0.174 -> 0.091 m; gap 0.80 m 0.027 -> 0.016 m. 0.1 s
+  // tracks as well but makes the paper's lattice's forest plans (acceleration steps of up to
+  // 28 m/s^2) worse to fly (5 of 20 without contact instead of 7); 0.2 s keeps 7 of 20 and
+  // cuts their contacts from 184 to 55. 0 = off (the paper's scheme).
+  double disturbance_observer_time_constant_s = 0.2;
   // The flight is aborted (status kNoPath, "diverged") when the position error exceeds this.
   double divergence_error_m = 20.0;
 

@@ -56,6 +56,9 @@ struct EstimateNoiseParams {
   double velocity_std_mps = 0.0;
   double attitude_std_rad = 0.0;  // per axis, a small rotation applied to the true attitude
   double body_rate_std_radps = 0.0;
+  // On the accelerometer (specific force, per body axis); the estimate's acceleration is that
+  // specific force rotated by the estimated (noisy) attitude, gravity removed.
+  double accelerometer_std_mps2 = 0.0;
 
   bool operator==(const EstimateNoiseParams&) const = default;
 };
