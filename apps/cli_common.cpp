@@ -196,6 +196,16 @@ GroundTruth VerifierGroundTruth(const Problem& problem) {
   return problem.scenario.ground_truth;
 }
 
+EstimateNoiseParams TypicalEstimateNoise() {
+  EstimateNoiseParams noise;
+  noise.position_std_m = 0.01;
+  noise.velocity_std_mps = 0.03;
+  noise.attitude_std_rad = 0.005;
+  noise.body_rate_std_radps = 0.02;
+  noise.accelerometer_std_mps2 = 0.1;
+  return noise;
+}
+
 VerifyResult VerifyPlan(const Problem& problem, const Trajectory& trajectory, double start_yaw_rad) {
   VerifyOptions options;
   options.limits = problem.limits;

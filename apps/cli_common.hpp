@@ -14,6 +14,7 @@
 #include "needle/planner/planner.hpp"
 #include "needle/scenario/generators.hpp"
 #include "needle/scenario/scenario.hpp"
+#include "needle/sim/vehicle_params.hpp"
 #include "needle/verify/verifier.hpp"
 
 namespace needle::cli {
@@ -66,6 +67,10 @@ struct PlannerArgs {
 };
 void AddPlannerOptions(CLI::App& app, PlannerArgs& args);
 PlannerOptions ResolvePlannerOptions(const PlannerArgs& args, const Problem& problem);
+
+// `needle fly --noise`: a typical onboard estimate (motion-capture-grade position, VIO-grade
+// velocity: 1 cm, 3 cm/s, 0.005 rad, 0.02 rad/s, accelerometer 0.1 m/s^2).
+EstimateNoiseParams TypicalEstimateNoise();
 
 // The verifier's ground truth for a problem.
 GroundTruth VerifierGroundTruth(const Problem& problem);

@@ -14,6 +14,7 @@
 #include "cli_common.hpp"
 #include "needle/core/flatness.hpp"
 #include "needle/flight/closed_loop.hpp"
+#include "needle/flight/waypoint_trajectory.hpp"
 #include "needle/viz/svg_plot.hpp"
 
 namespace needle::cli {
@@ -515,6 +516,48 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
   return {t};
 }
 
+// The sec. 5.3 reference flown with the acceleration-disturbance observer on (the default) and
+// off, in still air, in a steady wind, in gusts and with the estimate noise of `fly --noise`:
+// position RMSE and maximum error, and their ratio on / off.
+Table ObserverTable() {
+  constexpr double kSteadyWindMps = 3.0, kGustStdMps = 2.0;
+  Table t{"The sec. 5.3 reference (aggressive) flown with the disturbance observer on and off",
+          {"condition", "rmse_on_m", "rmse_off_m", "rmse_ratio", "max_on_m", "max_off_m", "max_ratio",
+           "contacts_on", "contacts_off"}, {}};
+  const WaypointTrajectoryResult reference = AggressiveReference();
+  const Scenario scene = GenerateScenario("aggressive");
+  struct Condition {
+    std::string name;
+    ScenarioFlightOptions options;
+  };
+  std::vector<Condition> conditions(4);
+  conditions[0].name = "still air";
+  conditions[1].name = fmt::format("mean wind {:.0f} m/s (x)", kSteadyWindMps);
+  conditions[1].options.vehicle.wind.mean_mps = Eigen::Vector3d(kSteadyWindMps, 0.0, 0.0);
+  conditions[2].name = fmt::format("gusts {:.0f} m/s", kGustStdMps);
+  conditions[2].options.vehicle.wind.gust_std_mps = kGustStdMps;
+  conditions[3].name = "estimate noise (fly --noise)";
+  conditions[3].options.vehicle.estimate_noise = TypicalEstimateNoise();
+  for (const Condition& c : conditions) {
+    ScenarioFlightOptions off = c.options;
+    off.flight.disturbance_observer_time_constant_s = 0.0;
+    const FlightResult on_flight = FlyScenario(scene, reference.trajectory, 0.0, c.options);
+    const FlightResult off_flight = FlyScenario(scene, reference.trajectory, 0.0, off);
+    if (on_flight.status != Status::kSuccess || off_flight.status != Status::kSuccess) {
+      t.rows.push_back({c.name, std::string(ToString(on_flight.status)), std::string(ToString(off_flight.status)),
+                        "-", "-", "-", "-", "-", "-"});
+      continue;
+    }
+    const TrackingMetrics& a = on_flight.tracking;
+    const TrackingMetrics& b = off_flight.tracking;
+    t.rows.push_back({c.name, F(a.position_rmse_m, 3), F(b.position_rmse_m, 3),
+                      F(a.position_rmse_m / b.position_rmse_m), F(a.position_max_m, 3),
+                      F(b.position_max_m, 3), F(a.position_max_m / b.position_max_m),
+                      std::to_string(on_flight.contact_count), std::to_string(off_flight.contact_count)});
+  }
+  return t;
+}
+
 // Closed-loop flights of the planner's plans (DF-MPC on the MuJoCo vehicle: default vehicle,
 // no noise or wind): the forest seeds with the default search and with the paper's lattice,
 // and the gaps and windows. A row counts the plans that verified and those flown without a
@@ -586,7 +629,7 @@ std::vector<Table> SuiteFlight(const BenchArgs& args) {
                         F(Median(error), 3)});
     }
   }
-  return {t, per_run};
+  return {t, per_run, ObserverTable()};
 }
 
 int RunBench(const BenchArgs& args) {

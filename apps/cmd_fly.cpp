@@ -17,12 +17,6 @@
 namespace needle::cli {
 namespace {
 
-// `--noise`: a typical onboard estimate (motion-capture-grade position, VIO-grade velocity).
-constexpr double kNoisePositionStdM = 0.01;
-constexpr double kNoiseVelocityStdMps = 0.03;
-constexpr double kNoiseAttitudeStdRad = 0.005;
-constexpr double kNoiseBodyRateStdRadps = 0.02;
-constexpr double kNoiseAccelerometerStdMps2 = 0.1;
 constexpr double kUsPerMs = 1e3;
 
 struct FlyArgs {
@@ -95,13 +89,7 @@ ScenarioFlightOptions MakeFlightOptions(const FlyArgs& args, const Problem& prob
   }
   // The simulated hull is the body the trajectory was planned (and verified) for.
   o.vehicle.body_half_extents_m = problem.body.half_extents();
-  if (args.noise) {
-    o.vehicle.estimate_noise.position_std_m = kNoisePositionStdM;
-    o.vehicle.estimate_noise.velocity_std_mps = kNoiseVelocityStdMps;
-    o.vehicle.estimate_noise.attitude_std_rad = kNoiseAttitudeStdRad;
-    o.vehicle.estimate_noise.body_rate_std_radps = kNoiseBodyRateStdRadps;
-    o.vehicle.estimate_noise.accelerometer_std_mps2 = kNoiseAccelerometerStdMps2;
-  }
+  if (args.noise) o.vehicle.estimate_noise = TypicalEstimateNoise();
   o.vehicle.wind.gust_std_mps = args.wind_gust_mps;
   if (!args.wind_mean.empty()) {
     const auto w = ParseNumbers(args.wind_mean, 3, "--wind-mean");
