@@ -145,6 +145,7 @@ std::vector<Field<GuideOptions>> GuideFields() {
   using G = GuideOptions;
   return {
       {"centre_clearance_m", &G::centre_clearance_m},
+      {"retry_clearance_m", &G::retry_clearance_m},
       {"time_budget_ms", &G::time_budget_ms},
   };
 }

@@ -62,6 +62,9 @@ std::string GuideOptions::Validate() const {
   if (!std::isfinite(centre_clearance_m) || centre_clearance_m < 0.0) {
     return "GuideOptions.centre_clearance_m must be finite and >= 0";
   }
+  if (!std::isfinite(retry_clearance_m) || retry_clearance_m < 0.0) {
+    return "GuideOptions.retry_clearance_m must be finite and >= 0";
+  }
   if (std::isnan(time_budget_ms) || time_budget_ms < 0.0) {
     return "GuideOptions.time_budget_ms must be >= 0";
   }

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <sstream>
 
 namespace needle {
 namespace {
@@ -130,6 +131,11 @@ PlanningMap::PlanningMap(ObstacleMap map, const GuideOptions& guide_options, con
   body_clear.centre_clearance_m = std::max(guide_options.centre_clearance_m, body.bounding_radius());
   body_clear_guide_grid_ = GuideGrid(map_.occupancy().Inflated(GuideInflationRadius(body_clear, map_.resolution())));
   body_clear_region_ = LabelFreeRegions(body_clear_guide_grid_);
+  if (guide_options.retry_clearance_m > guide_options.centre_clearance_m) {
+    GuideOptions retry = guide_options;
+    retry.centre_clearance_m = guide_options.retry_clearance_m;
+    retry_guide_grid_.emplace(map_.occupancy().Inflated(GuideInflationRadius(retry, map_.resolution())));
+  }
   build_ms_ = MillisecondsSince(start);
 }
 
@@ -154,9 +160,13 @@ GuideResult PlanGuide(const PlanningMap& map, const Eigen::Vector3d& start, cons
   return PlanGuidePathOnGrid(map.guide_grid(), start, goal, options.guide, guide_workspace);
 }
 
-PlanResult PlanTrajectory(const PlanningMap& planning_map, const State& start, const State& goal,
-                          const BodyShape& body, const VehicleLimits& limits,
-                          const PlannerOptions& options, PlannerWorkspace* workspace) {
+namespace {
+
+// One pass of the pipeline; the guide from `guide_grid` when given, else PlanGuide's.
+PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const State& goal,
+                    const BodyShape& body, const VehicleLimits& limits,
+                    const PlannerOptions& options, PlannerWorkspace* workspace,
+                    const GuideGrid* guide_grid) {
   const auto t0 = Clock::now();
   PlanResult result;
   result.method = options.method;
@@ -198,7 +208,12 @@ PlanResult PlanTrajectory(const PlanningMap& planning_map, const State& start, c
   PlannerOptions guide_stage = options;
   guide_stage.guide.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, options.guide.time_budget_ms);
   const auto tg = Clock::now();
-  result.guide = PlanGuide(planning_map, start.position, goal.position, guide_stage, workspace);
+  if (guide_grid != nullptr) {
+    result.guide = PlanGuidePathOnGrid(*guide_grid, start.position, goal.position, guide_stage.guide,
+                                       workspace ? &workspace->guide : nullptr);
+  } else {
+    result.guide = PlanGuide(planning_map, start.position, goal.position, guide_stage, workspace);
+  }
   result.timing.guide_ms = MillisecondsSince(tg);
   if (result.guide.status != Status::kSuccess) {
     result.timing.total_ms = MillisecondsSince(t0);
@@ -280,6 +295,34 @@ PlanResult PlanTrajectory(const PlanningMap& planning_map, const State& start, c
     result.message += (result.message.empty() ? "" : "; ") + std::string("refine: ") + refined.message;
   }
   return result;
+}
+
+}  // namespace
+
+PlanResult PlanTrajectory(const PlanningMap& planning_map, const State& start, const State& goal,
+                          const BodyShape& body, const VehicleLimits& limits,
+                          const PlannerOptions& options, PlannerWorkspace* workspace) {
+  PlanResult first = PlanOnce(planning_map, start, goal, body, limits, options, workspace, nullptr);
+  // GuideOptions::retry_clearance_m: a second pass along a guide that keeps more clearance,
+  // when the first found a guide but no trajectory along it, and no overall budget is set.
+  const bool found_nothing = first.status == Status::kNoPath || first.status == Status::kTimeout;
+  const GuideGrid* retry = planning_map.retry_guide_grid();
+  if (!found_nothing || retry == nullptr || options.method != PlannerMethod::kNeedle ||
+      first.guide.status != Status::kSuccess || options.time_budget_ms > 0.0) {
+    return first;
+  }
+  PlanResult second = PlanOnce(planning_map, start, goal, body, limits, options, workspace, retry);
+  std::ostringstream clearance;
+  clearance << options.guide.retry_clearance_m;
+  if (second.status == Status::kSuccess) {
+    second.message = "planned along the guide with " + clearance.str() + " m clearance after: " +
+                     first.message + (second.message.empty() ? "" : "; " + second.message);
+    second.timing.total_ms += first.timing.total_ms;
+    return second;
+  }
+  first.message += "; along the guide with " + clearance.str() + " m clearance: " + second.message;
+  first.timing.total_ms += second.timing.total_ms;
+  return first;
 }
 
 }  // namespace needle

@@ -61,5 +61,30 @@ TEST(Office, PlansAVerifiedTrajectoryWithTheShippedSettings) {
   EXPECT_GT(r.plan.corridor.stats.aligned_att_seeds, 0u);
 }
 
+// Office seed 5: the shortest, centre-only guide takes a narrow door (0.3-0.4 m of free
+// voxels), where the door's Att-SFC and the next one meet in a slab thinner than the body,
+// so the first pass ends at once with "no room"; the planner then plans along the guide
+// with GuideOptions::retry_clearance_m (0.3 m), which takes the ordinary doors, and the plan
+// verifies. Without the retry the plan fails. (Seeds 1..10: 4 plan with the retry, 2
+// without; the search's budget is raised so that the outcome does not depend on the load.)
+TEST(Office, NarrowDoorsAreAvoidedByTheRetryGuide) {
+  constexpr double kLoadIndependentBudgetMs = 60000.0;
+  ScenarioParameters seed5;
+  seed5.seed = 5;
+  PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  options.search.time_budget_ms = kLoadIndependentBudgetMs;
+  const testing_support::Planned r = testing_support::PlanScenario("office", seed5, options);
+  ASSERT_EQ(r.plan.status, Status::kSuccess) << r.plan.message;
+  EXPECT_TRUE(r.verify.ok()) << r.verify.message << " clearance " << r.verify.min_clearance_m;
+  EXPECT_EQ(r.plan.message.rfind("planned along the guide with 0.3 m clearance after: ", 0), 0u)
+      << r.plan.message;
+  EXPECT_NE(r.plan.message.find("no room for the body"), std::string::npos) << r.plan.message;
+
+  options.guide.retry_clearance_m = 0.0;
+  const testing_support::Planned without = testing_support::PlanScenario("office", seed5, options);
+  EXPECT_EQ(without.plan.status, Status::kNoPath) << without.plan.message;
+  EXPECT_NE(without.plan.message.find("no room for the body"), std::string::npos) << without.plan.message;
+}
+
 }  // namespace
 }  // namespace needle

@@ -244,7 +244,11 @@ TEST(Planner, UnboundedLatticeTakesOverWhenTheBoundedSearchFails) {
   EXPECT_NE(r.plan.message.find("no solution with acceleration steps <= 0.1 m/s^2"), std::string::npos)
       << r.plan.message;
 
-  options.search.acceleration_step_budget_fraction = 1.0;  // bounded or nothing
+  // Bounded or nothing, along this guide: without the planner's retry along a wider guide
+  // (GuideOptions::retry_clearance_m), whose corridor has Att-SFCs, where steps are not
+  // bounded (that retry plans and verifies).
+  options.search.acceleration_step_budget_fraction = 1.0;
+  options.guide.retry_clearance_m = 0.0;
   EXPECT_EQ(PlanForestSeed2(options).plan.status, Status::kNoPath);
 }
 

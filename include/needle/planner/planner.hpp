@@ -79,6 +79,8 @@ class PlanningMap {
   const GuideGrid& guide_grid() const { return guide_grid_; }
   // Inflated so that the body's bounding sphere stays clear of every voxel.
   const GuideGrid& body_clear_guide_grid() const { return body_clear_guide_grid_; }
+  // Inflated for GuideOptions::retry_clearance_m; null when there is no retry.
+  const GuideGrid* retry_guide_grid() const { return retry_guide_grid_ ? &*retry_guide_grid_ : nullptr; }
   // True when a and b lie in one free, 6-connected region of the body-clear grid, i.e.
   // when the guide search on it can succeed (every grid move of the search, diagonal ones
   // included, needs the voxels it crosses free, so its reachable set is exactly the
@@ -90,6 +92,7 @@ class PlanningMap {
   ObstacleMap map_;
   GuideGrid guide_grid_;
   GuideGrid body_clear_guide_grid_;
+  std::optional<GuideGrid> retry_guide_grid_;
   std::vector<std::uint32_t> body_clear_region_;  // per padded voxel; 0 = blocked
   double build_ms_ = 0.0;
 };
