@@ -43,8 +43,8 @@ TEST(Office, CorridorThroughTheDoorwaysIsPassable) {
 // The whole plan through that corridor with the shipped settings, checked by the
 // independent verifier. Only the search's time budget is raised, so that the outcome does
 // not depend on the machine's load; the expansion count, which is deterministic, is what
-// shows that the plan fits the shipped budget (1 s + 0.5 s per Att-SFC,
-// PlannerOptions::search_budget_per_passage_ms, 4.5 s for the office's seven doorways):
+// shows that the plan fits the shipped budget (1 s + 1 s per Att-SFC,
+// PlannerOptions::search_budget_per_passage_ms, 8 s for the office's seven doorways):
 // 9152 expansions, 1.8-2.4 s of search on the shared 2-core machine. Before the Att seeds
 // were laid across their doorways (CorridorOptions::att_seed_align_min_skew_deg) the same
 // plan took 59278 expansions, most of them pitching through one slanted doorway junction.
@@ -65,7 +65,7 @@ TEST(Office, PlansAVerifiedTrajectoryWithTheShippedSettings) {
 // voxels), where the door's Att-SFC and the next one meet in a slab thinner than the body,
 // so the first pass ends at once with "no room"; the planner then plans along the guide
 // with GuideOptions::retry_clearance_m (0.3 m), which takes the ordinary doors, and the plan
-// verifies. Without the retry the plan fails. (Seeds 1..10: 4 plan with the retry, 2
+// verifies. Without the retry the plan fails. (Seeds 1..10: 6 plan with the retry, 2
 // without; the search's budget is raised so that the outcome does not depend on the load.)
 TEST(Office, NarrowDoorsAreAvoidedByTheRetryGuide) {
   constexpr double kLoadIndependentBudgetMs = 60000.0;

@@ -58,10 +58,13 @@ struct PlannerOptions {
   // a corridor with more passages needs more of them; the office's seven doorways took 20 to
   // 1450 of them each, 9152 expansions (7156 attitude-critical) and 1.8-2.4 s of search on
   // the shared 2-core machine, beyond the 1 s default (forest seed 1, no Att-SFC: 1352
-  // expansions in 78 ms). 500: 1 s + 7 x 0.5 s leaves the office about twice what it used.
-  // The forest (no Att-SFC) and the gap / window scenes (one each, planned in under 20 ms)
-  // see a different budget only when they fail. 0: the search's budget as given.
-  double search_budget_per_passage_ms = 500.0;
+  // expansions in 78 ms). Other office seeds, planned along the retry guide
+  // (GuideOptions::retry_clearance_m) with 2-4 Att-SFCs, took 1.7-4.7 s of search: with 500
+  // (session 6) seeds 2 and 5 passed or timed out from run to run and 7 timed out; with 1000
+  // seeds 1, 2, 4, 5, 7, 8 of 1..10 plan (4 of 10 with 500, same run). The forest (no
+  // Att-SFC) and the gap / window scenes (one each, planned in under 20 ms) see a different
+  // budget only when they fail. 0: the search's budget as given.
+  double search_budget_per_passage_ms = 1000.0;
 
   // Defaults of the paper for the method (Base-A: jerk control, u_max = 60 m/s^3).
   static PlannerOptions ForMethod(PlannerMethod method);
