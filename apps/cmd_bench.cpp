@@ -231,6 +231,7 @@ struct BenchArgs {
   std::string csv_dir = "out/bench";
   int repeats = 5;
   int forest_seeds = 20;
+  int office_seeds = 1;
   double base_a_budget_ms = 10000.0;  // Base-A is slow: give it room to finish
   double base_b_budget_ms = 10000.0;  // so is Base-B on long routes
 };
@@ -407,7 +408,7 @@ std::vector<std::string> RatioRow(const std::string& label, const std::vector<Ca
 }
 
 std::vector<Table> SuiteMaps(const BenchArgs& args, const std::string& scenario) {
-  const int seeds = scenario == "forest" ? args.forest_seeds : 1;
+  const int seeds = scenario == "forest" ? args.forest_seeds : args.office_seeds;
   Table per_seed{scenario + ": every run", {"method", "seed", "status", "tc_ms", "te_s", "f_1e3", "nodes", "verdict"}, {}};
   Table t{scenario + " (paper Table 2)", {"method", "success", "unsafe", "tc_median_s", "te_mean_s", "f_mean_1e3", "nodes_median"}, {}};
   Table ratios{scenario + ": tc ratio to needle, per seed (paired): over the seeds both planned and verified; "
@@ -674,6 +675,9 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
   bench->add_option("--csv-dir", args->csv_dir, "Folder for the CSV files")->capture_default_str();
   bench->add_option("--repeats", args->repeats, "Plans per case for the median time")->capture_default_str()->check(CLI::PositiveNumber);
   bench->add_option("--seeds", args->forest_seeds, "Forest seeds 1..N")->capture_default_str()->check(CLI::PositiveNumber);
+  bench->add_option("--office-seeds", args->office_seeds, "Office seeds 1..N")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   bench->add_option("--base-b-budget-ms", args->base_b_budget_ms, "Base-B's optimisation budget in forest/office (ms)")
       ->capture_default_str();
   bench->add_option("--base-a-budget-ms", args->base_a_budget_ms, "Base-A's search budget in table1, forest and office (ms)")
