@@ -303,8 +303,9 @@ PlanResult PlanTrajectory(const PlanningMap& planning_map, const State& start, c
                           const BodyShape& body, const VehicleLimits& limits,
                           const PlannerOptions& options, PlannerWorkspace* workspace) {
   PlanResult first = PlanOnce(planning_map, start, goal, body, limits, options, workspace, nullptr);
-  // GuideOptions::retry_clearance_m: a second pass along a guide that keeps more clearance,
-  // when the first found a guide but no trajectory along it, and no overall budget is set.
+  // GuideOptions::retry_clearance_m: a second pass along the guide of that clearance (more
+  // than the centre-only guide's, less than the sphere-clear one's), when the first found a
+  // guide but no trajectory along it, and no overall budget is set.
   const bool found_nothing = first.status == Status::kNoPath || first.status == Status::kTimeout;
   const GuideGrid* retry = planning_map.retry_guide_grid();
   if (!found_nothing || retry == nullptr || options.method != PlannerMethod::kNeedle ||
