@@ -30,6 +30,7 @@ struct FlyArgs {
   std::string vehicle_path;
   double rate_hz = 100.0;
   double settle_s = 2.0;
+  double observer_time_constant_s = FlightOptions{}.disturbance_observer_time_constant_s;
   double wind_gust_mps = 0.0;
   std::string wind_mean;
   bool noise = false;
@@ -98,6 +99,7 @@ ScenarioFlightOptions MakeFlightOptions(const FlyArgs& args, const Problem& prob
   o.random_seed = args.sim_seed;
   o.flight.control_rate_hz = args.rate_hz;
   o.flight.settle_s = args.settle_s;
+  o.flight.disturbance_observer_time_constant_s = args.observer_time_constant_s;
   o.flight.mpc.boxes = MpcBoxes::FromLimits(problem.limits);
   if (auto m = o.Validate(); !m.empty()) throw CliError(Status::kInvalidInput, m);
   return o;
@@ -119,6 +121,7 @@ nlohmann::json FlightJson(const FlightResult& f, const ScenarioFlightOptions& o,
               {"slack_active_steps", f.slack_active_steps},
               {"qp_timeouts", f.qp_timeouts},
               {"rate_hz", o.flight.control_rate_hz},
+              {"observer_time_constant_s", o.flight.disturbance_observer_time_constant_s},
               {"steps", f.log.size()}};
   j["contacts"] = {{"count", f.contact_count},
                    {"first_time_s", f.first_contact_time_s ? nlohmann::json(*f.first_contact_time_s) : nlohmann::json(nullptr)},
@@ -276,6 +279,9 @@ void RegisterFlyCommand(CLI::App& app, int& exit_code) {
   fly->add_option("--html", args->html_out, "Write the 3-D viewer page (and its .svg figures next to it)");
   fly->add_option("--vehicle", args->vehicle_path, "Vehicle YAML (e.g. vehicles/default.yaml); default: built-in");
   fly->add_option("--rate", args->rate_hz, "MPC rate (Hz); must divide the 1 kHz rate loop")->capture_default_str();
+  fly->add_option("--observer", args->observer_time_constant_s,
+                  "Time constant of the acceleration-disturbance observer (s); 0 = off (the paper's MPC)")
+      ->capture_default_str();
   fly->add_option("--settle", args->settle_s, "Hold the final state this long after the end (s)")
       ->capture_default_str();
   fly->add_option("--wind", args->wind_gust_mps, "Wind gusts: standard deviation per axis (m/s)")->capture_default_str();

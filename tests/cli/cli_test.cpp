@@ -245,4 +245,20 @@ TEST(Cli, SlotThinnerThanTheBodyIsNoPath) {
   EXPECT_TRUE(j["status"] == "no_path" || j["status"] == "timeout") << j["status"];
 }
 
+// `fly --observer` sets the disturbance observer's time constant (reported in the mpc block);
+// a negative one is invalid input, named.
+TEST(Cli, FlyObserverOptionIsReportedAndChecked) {
+  const RunResult on = RunNeedle("fly gap --gap-width 0.8 --json");
+  ASSERT_EQ(on.exit_code, 0) << on.out << on.err;
+  const RunResult off = RunNeedle("fly gap --gap-width 0.8 --observer 0 --json");
+  ASSERT_EQ(off.exit_code, 0) << off.out << off.err;
+  const auto a = nlohmann::json::parse(on.out), b = nlohmann::json::parse(off.out);
+  EXPECT_DOUBLE_EQ(a["mpc"]["observer_time_constant_s"].get<double>(), 0.2);
+  EXPECT_DOUBLE_EQ(b["mpc"]["observer_time_constant_s"].get<double>(), 0.0);
+  EXPECT_LT(a["tracking"]["position_rmse_m"].get<double>(), b["tracking"]["position_rmse_m"].get<double>());
+  const RunResult bad = RunNeedle("fly gap --gap-width 0.8 --observer -1 --json");
+  EXPECT_EQ(bad.exit_code, kExitInvalidInput);
+  EXPECT_NE(bad.out.find("disturbance_observer_time_constant_s"), std::string::npos) << bad.out;
+}
+
 }  // namespace
