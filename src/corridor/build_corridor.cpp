@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "corridor/ellipsoid_decomposition.hpp"
+#include "needle/core/constants.hpp"
 #include "needle/corridor/firi.hpp"
 #include "needle/core/hpolytope_geometry.hpp"
 
@@ -33,7 +34,6 @@ constexpr int kBisectionSteps = 40;                // 1e-12 of the chord in the 
 constexpr double kMinPieceParameter = 1e-9;        // shorter pieces (of the chord) are dropped
 constexpr double kMinChordStepVoxels = 0.25;       // ChordIsClear's shortest step (voxels)
 constexpr double kStraightAngleDeg = 180.0;        // att_seed_align_min_skew_deg: off
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 // att_seed_align_min_skew_deg: each round's polytope has its own thin axis, a little turned
 // by the oblique faces the previous chord gave; a few rounds settle it.
 constexpr int kMaxSeedAlignRounds = 3;
@@ -621,7 +621,7 @@ CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Ve
           const Eigen::Vector3d d = (att.b - att.a).normalized();
           const Eigen::Vector3d across = d - d.dot(n) * n;
           const double skew = std::asin(std::min(1.0, std::abs(d.dot(n))));
-          if (!(across.norm() > 0.0 && skew > options.att_seed_align_min_skew_deg * kDegToRad)) break;
+          if (!(across.norm() > 0.0 && skew > options.att_seed_align_min_skew_deg * kRadiansPerDegree)) break;
           const Eigen::Vector3d u = across.normalized();
           const Eigen::Vector3d c = inscribed->centre;
           Seed aligned = att;

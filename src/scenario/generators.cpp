@@ -10,11 +10,12 @@
 #include <stdexcept>
 #include <string>
 
+#include "needle/core/constants.hpp"
+
 namespace needle {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegToRad = kPi / 180.0;
 
 // --- Primitive builders --------------------------------------------------------------------
 
@@ -419,7 +420,7 @@ Scenario Window(const ScenarioParameters& p) {
   const double a = 0.5 * kWindowLongM, b = 0.5 * kWindowShortM;
   const double reach = 1.0 + std::hypot(kWallSceneHalfWidthM, kWallSceneHeightM);
   const double t = 0.5 * kWallSceneWallThicknessM;
-  const Eigen::Matrix3d r = Eigen::AngleAxisd(p.window_angle_deg * kDegToRad, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(p.window_angle_deg * kRadiansPerDegree, Eigen::Vector3d::UnitY()).toRotationMatrix();
   const Eigen::Vector3d centre(0.0, kWallSceneWallY, kWindowCentreZ);
   GroundTruth gt;
   const auto piece = [&](double u0, double u1, double v0, double v1) {
