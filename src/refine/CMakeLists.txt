@@ -1,1 +1,1 @@
-needle_add_stage(refine DEPENDS needle_core needle_corridor PRIVATE_DEPENDS PkgConfig::LBFGS)
+needle_add_stage(refine DEPENDS needle_core needle_corridor PRIVATE_DEPENDS alglib)
