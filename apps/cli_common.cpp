@@ -240,6 +240,7 @@ nlohmann::json PlanSummary(const PlanResult& plan, const std::optional<VerifyRes
                    {"runs_split", plan.refine->runs_split},
                    {"runs_fallback", plan.refine->runs_fallback},
                    {"runs_retimed", plan.refine->runs_retimed},
+                   {"spans_in_finer_pieces", plan.refine->spans_in_finer_pieces},
                    {"max_retime_scale", plan.refine->max_retime_scale},
                    {"pieces_over_limits", plan.refine->pieces_over_limits},
                    {"time_ms", plan.refine->time_ms}};

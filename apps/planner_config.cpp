@@ -188,6 +188,7 @@ std::vector<Field<RefineOptions>> RefineFields() {
       {"retime_stop_when_worse", &R::retime_stop_when_worse},
       {"split_failing_runs", &R::split_failing_runs},
       {"max_run_splits", &R::max_run_splits},
+      {"finer_pieces_per_segment", &R::finer_pieces_per_segment},
   };
 }
 

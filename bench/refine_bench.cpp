@@ -500,7 +500,7 @@ int main(int argc, char** argv) {
   benchmark::Shutdown();
   // "session 1": the stage as it was at the start of this work (no splitting, no limit
   // margin, 4000 / 1000 ADMM iterations, full retiming schedule, rows within 0.05 active at
-  // first); "default": RefineOptions as they are now.
+  // first, one quintic per segment); "default": RefineOptions as they are now.
   needle::PrintSummary(cases, {"session 1 settings", [](needle::RefineOptions& o) {
                                  o.split_failing_runs = false;
                                  o.limit_margin_fraction = 0.0;
@@ -508,7 +508,11 @@ int main(int argc, char** argv) {
                                  o.retime_admm_max_iterations = 1000;
                                  o.retime_stop_when_worse = false;
                                  o.activation_distance_m = 0.05;
+                                 o.finer_pieces_per_segment = 1;
                                }});
+  // The same run with and without the finer pieces (session 8), for their ratio.
+  needle::PrintSummary(cases, {"one quintic per segment (finer_pieces_per_segment 1)",
+                               [](needle::RefineOptions& o) { o.finer_pieces_per_segment = 1; }});
   needle::PrintSummary(cases, {"default settings", [](needle::RefineOptions&) {}});
   return 0;
 }

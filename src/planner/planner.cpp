@@ -9,6 +9,13 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// PlanResult::source_segment of a trajectory that is its own source: 0, 1, 2, ...
+std::vector<std::size_t> EachItsOwnSource(const Trajectory& trajectory) {
+  std::vector<std::size_t> out(trajectory.size());
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = i;
+  return out;
+}
+
 double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
@@ -200,6 +207,7 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
     if (search.status != Status::kSuccess) return Fail(result, search.status, "search: " + search.message);
     result.searched = search.trajectory;
     result.trajectory = std::move(search.trajectory);
+    result.source_segment = EachItsOwnSource(result.trajectory);
     result.status = Status::kSuccess;
     return result;
   }
@@ -247,6 +255,7 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
     }
     result.searched = optimized.trajectory;
     result.trajectory = std::move(optimized.trajectory);
+    result.source_segment = EachItsOwnSource(result.trajectory);
     result.status = Status::kSuccess;
     return result;
   }
@@ -273,6 +282,7 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
   // 4. Refinement of the position-only runs (sec. 3.2.3).
   if (!options.refine_enabled) {
     result.trajectory = std::move(search.trajectory);
+    result.source_segment = EachItsOwnSource(result.trajectory);
     result.timing.total_ms = MillisecondsSince(t0);
     result.status = Status::kSuccess;
     result.message = search_note;
@@ -288,10 +298,11 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
   result.timing.total_ms = MillisecondsSince(t0);
   if (refined.status != Status::kSuccess) return Fail(result, refined.status, "refine: " + refined.message);
   result.trajectory = std::move(refined.trajectory);
+  result.source_segment = std::move(refined.source_segment);
   result.status = Status::kSuccess;
   // A run that could not be refined safely kept its searched segments: say so.
   result.message = search_note;
-  if (refined.stats.runs_fallback > 0) {
+  if (refined.stats.runs_fallback > 0 || refined.stats.runs_split > 0) {
     result.message += (result.message.empty() ? "" : "; ") + std::string("refine: ") + refined.message;
   }
   return result;

@@ -41,6 +41,8 @@ constexpr int kMaxRunSplits = 64;
 // A retimed attempt whose violation of the same limit exceeds the previous scale's by this
 // factor counts as made worse by the retiming.
 constexpr double kRetimeWorseningRatio = 1.1;
+// Upper bound of finer_pieces_per_segment: the QP grows with the pieces; more never helped.
+constexpr int kMaxFinerPieces = 8;
 // Upper bound of limit_margin_fraction: beyond it the QP would plan for a different vehicle.
 constexpr double kMaxLimitMarginFraction = 0.5;
 
@@ -198,6 +200,9 @@ std::string RefineOptions::Validate() const {
   if (!(max_retime_scale >= 1.0 && max_retime_scale <= kMaxRetimeScaleBound)) {
     return "max_retime_scale must be in [1, " + std::to_string(kMaxRetimeScaleBound) + "]";
   }
+  if (finer_pieces_per_segment < 1 || finer_pieces_per_segment > kMaxFinerPieces) {
+    return "finer_pieces_per_segment must be in [1, " + std::to_string(kMaxFinerPieces) + "]";
+  }
   if (max_run_splits < 0 || max_run_splits > kMaxRunSplits) {
     return "max_run_splits must be in [0, " + std::to_string(kMaxRunSplits) + "]";
   }
@@ -256,7 +261,9 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
   result.stats.jerk_cost_searched = searched.JerkCost();
 
   // Eq. 24: every segment starts as searched; refined runs overwrite theirs.
-  std::vector<PolynomialSegment> out = searched.segments();
+  // Per searched segment, what replaces it: itself, or its refined piece(s).
+  std::vector<std::vector<PolynomialSegment>> out(M);
+  for (std::size_t i = 0; i < M; ++i) out[i].push_back(searched.segment(i));
   std::vector<char> refined(M, 0);
   std::vector<double> cost_before(M);
   for (std::size_t i = 0; i < M; ++i) cost_before[i] = searched.segment(i).JerkCost();
@@ -395,16 +402,22 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
       return {};
     };
 
-    // One attempt at a uniform time scale: the QP with the durations scaled, then the exact
-    // certificate of whatever the solver returned (converged or not: only the certificate
-    // decides). Returns kNone on success (pieces filled) or the first failing check.
-    auto attempt = [&](double scale) -> Verdict {
+    // One attempt at a uniform time scale, each searched segment of the span as `sub` equal
+    // pieces: the QP with the durations scaled, then the exact certificate of whatever the
+    // solver returned (converged or not: only the certificate decides). Returns kNone on
+    // success (pieces filled) or the first failing check.
+    auto attempt = [&](double scale, int sub) -> Verdict {
       problem.durations_s.clear();
+      problem.initial_junctions.clear();
       for (std::size_t k = run.begin; k < run.end; ++k) {
-        problem.durations_s.push_back(searched.segment(k).duration() * scale);
+        const PolynomialSegment& seg = searched.segment(k);
+        for (int q = 0; q < sub; ++q) {
+          problem.durations_s.push_back(seg.duration() * scale / sub);
+          if (q > 0) problem.initial_junctions.push_back(StateOf(seg, seg.duration() * q / sub));
+        }
+        if (k + 1 < run.end) problem.initial_junctions.push_back(searched_junctions[k - run.begin]);
       }
       // The solver's start: the searched junctions, traversed 1/scale as fast.
-      problem.initial_junctions = searched_junctions;
       for (JunctionState& j : problem.initial_junctions) {
         j.col(1) /= scale;
         j.col(2) /= scale * scale;
@@ -437,12 +450,16 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
         problem.interval_polytopes.clear();
         for (std::size_t k = run.begin; k < run.end; ++k) {
           const PolynomialSegment& seg = searched.segment(k);
-          const int n = SampleCount(seg.duration() * scale, options.samples_per_piece * factor,
+          const int n = SampleCount(seg.duration() * scale / sub, options.samples_per_piece * factor,
                                     options.max_sample_interval_s / factor);
-          zones.push_back(IntervalPolytopes(seg, corridor, candidates[k - run.begin], n, options.d_safe_m));
-          problem.interval_polytopes.emplace_back();
-          for (std::size_t z : zones.back()) {
-            problem.interval_polytopes.back().push_back(&corridor.polytopes[z].polytope);
+          const std::vector<std::size_t> whole =
+              IntervalPolytopes(seg, corridor, candidates[k - run.begin], n * sub, options.d_safe_m);
+          for (int q = 0; q < sub; ++q) {
+            zones.emplace_back(whole.begin() + q * n, whole.begin() + (q + 1) * n);
+            problem.interval_polytopes.emplace_back();
+            for (std::size_t z : zones.back()) {
+              problem.interval_polytopes.back().push_back(&corridor.polytopes[z].polytope);
+            }
           }
         }
         result.stats.zones_ms += ms_since(t_zones);
@@ -464,13 +481,12 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
         const auto t_certify = Clock::now();
         pieces.clear();
         verdict = {};
-        for (std::size_t k = run.begin; k < run.end && verdict.failure == RefineFailure::kNone; ++k) {
+        for (std::size_t i = 0; i < problem.durations_s.size() && verdict.failure == RefineFailure::kNone; ++i) {
+          const std::size_t k = run.begin + i / sub;
           const PolynomialSegment& seg = searched.segment(k);
-          PolynomialSegment piece = QuinticPiece(sol.junctions[k - run.begin],
-                                                 sol.junctions[k - run.begin + 1],
-                                                 problem.durations_s[k - run.begin], seg.type(),
-                                                 seg.corridor_index());
-          verdict = certify(piece, zones[k - run.begin], k);
+          PolynomialSegment piece = QuinticPiece(sol.junctions[i], sol.junctions[i + 1], problem.durations_s[i],
+                                                 seg.type(), seg.corridor_index());
+          verdict = certify(piece, zones[i], k);
           if (verdict.failure == RefineFailure::kNone) pieces.push_back(std::move(piece));
         }
         result.stats.certify_ms += ms_since(t_certify);
@@ -478,7 +494,7 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
         pieces.clear();
         // More samples only help a QP solution that met every sample but not the exact
         // check; a single piece has no freedom at all.
-        if (!sol.solved || run.end - run.begin == 1) return verdict;
+        if (!sol.solved || problem.durations_s.size() == 1) return verdict;
       }
       return verdict;
     };
@@ -490,7 +506,17 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
     Verdict previous;
     for (double scale : scales) {
       used_scale = scale;
-      verdict = attempt(scale);
+      verdict = attempt(scale, 1);
+      // At the searched timing, quintics that need more than j_max get a second chance with
+      // each segment split into finer pieces (RefineOptions::finer_pieces_per_segment).
+      if (verdict.failure == RefineFailure::kJerk && scale == 1.0 && options.finer_pieces_per_segment > 1) {
+        const Verdict finer = attempt(scale, options.finer_pieces_per_segment);
+        if (finer.failure == RefineFailure::kNone) {
+          verdict = finer;
+          ++result.stats.spans_in_finer_pieces;
+          break;
+        }
+      }
       if (verdict.failure == RefineFailure::kNone) break;
       if (!first_failing) first_failing = verdict.segment;
       // Retiming helps a span that lacks time (its violation shrinks as it slows down). One
@@ -550,11 +576,10 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
       guess.insert(guess.end(), problem.initial_junctions.begin(), problem.initial_junctions.end());
       guess.push_back(problem.goal);
       double guess_cost = 0.0;
-      for (std::size_t k = run.begin; k < run.end; ++k) {
-        guess_cost += QuinticPiece(guess[k - run.begin], guess[k - run.begin + 1],
-                                   problem.durations_s[k - run.begin], SegmentType::kPositionOnly,
-                                   std::nullopt)
-                          .JerkCost();
+      for (std::size_t i = 0; i < problem.durations_s.size(); ++i) {
+        guess_cost +=
+            QuinticPiece(guess[i], guess[i + 1], problem.durations_s[i], SegmentType::kPositionOnly, std::nullopt)
+                .JerkCost();
       }
       cost_before[run.begin] = guess_cost;
       for (std::size_t k = run.begin + 1; k < run.end; ++k) cost_before[k] = 0.0;
@@ -567,8 +592,11 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
       result.stats.max_jerk_mps3 = std::max(result.stats.max_jerk_mps3, b.max_abs_jerk_mps3);
       result.stats.pieces_over_limits += !b.Within(options.limits, kCertificateTolerance);
     }
+    const std::size_t per_segment = pieces.size() / (run.end - run.begin);
     for (std::size_t k = run.begin; k < run.end; ++k) {
-      out[k] = std::move(pieces[k - run.begin]);
+      const auto first = pieces.begin() + static_cast<std::ptrdiff_t>((k - run.begin) * per_segment);
+      out[k].assign(std::make_move_iterator(first),
+                    std::make_move_iterator(first + static_cast<std::ptrdiff_t>(per_segment)));
       refined[k] = 1;
     }
     }  // spans of the run
@@ -583,13 +611,20 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
     if (!kept.empty()) fallbacks += (fallbacks.empty() ? "" : "; ") + kept;
   }
 
-  result.trajectory = Trajectory(std::move(out));
+  std::vector<PolynomialSegment> flat;
+  for (std::size_t i = 0; i < M; ++i) {
+    for (PolynomialSegment& piece : out[i]) {
+      flat.push_back(std::move(piece));
+      result.source_segment.push_back(i);
+    }
+  }
+  result.trajectory = Trajectory(std::move(flat));
   result.stats.duration_before_s = searched.duration();
   result.stats.duration_after_s = result.trajectory.duration();
   for (std::size_t i = 0; i < M; ++i) result.stats.jerk_cost_before += cost_before[i];
   result.stats.jerk_cost_after = result.trajectory.JerkCost();
-  for (std::size_t i = 0; i + 1 < M; ++i) {
-    if (!refined[i] && !refined[i + 1]) continue;
+  for (std::size_t i = 0; i + 1 < result.source_segment.size(); ++i) {
+    if (!refined[result.source_segment[i]] && !refined[result.source_segment[i + 1]]) continue;
     const PolynomialSegment& a = result.trajectory.segment(i);
     const PolynomialSegment& b = result.trajectory.segment(i + 1);
     auto jump = [&](int d) { return (a.Evaluate(a.duration(), d) - b.Evaluate(0.0, d)).norm(); };

@@ -183,6 +183,24 @@ TEST(Cli, PlannerConfigSetsRefineOptions) {
             j["refine"]["runs_refined"].get<int>() + j["refine"]["runs_split"].get<int>() +
                 j["refine"]["runs_fallback"].get<int>());
 
+  // Forest seed 1 has a span that one quintic per segment cannot refine within j_max and two
+  // pieces per segment can: it is counted, and the finer pieces show in the segment count.
+  r = RunNeedle("plan forest --seed 1 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  j = nlohmann::json::parse(r.out);
+  EXPECT_GE(j["refine"]["spans_in_finer_pieces"].get<int>(), 1) << r.out;
+  const int finer_segments = j["segments"]["pos"].get<int>();
+  const std::string one = TempFile("needle_cli_refine_one.yaml", "planner:\n  refine: {finer_pieces_per_segment: 1}\n");
+  r = RunNeedle("plan forest --seed 1 --planner-config " + one + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["refine"]["spans_in_finer_pieces"].get<int>(), 0);
+  EXPECT_LT(j["segments"]["pos"].get<int>(), finer_segments);
+  const std::string zero = TempFile("needle_cli_refine_zero.yaml", "planner:\n  refine: {finer_pieces_per_segment: 0}\n");
+  r = RunNeedle("plan gap --planner-config " + zero + " --json");
+  EXPECT_EQ(r.exit_code, kExitInvalidInput);
+  EXPECT_NE(r.out.find("finer_pieces_per_segment"), std::string::npos) << r.out;
+
   // The paper's Eq. 25 (no limit rows) from the file: pieces beyond the limits, which the
   // verifier rejects (exit 3), and the plan still says what it is.
   const std::string paper = TempFile("needle_cli_refine_report.yaml", "planner:\n  refine: {limit_policy: report}\n");

@@ -37,9 +37,11 @@ TEST_P(GapWidths, PlansAVerifiedWholeBodyTrajectory) {
     EXPECT_GE(r.plan.corridor.corridor.count(SegmentType::kAttitudeAware), 1u);
     EXPECT_GE(Count(r.plan.trajectory, SegmentType::kAttitudeAware), 1u);
     // Refinement never touches the attitude-aware segments.
+    ASSERT_EQ(r.plan.source_segment.size(), r.plan.trajectory.size());
     for (std::size_t i = 0; i < r.plan.trajectory.size(); ++i) {
       if (r.plan.trajectory.segment(i).type() != SegmentType::kAttitudeAware) continue;
-      EXPECT_EQ(r.plan.trajectory.segment(i).coefficients(), r.plan.searched.segment(i).coefficients());
+      EXPECT_EQ(r.plan.trajectory.segment(i).coefficients(),
+                r.plan.searched.segment(r.plan.source_segment[i]).coefficients());
     }
   }
 }

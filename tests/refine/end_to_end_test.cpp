@@ -86,11 +86,11 @@ RefineResult RefineAndVerify(const std::string& label, const Planned& p) {
   RefineOptions o;  // d_safe = r_s, as the corridor and the search use by default
   const RefineResult r = RefineTrajectory(p.search.trajectory, p.corridor, o);
   EXPECT_EQ(r.status, Status::kSuccess) << r.message;
-  EXPECT_EQ(r.trajectory.size(), p.search.trajectory.size());
-  if (r.trajectory.size() != p.search.trajectory.size()) return r;
+  EXPECT_EQ(r.source_segment.size(), r.trajectory.size());
+  if (r.source_segment.size() != r.trajectory.size()) return r;
   std::size_t att = 0;
   for (std::size_t i = 0; i < r.trajectory.size(); ++i) {
-    const PolynomialSegment& a = p.search.trajectory.segment(i);
+    const PolynomialSegment& a = p.search.trajectory.segment(r.source_segment[i]);
     const PolynomialSegment& b = r.trajectory.segment(i);
     if (a.type() == SegmentType::kAttitudeAware) {
       ++att;
@@ -100,7 +100,8 @@ RefineResult RefineAndVerify(const std::string& label, const Planned& p) {
       // The search attributes samples in corridor order, so a piece may cross from the
       // polytope the previous segment ended in to its own: it must be in their union.
       const std::size_t hi = *b.corridor_index();
-      const std::size_t lo = i == 0 ? 0 : std::min(hi, *r.trajectory.segment(i - 1).corridor_index());
+      const std::size_t k = r.source_segment[i];
+      const std::size_t lo = k == 0 ? 0 : std::min(hi, *p.search.trajectory.segment(k - 1).corridor_index());
       for (double t = 0.0; t <= b.duration(); t += 1e-3) {
         bool inside = false;
         for (std::size_t k = lo; k <= hi && !inside; ++k) {

@@ -24,7 +24,16 @@ constexpr double kContinuityTolerance = 1e-6;
 
 bool IsRefined(const PolynomialSegment& s) { return s.degree() == 5; }
 
-// Every structural promise of the stage: same segments, durations, types, indices; the
+// Whether searched segment k was replaced by refined piece(s) (RefineResult::source_segment).
+bool SearchedSegmentRefined(const RefineResult& r, std::size_t k) {
+  for (std::size_t i = 0; i < r.source_segment.size(); ++i) {
+    if (r.source_segment[i] == k && IsRefined(r.trajectory.segment(i))) return true;
+  }
+  return false;
+}
+
+// Every structural promise of the stage: the searched segments in order, each standing for
+// itself or for its refined piece(s) (equal pieces with its type and index); the
 // attitude-aware ones bit-identical (Eq. 24); C2 at every junction touching a refined piece
 // (25b-e); every position-only piece inside its polytope with d_safe at 1 ms samples and by
 // the exact certificate (25f).
@@ -32,47 +41,75 @@ void ExpectValidRefinement(const Case& c, const RefineResult& r, const RefineOpt
   ASSERT_EQ(r.status, Status::kSuccess) << r.message;
   const Trajectory& in = c.trajectory;
   const Trajectory& out = r.trajectory;
-  ASSERT_EQ(out.size(), in.size());
-  double run_scale = 0.0;  // retiming scale of the current run of refined pieces
-  for (std::size_t i = 0; i < in.size(); ++i) {
-    const PolynomialSegment& a = in.segment(i);
-    const PolynomialSegment& b = out.segment(i);
-    if (IsRefined(b)) {
-      // Retiming scales a whole run uniformly, by at least 1 and at most the maximum.
-      const double scale = b.duration() / a.duration();
-      EXPECT_GE(scale, 1.0 - 1e-12) << "segment " << i;
-      EXPECT_LE(scale, o.max_retime_scale + 1e-12) << "segment " << i;
-      if (run_scale > 0.0) {
-        EXPECT_NEAR(scale, run_scale, 1e-12) << "segment " << i;
-      }
-      run_scale = scale;
-    } else {
-      EXPECT_EQ(a.duration(), b.duration()) << "segment " << i;
-      run_scale = 0.0;
+  ASSERT_EQ(r.source_segment.size(), out.size());
+  // The pieces of searched segment k: [first[k], first[k + 1]).
+  std::vector<std::size_t> first(in.size() + 1, out.size());
+  for (std::size_t i = out.size(); i-- > 0;) {
+    ASSERT_LT(r.source_segment[i], in.size());
+    if (i > 0) {
+      ASSERT_LE(r.source_segment[i - 1], r.source_segment[i]);
     }
-    EXPECT_EQ(a.type(), b.type());
-    EXPECT_EQ(a.corridor_index(), b.corridor_index());
+    first[r.source_segment[i]] = i;
+  }
+  std::vector<char> refined(in.size(), 0);
+  double run_scale = 0.0;  // retiming scale of the current run of refined segments
+  std::size_t kept = 0, refined_pieces = 0;
+  for (std::size_t k = 0; k < in.size(); ++k) {
+    ASSERT_LT(first[k], first[k + 1]) << "searched segment " << k << " has no piece";
+    const PolynomialSegment& a = in.segment(k);
+    const std::size_t n = first[k + 1] - first[k];
+    double duration = 0.0;
+    for (std::size_t i = first[k]; i < first[k + 1]; ++i) {
+      const PolynomialSegment& b = out.segment(i);
+      duration += b.duration();
+      EXPECT_EQ(a.type(), b.type());
+      EXPECT_EQ(a.corridor_index(), b.corridor_index());
+      refined[k] = refined[k] || IsRefined(b);
+      EXPECT_NEAR(b.duration(), out.segment(first[k]).duration(), 1e-12) << "equal pieces, segment " << k;
+    }
     if (a.type() == SegmentType::kAttitudeAware) {
+      ASSERT_EQ(n, 1u) << "segment " << k;
+      const PolynomialSegment& b = out.segment(first[k]);
       ASSERT_EQ(a.coefficients().cols(), b.coefficients().cols());
-      EXPECT_TRUE((a.coefficients().array() == b.coefficients().array()).all()) << "segment " << i;
+      EXPECT_TRUE((a.coefficients().array() == b.coefficients().array()).all()) << "segment " << k;
+      run_scale = 0.0;
       continue;
     }
-    if (!IsRefined(b)) {  // fallback: kept as searched
-      EXPECT_TRUE((a.coefficients().array() == b.coefficients().array()).all()) << "segment " << i;
+    if (refined[k]) {
+      refined_pieces += n;
+      EXPECT_TRUE(n == 1 || static_cast<int>(n) == o.finer_pieces_per_segment) << "segment " << k;
+      // Retiming scales a whole run uniformly, by at least 1 and at most the maximum.
+      const double scale = duration / a.duration();
+      EXPECT_GE(scale, 1.0 - 1e-12) << "segment " << k;
+      EXPECT_LE(scale, o.max_retime_scale + 1e-12) << "segment " << k;
+      if (run_scale > 0.0) {
+        EXPECT_NEAR(scale, run_scale, 1e-12) << "segment " << k;
+      }
+      run_scale = scale;
+    } else {  // fallback: kept as searched
+      ++kept;
+      ASSERT_EQ(n, 1u) << "segment " << k;
+      const PolynomialSegment& b = out.segment(first[k]);
+      EXPECT_EQ(a.duration(), b.duration()) << "segment " << k;
+      EXPECT_TRUE((a.coefficients().array() == b.coefficients().array()).all()) << "segment " << k;
+      run_scale = 0.0;
     }
-    const HPolytope& poly = c.corridor.polytopes[*b.corridor_index()].polytope;
-    EXPECT_LE(CertifyContainment(b, poly, o.d_safe_m).max_violation_m, 1e-9) << "segment " << i;
-    for (double t = 0.0; t <= b.duration(); t += kDenseStep) {
-      ASSERT_TRUE(poly.Contains(b.Evaluate(t), o.d_safe_m - 1e-9)) << "segment " << i << " t " << t;
-    }
-    if (IsRefined(b) && o.limit_policy == LimitPolicy::kEnforce) {
-      EXPECT_TRUE(ComputeDerivativeBounds(b).Within(o.limits, 1e-9)) << "segment " << i;
-      EXPECT_TRUE(ComputeThrustBounds(b, o.limits.max_tilt_rad).Within(o.limits, 1e-9))
-          << "segment " << i;
+    for (std::size_t i = first[k]; i < first[k + 1]; ++i) {
+      const PolynomialSegment& b = out.segment(i);
+      const HPolytope& poly = c.corridor.polytopes[*b.corridor_index()].polytope;
+      EXPECT_LE(CertifyContainment(b, poly, o.d_safe_m).max_violation_m, 1e-9) << "segment " << k;
+      for (double t = 0.0; t <= b.duration(); t += kDenseStep) {
+        ASSERT_TRUE(poly.Contains(b.Evaluate(t), o.d_safe_m - 1e-9)) << "segment " << k << " t " << t;
+      }
+      if (refined[k] && o.limit_policy == LimitPolicy::kEnforce) {
+        EXPECT_TRUE(ComputeDerivativeBounds(b).Within(o.limits, 1e-9)) << "segment " << k;
+        EXPECT_TRUE(ComputeThrustBounds(b, o.limits.max_tilt_rad).Within(o.limits, 1e-9))
+            << "segment " << k;
+      }
     }
   }
   for (std::size_t i = 0; i + 1 < out.size(); ++i) {
-    if (!IsRefined(out.segment(i)) && !IsRefined(out.segment(i + 1))) continue;
+    if (!refined[r.source_segment[i]] && !refined[r.source_segment[i + 1]]) continue;
     for (int d = 0; d < 3; ++d) {
       const Eigen::Vector3d jump =
           out.segment(i).Evaluate(out.segment(i).duration(), d) - out.segment(i + 1).Evaluate(0.0, d);
@@ -90,15 +127,10 @@ void ExpectValidRefinement(const Case& c, const RefineResult& r, const RefineOpt
   EXPECT_LE(r.stats.max_acceleration_jump, kContinuityTolerance);
   EXPECT_EQ(r.stats.runs, r.stats.runs_refined + r.stats.runs_split + r.stats.runs_fallback);
   // Every kept span is counted once by its cause.
-  std::size_t kept = 0, refined_segments = 0;
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    if (in.segment(i).type() != SegmentType::kPositionOnly) continue;
-    IsRefined(out.segment(i)) ? ++refined_segments : ++kept;
-  }
   EXPECT_EQ(r.stats.segments_kept, kept);
   EXPECT_EQ(r.stats.fallback_causes.total() > 0, kept > 0);
   EXPECT_LE(r.stats.fallback_causes.total(), kept);
-  EXPECT_EQ(r.stats.pieces, refined_segments);
+  EXPECT_EQ(r.stats.pieces, refined_pieces);
 }
 
 std::vector<int> RandomAttitudeAware(std::mt19937& rng, int count) {
@@ -387,7 +419,7 @@ TEST(RefineTrajectory, InfeasibleRunFallsBackToTheSearchedSegments) {
   ExpectValidRefinement(c, r, o);
   EXPECT_EQ(r.stats.runs_refined, 0u);
   EXPECT_EQ(r.stats.runs_split + r.stats.runs_fallback, 1u);
-  EXPECT_FALSE(IsRefined(r.trajectory.segment(1)));
+  EXPECT_FALSE(SearchedSegmentRefined(r, 1));
   EXPECT_NE(r.message.find("kept as searched"), std::string::npos) << r.message;
 }
 
@@ -408,6 +440,50 @@ void AppendPrimitive(Trajectory& t, const Eigen::Vector3d& u, SegmentType type, 
   s.velocity = last.Evaluate(last.duration(), 1);
   t.Append(PolynomialSegment::FromConstantInput(s, u, 2, tau, type,
                                                 type == SegmentType::kAttitudeAware ? 0 : 1));
+}
+
+// A position-only primitive between two attitude-aware ones, from (0, 0, 1) at `velocity`:
+// fixed at `before` for 0.1 s, then `own` for `own_tau`, then fixed at `after` for 0.1 s.
+Trajectory SandwichedSegment(const Eigen::Vector3d& velocity, const Eigen::Vector3d& before,
+                             const Eigen::Vector3d& own, double own_tau, const Eigen::Vector3d& after) {
+  State s;
+  s.position = Eigen::Vector3d(0, 0, 1);
+  s.velocity = velocity;
+  Trajectory t;
+  t.Append(PolynomialSegment::FromConstantInput(s, before, 2, 0.1, SegmentType::kAttitudeAware, 0));
+  AppendPrimitive(t, own, SegmentType::kPositionOnly, own_tau);
+  AppendPrimitive(t, after, SegmentType::kAttitudeAware);
+  return t;
+}
+
+// A 0.4 s position-only segment accelerating at 5 m/s^2 between two fixed hovering ones:
+// the one quintic from a = 0 to a = 0 with its velocity change peaks at 1.5 x 5 m/s^2 and
+// needs a jerk of 6 x 5 / 0.4 = 75 > 60 m/s^3; two C2 pieces (a free state in the middle)
+// spread the ramp and stay within j_max, so the junctions become continuous. Without finer
+// pieces the span is retimed instead (slower, so it swings wider) and kept as searched.
+TEST(RefineTrajectory, FinerPiecesRefineWhatOneQuinticPerSegmentCannot) {
+  RefineOptions o;
+  const Trajectory t = SandwichedSegment(Eigen::Vector3d(1, 0, 0), Eigen::Vector3d::Zero(),
+                                         Eigen::Vector3d(5, 0, 0), 0.4, Eigen::Vector3d::Zero());
+  const Case c{t, RoomyCorridor()};
+
+  RefineOptions one = o;
+  one.finer_pieces_per_segment = 1;
+  const RefineResult kept = RefineTrajectory(c.trajectory, c.corridor, one);
+  ExpectValidRefinement(c, kept, one);
+  EXPECT_EQ(kept.stats.runs_fallback, 1u) << kept.message;
+  EXPECT_NE(kept.message.find("jerk (segment 1, 75)"), std::string::npos) << kept.message;
+  EXPECT_EQ(kept.trajectory.size(), 3u);
+
+  const RefineResult r = RefineTrajectory(c.trajectory, c.corridor, o);
+  ExpectValidRefinement(c, r, o);  // C2 at both fixed junctions, limits, containment
+  EXPECT_EQ(r.stats.runs_refined, 1u) << r.message;
+  EXPECT_EQ(r.stats.spans_in_finer_pieces, 1u);
+  EXPECT_EQ(r.stats.runs_retimed, 0u);
+  ASSERT_EQ(r.trajectory.size(), 2u + static_cast<std::size_t>(o.finer_pieces_per_segment));
+  EXPECT_EQ(r.source_segment, (std::vector<std::size_t>{0, 1, 1, 2}));
+  EXPECT_LE(r.stats.max_jerk_mps3, o.limits.max_jerk_mps3 + 1e-9);
+  EXPECT_LE(r.trajectory.MaxJunctionJump(2), 1e-6);
 }
 
 // The screen's bound is attained (trapezoid and triangle profiles in closed form) and never
@@ -448,14 +524,8 @@ TEST(MaxVelocityChange, IsTheLargestIntegralOfAJerkLimitedAcceleration) {
 // "unreachable" and named, without a QP.
 TEST(RefineTrajectory, FallbackCauseIsCountedAndNamed) {
   RefineOptions o;
-  State s;
-  s.position = Eigen::Vector3d(0, 0, 1);
-  s.velocity = Eigen::Vector3d(3, 0, 0);
-  Trajectory t;
-  t.Append(PolynomialSegment::FromConstantInput(s, Eigen::Vector3d(10, 0, 0), 2, 0.1,
-                                                SegmentType::kAttitudeAware, 0));
-  AppendPrimitive(t, Eigen::Vector3d(-10, 0, 0), SegmentType::kPositionOnly);
-  AppendPrimitive(t, Eigen::Vector3d(10, 0, 0), SegmentType::kAttitudeAware);
+  const Trajectory t = SandwichedSegment(Eigen::Vector3d(3, 0, 0), Eigen::Vector3d(10, 0, 0),
+                                         Eigen::Vector3d(-10, 0, 0), 0.1, Eigen::Vector3d(10, 0, 0));
   const Case c{t, RoomyCorridor()};
   const RefineResult r = RefineTrajectory(c.trajectory, c.corridor, o);
   ExpectValidRefinement(c, r, o);
@@ -494,8 +564,8 @@ TEST(RefineTrajectory, SplitRunKeepsTheFailingSegmentAndRefinesTheRest) {
   EXPECT_EQ(r.stats.runs_split, 1u) << r.message;
   EXPECT_EQ(r.stats.segments_kept, 1u);
   EXPECT_EQ(r.stats.fallback_causes.velocity, 1u) << r.message;
-  EXPECT_FALSE(IsRefined(r.trajectory.segment(1)));
-  for (std::size_t i = 2; i < t.size(); ++i) EXPECT_TRUE(IsRefined(r.trajectory.segment(i))) << i;
+  EXPECT_FALSE(SearchedSegmentRefined(r, 1));
+  for (std::size_t i = 2; i < t.size(); ++i) EXPECT_TRUE(SearchedSegmentRefined(r, i)) << i;
   EXPECT_NE(r.message.find("segments [1, 2) kept as searched (split)"), std::string::npos)
       << r.message;
 

@@ -106,6 +106,9 @@ struct PlanResult {
   PlannerMethod method = PlannerMethod::kNeedle;
   Trajectory trajectory;  // the final trajectory (refined when enabled)
   Trajectory searched;    // the search's output, before refinement
+  // For every segment of `trajectory`, the index of the segment of `searched` it stands for
+  // (refinement may split a segment into finer pieces; otherwise 0, 1, 2, ...).
+  std::vector<std::size_t> source_segment;
   double start_yaw_rad = 0.0;  // yaw the trajectory starts with (heading fallback)
 
   GuideResult guide;                       // needle only

@@ -57,6 +57,11 @@
 //   two fixed segments that must gain speed at a_max while its acceleration ramps between
 //   theirs). Retiming stops once a larger scale violates the same limit by more (such a span
 //   swings wider the slower it is made), which saves QPs that cannot succeed.
+// - Finer pieces. One quintic per searched segment has no freedom inside the segment: a span
+//   whose quintics need more than j_max at the searched timing (a single segment between two
+//   fixed ones has exactly one candidate) is solved once more with every segment split into
+//   RefineOptions::finer_pieces_per_segment equal pieces, C2-joined, whose free interior
+//   states let the jerk spread out; only then is it retimed.
 // - Splitting. A run that fails at every scale keeps the segment that failed at the searched
 //   timing as searched, and the parts on either side are refined as runs of their own,
 //   joined C2 to that segment's searched boundary states (Stats::runs_split). One junction the
@@ -70,11 +75,14 @@
 //   retiming keeps v at both ends, so the slower piece swings wider (its violation grows with
 //   the scale). Such a segment has no refinement within j_max near its searched duration; the
 //   cure is in the search (attitude-aware segments whose end accelerations meet their
-//   neighbours').
+//   neighbours'). bridge_feasibility.hpp proves it where it holds: `needle bench ablation`
+//   counts the runs left discontinuous for which no jerk profile within the limits joins the
+//   fixed boundary states at any scale of the retiming range (forced_jump_runs).
 #include <cmath>
 #include <cstddef>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "needle/core/body_shape.hpp"
 
@@ -172,6 +180,12 @@ struct RefineOptions {
   bool split_failing_runs = true;
   int max_run_splits = 4;
 
+  // A span whose quintics (one per segment) need more than j_max at the searched timing is
+  // solved once more with each segment split into this many equal pieces, C2-joined, before
+  // it is retimed: the free states inside a segment let the jerk spread out (forest seeds
+  // 1..20, bench/refine_bench: 35 -> 43 of 120 runs refined). The refined trajectory then has
+  // more segments than the searched one (RefineResult::source_segment). 1 = off.
+  int finer_pieces_per_segment = 2;
   std::string Validate() const;
 };
 
@@ -220,8 +234,12 @@ struct FailureCounts {
 struct RefineResult {
   Status status = Status::kInvalidInput;
   std::string message;
-  // Same segment count, types and corridor indices; same durations except in retimed runs.
+  // The searched segments in order, each either itself or its refined piece(s): one piece per
+  // segment, or finer_pieces_per_segment equal ones, with the segment's type and corridor
+  // index; the same durations except in retimed runs.
   Trajectory trajectory;
+  // For every segment of `trajectory`, the index of the searched segment it stands for.
+  std::vector<std::size_t> source_segment;
   struct Stats {
     std::size_t runs = 0;           // maximal runs of position-only segments
     std::size_t runs_refined = 0;   // wholly replaced by min-jerk quintics
@@ -230,6 +248,7 @@ struct RefineResult {
     std::size_t spans_refined = 0;  // min-jerk problems certified (whole runs or parts)
     std::size_t segments_kept = 0;  // position-only segments kept as searched
     std::size_t runs_retimed = 0;   // refined with durations scaled by more than 1
+    std::size_t spans_in_finer_pieces = 0;  // refined with finer_pieces_per_segment pieces
     double max_retime_scale = 1.0;  // largest scale of a refined run
     double duration_before_s = 0.0; // searched trajectory
     double duration_after_s = 0.0;  // returned trajectory (grows with the retiming)
