@@ -15,6 +15,7 @@
 #include "needle/core/flatness.hpp"
 #include "needle/flight/closed_loop.hpp"
 #include "needle/flight/waypoint_trajectory.hpp"
+#include "needle/refine/bridge_feasibility.hpp"
 #include "needle/viz/svg_plot.hpp"
 
 namespace needle::cli {
@@ -194,13 +195,16 @@ struct JunctionJumps {
   std::size_t pos_junctions = 0;             // junctions with a position-only side
   std::size_t pos_junctions_continuous = 0;  // ... whose acceleration is continuous
 };
-JunctionJumps MeasureJunctions(const Trajectory& t, double start_yaw) {
+// `source` maps the segments of `t` to the searched ones (PlanResult::source_segment): the
+// junctions inside one searched segment (refinement's finer pieces) are not counted.
+JunctionJumps MeasureJunctions(const Trajectory& t, const std::vector<std::size_t>& source, double start_yaw) {
   JunctionJumps j;
   double yaw = start_yaw;
   for (std::size_t i = 0; i + 1 < t.size(); ++i) {
     const State a = t.segment(i).StateAt(t.segment(i).duration());
     const State b = t.segment(i + 1).StateAt(0.0);
     yaw = YawFollowingHeading(a.velocity, a.acceleration, yaw).yaw;
+    if (source[i] == source[i + 1]) continue;
     const bool fixed = t.segment(i).type() == SegmentType::kAttitudeAware &&
                        t.segment(i + 1).type() == SegmentType::kAttitudeAware;
     if (!fixed) {
@@ -218,6 +222,65 @@ JunctionJumps MeasureJunctions(const Trajectory& t, double start_yaw) {
     }
   }
   return j;
+}
+
+// Of the position-only runs (maximal, as searched) that `refined` leaves with an acceleration
+// jump, how many no span within the limits could have joined C2 at any retiming scale of
+// refinement's range (1 to max_retime_scale in steps of 0.1): their boundary states are the
+// fixed attitude-aware segments' (Eq. 24), and bridge_feasibility.hpp proves that no jerk
+// profile within the limits connects them, with the corridor left out. What is not proven is
+// refinement's own shortfall (or the corridor's).
+struct ForcedJumps {
+  std::size_t discontinuous_runs = 0;
+  std::size_t forced_runs = 0;
+};
+ForcedJumps CountForcedJumps(const Trajectory& searched, const Trajectory& refined,
+                             const std::vector<std::size_t>& source, const RefineOptions& options,
+                             const VehicleLimits& limits) {
+  constexpr double kScaleStep = 0.1;
+  auto state = [](const PolynomialSegment& s, double t) {
+    Eigen::Matrix3d x;
+    for (int d = 0; d < 3; ++d) x.col(d) = s.Evaluate(t, d);
+    return x;
+  };
+  auto jump = [&](std::size_t i) {
+    const PolynomialSegment& a = refined.segment(i);
+    return (a.Evaluate(a.duration(), 2) - refined.segment(i + 1).Evaluate(0.0, 2)).norm();
+  };
+  ForcedJumps out;
+  const std::size_t M = searched.size();
+  for (std::size_t b = 0; b < M;) {
+    if (searched.segment(b).type() != SegmentType::kPositionOnly) {
+      ++b;
+      continue;
+    }
+    std::size_t e = b;
+    while (e < M && searched.segment(e).type() == SegmentType::kPositionOnly) ++e;
+    bool continuous = true;  // at every junction of the refined trajectory touching [b, e)
+    for (std::size_t i = 0; i + 1 < refined.size(); ++i) {
+      const bool touches = (source[i] >= b && source[i] < e) || (source[i + 1] >= b && source[i + 1] < e);
+      continuous = continuous && (!touches || jump(i) < kContinuousAccelerationJump);
+    }
+    if (!continuous) {
+      ++out.discontinuous_runs;
+      Eigen::Matrix3d from = b == 0 ? state(searched.segment(0), 0.0)
+                                    : state(searched.segment(b - 1), searched.segment(b - 1).duration());
+      Eigen::Matrix3d to = e == M ? state(searched.segment(M - 1), searched.segment(M - 1).duration())
+                                  : state(searched.segment(e), 0.0);
+      if (b == 0 && options.start_acceleration == BoundaryAcceleration::kZero) from.col(2).setZero();
+      if (e == M && options.goal_acceleration == BoundaryAcceleration::kZero) to.col(2).setZero();
+      double T = 0.0;
+      for (std::size_t k = b; k < e; ++k) T += searched.segment(k).duration();
+      bool forced = true;
+      const double max_scale = options.retime_enabled ? options.max_retime_scale : 1.0;
+      for (double scale = 1.0; forced && scale <= max_scale + 1e-9; scale += kScaleStep) {
+        forced = CheckBridgeFeasibility(from, to, T * scale, limits).impossible;
+      }
+      out.forced_runs += forced;
+    }
+    b = e;
+  }
+  return out;
 }
 
 std::size_t CountSegments(const Trajectory& t, SegmentType type) {
@@ -451,8 +514,8 @@ std::vector<Table> SuiteMaps(const BenchArgs& args, const std::string& scenario)
 std::vector<Table> SuiteAblation(const BenchArgs& args) {
   Table t{"Search only vs search + refinement (paper sec. 5.1.1, Fig. 5), each flown closed loop",
           {"scenario", "variant", "status", "c2_pos_junctions", "att_jump_pos_junctions_deg", "acc_jump_pos_junctions",
-           "att_jump_att_junctions_deg", "f_1e3", "te_s", "refine_ms", "runs_refined/runs", "verdict",
-           "flown_contacts", "flown_max_error_m"}, {}};
+           "att_jump_att_junctions_deg", "f_1e3", "te_s", "refine_ms", "runs_refined/runs",
+           "forced_jump_runs", "verdict", "flown_contacts", "flown_max_error_m"}, {}};
   struct Case {
     std::string label, scenario;
     ScenarioParameters p;
@@ -477,20 +540,26 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
   // (DF-MPC on the MuJoCo vehicle, default vehicle, no noise or wind): whether the vehicle can
   // follow the reference is what the junctions cost in the end.
   auto add_row = [&](const Case& c, const Problem& problem, const std::string& variant, const Trajectory& trajectory,
-                     double start_yaw, const std::string& refine_ms, const std::string& runs, const std::string& verdict) {
-    const JunctionJumps j = MeasureJunctions(trajectory, start_yaw);
+                     const std::vector<std::size_t>& source, double start_yaw, const std::string& refine_ms, const std::string& runs,
+                     const std::string& forced, const std::string& verdict) {
+    const JunctionJumps j = MeasureJunctions(trajectory, source, start_yaw);
     std::vector<std::string> row = {c.label, variant, "success", fmt::format("{}/{}", j.pos_junctions_continuous, j.pos_junctions),
                                     F(j.attitude_deg, 1), F(j.acceleration), F(j.fixed_attitude_deg, 1),
-                                    F(trajectory.JerkCost() / 1000.0), F(trajectory.duration()), refine_ms, runs, verdict};
+                                    F(trajectory.JerkCost() / 1000.0), F(trajectory.duration()), refine_ms, runs, forced,
+                                    verdict};
     const FlightResult f = FlyScenario(problem.scenario, trajectory, start_yaw);
     row.push_back(f.status == Status::kSuccess ? std::to_string(f.contact_count) : std::string(ToString(f.status)));
     row.push_back(f.status == Status::kSuccess ? F(f.tracking.position_max_m, 3) : "-");
     t.rows.push_back(std::move(row));
   };
-  auto add_refined = [&](const Case& c, const Problem& problem, const std::string& variant, const CaseResult& r) {
+  auto add_refined = [&](const Case& c, const Problem& problem, const std::string& variant,
+                         const PlannerOptions& options, const CaseResult& r) {
     if (r.plan.status != Status::kSuccess) return;
     const std::string runs = r.plan.refine ? fmt::format("{}/{}", r.plan.refine->runs_refined, r.plan.refine->runs) : "-";
-    add_row(c, problem, variant, r.plan.trajectory, r.plan.start_yaw_rad, F(r.plan.timing.refine_ms, 3), runs, Verdict(r));
+    const ForcedJumps forced =
+        CountForcedJumps(r.plan.searched, r.plan.trajectory, r.plan.source_segment, options.refine, problem.limits);
+    add_row(c, problem, variant, r.plan.trajectory, r.plan.source_segment, r.plan.start_yaw_rad, F(r.plan.timing.refine_ms, 3), runs,
+            fmt::format("{}/{}", forced.forced_runs, forced.discontinuous_runs), Verdict(r));
   };
   Progress progress("ablation", cases.size());
   for (const auto& c : cases) {
@@ -499,20 +568,23 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
     const CaseResult r = RunCase(problem, options, args.repeats);
     progress.Step();
     if (r.plan.status != Status::kSuccess) {
-      t.rows.push_back({c.label, "both", std::string(ToString(r.plan.status)), "-", "-", "-", "-", "-", "-", "-", "-", "-", "-", "-"});
+      t.rows.push_back({c.label, "both", std::string(ToString(r.plan.status)), "-", "-", "-", "-", "-", "-", "-", "-", "-", "-", "-", "-"});
       continue;
     }
     const VerifyResult searched_verify = VerifyPlan(problem, r.plan.searched, r.plan.start_yaw_rad);
-    add_row(c, problem, "search only", r.plan.searched, r.plan.start_yaw_rad, "-", "-",
+    std::vector<std::size_t> own(r.plan.searched.size());
+    for (std::size_t i = 0; i < own.size(); ++i) own[i] = i;
+    add_row(c, problem, "search only", r.plan.searched, own, r.plan.start_yaw_rad, "-", "-", "-",
             searched_verify.ok() ? "safe" : (searched_verify.collision_free ? "LIMITS" : "COLLISION"));
-    add_refined(c, problem, "search + refine", r);
+    add_refined(c, problem, "search + refine", options, r);
     // The paper's Eq. 25 has no v, a, j rows (it leaves the limits to the MPC): the same
     // search refined without them shows what the limits cost; the verifier still judges the
     // result against the limits.
     PlannerOptions paper = options;
     paper.refine.limit_policy = LimitPolicy::kReport;
-    add_refined(c, problem, "refine, no limits (Eq. 25)", RunCase(problem, paper, args.repeats));
-    add_refined(c, problem, "paper's lattice + refine", RunCase(problem, NeedleWithPaperLattice(), args.repeats));
+    add_refined(c, problem, "refine, no limits (Eq. 25)", paper, RunCase(problem, paper, args.repeats));
+    const PlannerOptions lattice = NeedleWithPaperLattice();
+    add_refined(c, problem, "paper's lattice + refine", lattice, RunCase(problem, lattice, args.repeats));
   }
   return {t};
 }
