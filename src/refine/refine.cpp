@@ -507,9 +507,11 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
     for (double scale : scales) {
       used_scale = scale;
       verdict = attempt(scale, 1);
-      // At the searched timing, quintics that need more than j_max get a second chance with
-      // each segment split into finer pieces (RefineOptions::finer_pieces_per_segment).
-      if (verdict.failure == RefineFailure::kJerk && scale == 1.0 && options.finer_pieces_per_segment > 1) {
+      // Quintics that need more than j_max get a second chance with each segment split into
+      // finer pieces (RefineOptions::finer_pieces_per_segment): at the searched timing, and
+      // at every scale for a span of one segment, whose single quintic has no freedom at all.
+      const bool finer_here = scale == 1.0 || run.end - run.begin == 1;
+      if (verdict.failure == RefineFailure::kJerk && finer_here && options.finer_pieces_per_segment > 1) {
         const Verdict finer = attempt(scale, options.finer_pieces_per_segment);
         if (finer.failure == RefineFailure::kNone) {
           verdict = finer;

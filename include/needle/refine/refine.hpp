@@ -59,9 +59,9 @@
 //   swings wider the slower it is made), which saves QPs that cannot succeed.
 // - Finer pieces. One quintic per searched segment has no freedom inside the segment: a span
 //   whose quintics need more than j_max at the searched timing (a single segment between two
-//   fixed ones has exactly one candidate) is solved once more with every segment split into
-//   RefineOptions::finer_pieces_per_segment equal pieces, C2-joined, whose free interior
-//   states let the jerk spread out; only then is it retimed.
+//   fixed ones has exactly one candidate; for it, at every retiming scale) is solved once
+//   more with every segment split into RefineOptions::finer_pieces_per_segment equal pieces,
+//   C2-joined, whose free interior states let the jerk spread out.
 // - Splitting. A run that fails at every scale keeps the segment that failed at the searched
 //   timing as searched, and the parts on either side are refined as runs of their own,
 //   joined C2 to that segment's searched boundary states (Stats::runs_split). One junction the
@@ -180,11 +180,12 @@ struct RefineOptions {
   bool split_failing_runs = true;
   int max_run_splits = 4;
 
-  // A span whose quintics (one per segment) need more than j_max at the searched timing is
-  // solved once more with each segment split into this many equal pieces, C2-joined, before
-  // it is retimed: the free states inside a segment let the jerk spread out (forest seeds
-  // 1..20, bench/refine_bench: 35 -> 43 of 120 runs refined). The refined trajectory then has
-  // more segments than the searched one (RefineResult::source_segment). 1 = off.
+  // A span whose quintics (one per segment) need more than j_max at the searched timing (a
+  // span of one segment: at any retiming scale) is solved once more with each segment split
+  // into this many equal pieces, C2-joined: the free states inside a segment let the jerk
+  // spread out (forest seeds 1..20, bench/refine_bench: 35 -> 46 of 120 runs refined, the
+  // same median time). The refined trajectory then has more segments than the searched one
+  // (RefineResult::source_segment). 1 = off.
   int finer_pieces_per_segment = 2;
   std::string Validate() const;
 };
