@@ -111,7 +111,7 @@ BridgeFeasibilityResult CheckBridgeFeasibility(const Eigen::Matrix3d& from, cons
     result.message = "states must be finite";
     return result;
   }
-  result.valid = true;
+  result.status = Status::kSuccess;
   for (int ax = 0; ax < 3; ++ax) {
     // As in refinement: a_z >= min thrust - g keeps the thrust above its minimum.
     const double a_lo = ax == 2 ? std::max(-limits.max_acceleration_mps2, limits.min_thrust_acc_mps2 - kGravity)

@@ -52,7 +52,7 @@ TEST(BridgeFeasibility, NeverExcludesAProfileThatExists) {
     if (!within) continue;
     ++checked;
     const BridgeFeasibilityResult r = CheckBridgeFeasibility(from, to, T, limits);
-    ASSERT_TRUE(r.valid) << r.message;
+    ASSERT_EQ(r.status, Status::kSuccess) << r.message;
     EXPECT_FALSE(r.impossible) << "trial " << trial << ": " << r.message;
   }
   EXPECT_GE(checked, 40);
@@ -67,7 +67,7 @@ TEST(BridgeFeasibility, AnAccelerationStepBeyondJerkTimesDurationIsImpossible) {
   to(0, 1) = 0.35;
   to(0, 0) = 0.35 * 0.1 / 3.0;
   const BridgeFeasibilityResult r = CheckBridgeFeasibility(from, to, 0.1, limits);
-  ASSERT_TRUE(r.valid);
+  ASSERT_EQ(r.status, Status::kSuccess);
   EXPECT_TRUE(r.impossible);
   EXPECT_EQ(r.axis, 0);
   // Half the step is within reach along the same kind of ramp.
@@ -137,12 +137,12 @@ TEST(BridgeFeasibility, HoldsTheMinimumThrustOnTheVerticalAxis) {
 TEST(BridgeFeasibility, InvalidInputIsReportedNotDecided) {
   const VehicleLimits limits;
   Eigen::Matrix3d s = Eigen::Matrix3d::Zero();
-  EXPECT_FALSE(CheckBridgeFeasibility(s, s, 0.0, limits).valid);
-  EXPECT_FALSE(CheckBridgeFeasibility(s, s, std::numeric_limits<double>::quiet_NaN(), limits).valid);
+  EXPECT_EQ(CheckBridgeFeasibility(s, s, 0.0, limits).status, Status::kInvalidInput);
+  EXPECT_EQ(CheckBridgeFeasibility(s, s, std::numeric_limits<double>::quiet_NaN(), limits).status, Status::kInvalidInput);
   Eigen::Matrix3d bad = s;
   bad(1, 1) = std::numeric_limits<double>::infinity();
   const BridgeFeasibilityResult r = CheckBridgeFeasibility(bad, s, 1.0, limits);
-  EXPECT_FALSE(r.valid);
+  EXPECT_EQ(r.status, Status::kInvalidInput);
   EXPECT_FALSE(r.impossible);
   EXPECT_NE(r.message.find("finite"), std::string::npos);
   BridgeFeasibilityOptions o;
@@ -150,8 +150,8 @@ TEST(BridgeFeasibility, InvalidInputIsReportedNotDecided) {
   EXPECT_NE(CheckBridgeFeasibility(s, s, 1.0, limits, o).message.find("cells"), std::string::npos);
   VehicleLimits broken;
   broken.max_jerk_mps3 = -1.0;
-  EXPECT_FALSE(CheckBridgeFeasibility(s, s, 1.0, broken).valid);
-  EXPECT_TRUE(CheckBridgeFeasibility(s, s, 1.0, limits).valid);
+  EXPECT_EQ(CheckBridgeFeasibility(s, s, 1.0, broken).status, Status::kInvalidInput);
+  EXPECT_EQ(CheckBridgeFeasibility(s, s, 1.0, limits).status, Status::kSuccess);
   EXPECT_FALSE(CheckBridgeFeasibility(s, s, 1.0, limits).impossible);  // hovering in place
 }
 

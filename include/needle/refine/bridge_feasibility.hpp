@@ -23,6 +23,7 @@
 #include <Eigen/Core>
 #include <string>
 
+#include "needle/core/status.hpp"
 #include "needle/core/vehicle_limits.hpp"
 
 namespace needle {
@@ -34,7 +35,7 @@ struct BridgeFeasibilityOptions {
 };
 
 struct BridgeFeasibilityResult {
-  bool valid = false;       // false: invalid options, duration or states (message says why)
+  Status status = Status::kInvalidInput;  // kSuccess, or invalid options/duration/states
   bool impossible = false;  // proven: no trajectory within the limits joins the states
   int axis = -1;            // the first axis proven impossible (0 x, 1 y, 2 z)
   std::string message;
