@@ -228,7 +228,8 @@ JunctionJumps MeasureJunctions(const Trajectory& t, const std::vector<std::size_
 // jump, how many no span within the limits could have joined C2 at any retiming scale of
 // refinement's range (1 to max_retime_scale in steps of 0.1): their boundary states are the
 // fixed attitude-aware segments' (Eq. 24), and bridge_feasibility.hpp proves that no jerk
-// profile within the limits connects them, with the corridor left out. What is not proven is
+// profile within the limits connects them, with the corridor left out (an LP on 200 cells,
+// then on 1000 for what that cannot exclude). What is not proven is
 // refinement's own shortfall (or the corridor's).
 struct ForcedJumps {
   std::size_t discontinuous_runs = 0;
@@ -238,6 +239,7 @@ ForcedJumps CountForcedJumps(const Trajectory& searched, const Trajectory& refin
                              const std::vector<std::size_t>& source, const RefineOptions& options,
                              const VehicleLimits& limits) {
   constexpr double kScaleStep = 0.1;
+  constexpr int kProofCells[] = {200, 1000};
   auto state = [](const PolynomialSegment& s, double t) {
     Eigen::Matrix3d x;
     for (int d = 0; d < 3; ++d) x.col(d) = s.Evaluate(t, d);
@@ -271,10 +273,17 @@ ForcedJumps CountForcedJumps(const Trajectory& searched, const Trajectory& refin
       if (e == M && options.goal_acceleration == BoundaryAcceleration::kZero) to.col(2).setZero();
       double T = 0.0;
       for (std::size_t k = b; k < e; ++k) T += searched.segment(k).duration();
-      bool forced = true;
+      // A coarse LP first; what it cannot exclude, a finer one (tighter remainders) may.
+      bool forced = false;
       const double max_scale = options.retime_enabled ? options.max_retime_scale : 1.0;
-      for (double scale = 1.0; forced && scale <= max_scale + 1e-9; scale += kScaleStep) {
-        forced = CheckBridgeFeasibility(from, to, T * scale, limits).impossible;
+      for (int cells : kProofCells) {
+        BridgeFeasibilityOptions proof;
+        proof.cells = cells;
+        forced = true;
+        for (double scale = 1.0; forced && scale <= max_scale + 1e-9; scale += kScaleStep) {
+          forced = CheckBridgeFeasibility(from, to, T * scale, limits, proof).impossible;
+        }
+        if (forced) break;
       }
       out.forced_runs += forced;
     }
