@@ -185,9 +185,8 @@ double MaxRollNear(const Trajectory& t, double start_yaw, double wall_y, double 
 
 // Largest attitude jump (deg) and acceleration jump over the junctions of a trajectory,
 // split by whether a position-only segment takes part (what refinement may change) or both
-// sides are attitude-aware (kept as searched, Eq. 24).
-// An acceleration jump below this (m/s^2) counts as continuous (solver precision).
-constexpr double kContinuousAccelerationJump = 1e-6;
+// sides are attitude-aware (kept as searched, Eq. 24). An acceleration jump below
+// kContinuousAccelerationJump (bridge_feasibility.hpp) counts as continuous.
 struct JunctionJumps {
   double attitude_deg = 0.0;      // junctions with a position-only side
   double acceleration = 0.0;
@@ -222,74 +221,6 @@ JunctionJumps MeasureJunctions(const Trajectory& t, const std::vector<std::size_
     }
   }
   return j;
-}
-
-// Of the position-only runs (maximal, as searched) that `refined` leaves with an acceleration
-// jump, how many no span within the limits could have joined C2 at any retiming scale of
-// refinement's range (1 to max_retime_scale in steps of 0.1): their boundary states are the
-// fixed attitude-aware segments' (Eq. 24), and bridge_feasibility.hpp proves that no jerk
-// profile within the limits connects them, with the corridor left out (an LP on 200 cells,
-// then on 1000 for what that cannot exclude). What is not proven is
-// refinement's own shortfall (or the corridor's).
-struct ForcedJumps {
-  std::size_t discontinuous_runs = 0;
-  std::size_t forced_runs = 0;
-};
-ForcedJumps CountForcedJumps(const Trajectory& searched, const Trajectory& refined,
-                             const std::vector<std::size_t>& source, const RefineOptions& options,
-                             const VehicleLimits& limits) {
-  constexpr double kScaleStep = 0.1;
-  constexpr int kProofCells[] = {200, 1000};
-  auto state = [](const PolynomialSegment& s, double t) {
-    Eigen::Matrix3d x;
-    for (int d = 0; d < 3; ++d) x.col(d) = s.Evaluate(t, d);
-    return x;
-  };
-  auto jump = [&](std::size_t i) {
-    const PolynomialSegment& a = refined.segment(i);
-    return (a.Evaluate(a.duration(), 2) - refined.segment(i + 1).Evaluate(0.0, 2)).norm();
-  };
-  ForcedJumps out;
-  const std::size_t M = searched.size();
-  for (std::size_t b = 0; b < M;) {
-    if (searched.segment(b).type() != SegmentType::kPositionOnly) {
-      ++b;
-      continue;
-    }
-    std::size_t e = b;
-    while (e < M && searched.segment(e).type() == SegmentType::kPositionOnly) ++e;
-    bool continuous = true;  // at every junction of the refined trajectory touching [b, e)
-    for (std::size_t i = 0; i + 1 < refined.size(); ++i) {
-      const bool touches = (source[i] >= b && source[i] < e) || (source[i + 1] >= b && source[i + 1] < e);
-      continuous = continuous && (!touches || jump(i) < kContinuousAccelerationJump);
-    }
-    if (!continuous) {
-      ++out.discontinuous_runs;
-      Eigen::Matrix3d from = b == 0 ? state(searched.segment(0), 0.0)
-                                    : state(searched.segment(b - 1), searched.segment(b - 1).duration());
-      Eigen::Matrix3d to = e == M ? state(searched.segment(M - 1), searched.segment(M - 1).duration())
-                                  : state(searched.segment(e), 0.0);
-      if (b == 0 && options.start_acceleration == BoundaryAcceleration::kZero) from.col(2).setZero();
-      if (e == M && options.goal_acceleration == BoundaryAcceleration::kZero) to.col(2).setZero();
-      double T = 0.0;
-      for (std::size_t k = b; k < e; ++k) T += searched.segment(k).duration();
-      // A coarse LP first; what it cannot exclude, a finer one (tighter remainders) may.
-      bool forced = false;
-      const double max_scale = options.retime_enabled ? options.max_retime_scale : 1.0;
-      for (int cells : kProofCells) {
-        BridgeFeasibilityOptions proof;
-        proof.cells = cells;
-        forced = true;
-        for (double scale = 1.0; forced && scale <= max_scale + 1e-9; scale += kScaleStep) {
-          forced = CheckBridgeFeasibility(from, to, T * scale, limits, proof).impossible;
-        }
-        if (forced) break;
-      }
-      out.forced_runs += forced;
-    }
-    b = e;
-  }
-  return out;
 }
 
 std::size_t CountSegments(const Trajectory& t, SegmentType type) {
@@ -565,8 +496,10 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
                          const PlannerOptions& options, const CaseResult& r) {
     if (r.plan.status != Status::kSuccess) return;
     const std::string runs = r.plan.refine ? fmt::format("{}/{}", r.plan.refine->runs_refined, r.plan.refine->runs) : "-";
-    const ForcedJumps forced =
-        CountForcedJumps(r.plan.searched, r.plan.trajectory, r.plan.source_segment, options.refine, problem.limits);
+    // Forced jumps (bridge_feasibility.hpp), against the limits the planner refined with.
+    RefineOptions refine = options.refine;
+    refine.limits = problem.limits;
+    const ForcedJumpCount forced = CountForcedJumps(r.plan.searched, r.plan.trajectory, r.plan.source_segment, refine);
     add_row(c, problem, variant, r.plan.trajectory, r.plan.source_segment, r.plan.start_yaw_rad, F(r.plan.timing.refine_ms, 3), runs,
             fmt::format("{}/{}", forced.forced_runs, forced.discontinuous_runs), Verdict(r));
   };

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "needle/refine/refine.hpp"
+#include "refine/refine_test_util.hpp"
 
 namespace needle {
 namespace {
@@ -153,6 +154,41 @@ TEST(BridgeFeasibility, InvalidInputIsReportedNotDecided) {
   EXPECT_EQ(CheckBridgeFeasibility(s, s, 1.0, broken).status, Status::kInvalidInput);
   EXPECT_EQ(CheckBridgeFeasibility(s, s, 1.0, limits).status, Status::kSuccess);
   EXPECT_FALSE(CheckBridgeFeasibility(s, s, 1.0, limits).impossible);  // hovering in place
+}
+
+// A 0.1 s segment at -10 m/s^2 between fixed ones at +10: no acceleration profile from +10
+// back to +10 within j_max loses 1 m/s at any scale up to 3, so its jumps are forced. A 0.4 s
+// segment at +5 between hovering ones is kept by one quintic per segment (jerk 75 m/s^3) but
+// joined by two pieces: its jumps are refinement's shortfall there, not forced.
+TEST(CountForcedJumps, TellsForcedJumpsFromRefinementsShortfall) {
+  using refine_test::SandwichedSegment;
+  const Corridor corridor = refine_test::RoomyCorridor();
+  RefineOptions o;
+  const Trajectory forced = SandwichedSegment(Eigen::Vector3d(3, 0, 0), Eigen::Vector3d(10, 0, 0),
+                                              Eigen::Vector3d(-10, 0, 0), 0.1, Eigen::Vector3d(10, 0, 0));
+  RefineResult r = RefineTrajectory(forced, corridor, o);
+  ASSERT_EQ(r.stats.runs_fallback, 1u) << r.message;
+  ForcedJumpCount count = CountForcedJumps(forced, r.trajectory, r.source_segment, o);
+  EXPECT_EQ(count.discontinuous_runs, 1u);
+  EXPECT_EQ(count.forced_runs, 1u);
+
+  const Trajectory shortfall = SandwichedSegment(Eigen::Vector3d(1, 0, 0), Eigen::Vector3d::Zero(),
+                                                 Eigen::Vector3d(5, 0, 0), 0.4, Eigen::Vector3d::Zero());
+  RefineOptions one = o;
+  one.finer_pieces_per_segment = 1;
+  r = RefineTrajectory(shortfall, corridor, one);
+  ASSERT_EQ(r.stats.runs_fallback, 1u) << r.message;
+  count = CountForcedJumps(shortfall, r.trajectory, r.source_segment, one);
+  EXPECT_EQ(count.discontinuous_runs, 1u);
+  EXPECT_EQ(count.forced_runs, 0u);
+  r = RefineTrajectory(shortfall, corridor, o);  // two pieces: refined, nothing left
+  ASSERT_EQ(r.stats.runs_refined, 1u) << r.message;
+  count = CountForcedJumps(shortfall, r.trajectory, r.source_segment, o);
+  EXPECT_EQ(count.discontinuous_runs, 0u);
+  EXPECT_EQ(count.forced_runs, 0u);
+  // The searched trajectory itself: both runs' jumps are counted, only the first is forced.
+  EXPECT_EQ(CountForcedJumps(forced, forced, {0, 1, 2}, o).forced_runs, 1u);
+  EXPECT_EQ(CountForcedJumps(shortfall, shortfall, {0, 1, 2}, o).forced_runs, 0u);
 }
 
 }  // namespace

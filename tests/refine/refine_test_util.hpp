@@ -113,4 +113,37 @@ inline Case LatticeChain(std::mt19937& rng, int count, const std::vector<int>& a
   return c;
 }
 
+// A roomy corridor for hand-made chains: polytope 0 attitude-aware, 1 position-only.
+inline Corridor RoomyCorridor() {
+  Corridor corridor;
+  const Eigen::AlignedBox3d box(Eigen::Vector3d(-50, -50, -50), Eigen::Vector3d(50, 50, 50));
+  corridor.polytopes.push_back({HPolytope::FromBox(box), SegmentType::kAttitudeAware});
+  corridor.polytopes.push_back({HPolytope::FromBox(box), SegmentType::kPositionOnly});
+  return corridor;
+}
+
+// Appends a constant-acceleration primitive from the trajectory's end state.
+inline void AppendPrimitive(Trajectory& t, const Eigen::Vector3d& u, SegmentType type, double tau = 0.1) {
+  State s;
+  const PolynomialSegment& last = t.segment(t.size() - 1);
+  s.position = last.Evaluate(last.duration());
+  s.velocity = last.Evaluate(last.duration(), 1);
+  t.Append(PolynomialSegment::FromConstantInput(s, u, 2, tau, type,
+                                                type == SegmentType::kAttitudeAware ? 0 : 1));
+}
+
+// A position-only primitive between two attitude-aware ones, from (0, 0, 1) at `velocity`:
+// fixed at `before` for 0.1 s, then `own` for `own_tau`, then fixed at `after` for 0.1 s.
+inline Trajectory SandwichedSegment(const Eigen::Vector3d& velocity, const Eigen::Vector3d& before,
+                                    const Eigen::Vector3d& own, double own_tau, const Eigen::Vector3d& after) {
+  State s;
+  s.position = Eigen::Vector3d(0, 0, 1);
+  s.velocity = velocity;
+  Trajectory t;
+  t.Append(PolynomialSegment::FromConstantInput(s, before, 2, 0.1, SegmentType::kAttitudeAware, 0));
+  AppendPrimitive(t, own, SegmentType::kPositionOnly, own_tau);
+  AppendPrimitive(t, after, SegmentType::kAttitudeAware);
+  return t;
+}
+
 }  // namespace needle::refine_test

@@ -21,10 +21,14 @@
 // rounding cannot turn a feasible case into an "impossible" one. The converse does not hold:
 // a feasible LP does not prove a bridge exists (the test is one-sided).
 #include <Eigen/Core>
+#include <cstddef>
 #include <string>
+#include <vector>
 
 #include "needle/core/status.hpp"
+#include "needle/core/trajectory.hpp"
 #include "needle/core/vehicle_limits.hpp"
+#include "needle/refine/refine.hpp"
 
 namespace needle {
 
@@ -45,5 +49,21 @@ struct BridgeFeasibilityResult {
 BridgeFeasibilityResult CheckBridgeFeasibility(const Eigen::Matrix3d& from, const Eigen::Matrix3d& to,
                                                double duration_s, const VehicleLimits& limits,
                                                const BridgeFeasibilityOptions& options = {});
+
+// Of the position-only runs of `searched` (maximal) that `refined` leaves with an acceleration
+// jump (above kContinuousAccelerationJump at a junction touching the run), how many are
+// forced: no trajectory within options.limits joins the run's fixed boundary states (the
+// attitude-aware segments' or the start's / goal's, as refinement takes them) at any retiming
+// scale from 1 to options.max_retime_scale in steps of kForcedJumpScaleStep, proven by the
+// LP above on 200 cells, then on 1000 for what that cannot exclude. `source` maps the
+// segments of `refined` to those of `searched` (RefineResult::source_segment).
+inline constexpr double kContinuousAccelerationJump = 1e-6;  // m/s^2: solver precision
+inline constexpr double kForcedJumpScaleStep = 0.1;
+struct ForcedJumpCount {
+  std::size_t discontinuous_runs = 0;
+  std::size_t forced_runs = 0;
+};
+ForcedJumpCount CountForcedJumps(const Trajectory& searched, const Trajectory& refined,
+                                 const std::vector<std::size_t>& source, const RefineOptions& options);
 
 }  // namespace needle
