@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "needle/core/constants.hpp"
+#include "refine/position_only_runs.hpp"
 
 namespace needle {
 namespace {
@@ -17,12 +18,6 @@ constexpr int kMaxCells = 4000;
 constexpr int kPrimalInfeasible = -3;
 // CountForcedJumps: a coarse LP first, a finer one (5x tighter remainders) for the rest.
 constexpr int kProofCells[] = {200, 1000};
-
-Eigen::Matrix3d StateAt(const PolynomialSegment& segment, double t) {
-  Eigen::Matrix3d x;
-  for (int d = 0; d < 3; ++d) x.col(d) = segment.Evaluate(t, d);
-  return x;
-}
 
 // One axis: true if the LP of the header is infeasible.
 bool AxisImpossible(double p0, double v0, double a0, double p1, double v1, double a1, double T,
@@ -143,43 +138,30 @@ ForcedJumpCount CountForcedJumps(const Trajectory& searched, const Trajectory& r
     const PolynomialSegment& a = refined.segment(i);
     return (a.Evaluate(a.duration(), 2) - refined.segment(i + 1).Evaluate(0.0, 2)).norm();
   };
-  const std::size_t M = searched.size();
-  for (std::size_t b = 0; b < M;) {
-    if (searched.segment(b).type() != SegmentType::kPositionOnly) {
-      ++b;
-      continue;
-    }
-    std::size_t e = b;
-    while (e < M && searched.segment(e).type() == SegmentType::kPositionOnly) ++e;
-    bool continuous = true;  // at every junction of the refined trajectory touching [b, e)
+  for (const refine_internal::Run& run : refine_internal::PositionOnlyRuns(searched)) {
+    bool continuous = true;  // at every junction of the refined trajectory touching the run
     for (std::size_t i = 0; i + 1 < refined.size() && i + 1 < source.size(); ++i) {
-      const bool touches = (source[i] >= b && source[i] < e) || (source[i + 1] >= b && source[i + 1] < e);
+      const bool touches = (source[i] >= run.begin && source[i] < run.end) ||
+                           (source[i + 1] >= run.begin && source[i + 1] < run.end);
       continuous = continuous && (!touches || jump(i) < kContinuousAccelerationJump);
     }
-    if (!continuous) {
-      ++out.discontinuous_runs;
-      Eigen::Matrix3d from = b == 0 ? StateAt(searched.segment(0), 0.0)
-                                    : StateAt(searched.segment(b - 1), searched.segment(b - 1).duration());
-      Eigen::Matrix3d to = e == M ? StateAt(searched.segment(M - 1), searched.segment(M - 1).duration())
-                                  : StateAt(searched.segment(e), 0.0);
-      if (b == 0 && options.start_acceleration == BoundaryAcceleration::kZero) from.col(2).setZero();
-      if (e == M && options.goal_acceleration == BoundaryAcceleration::kZero) to.col(2).setZero();
-      double T = 0.0;
-      for (std::size_t k = b; k < e; ++k) T += searched.segment(k).duration();
-      const double max_scale = options.retime_enabled ? options.max_retime_scale : 1.0;
-      bool forced = false;
-      for (int cells : kProofCells) {
-        BridgeFeasibilityOptions proof;
-        proof.cells = cells;
-        forced = true;
-        for (double scale = 1.0; forced && scale <= max_scale + 1e-9; scale += kForcedJumpScaleStep) {
-          forced = CheckBridgeFeasibility(from, to, T * scale, options.limits, proof).impossible;
-        }
-        if (forced) break;
+    if (continuous) continue;
+    ++out.discontinuous_runs;
+    const refine_internal::RunEnds ends = refine_internal::RunBoundaryStates(searched, run, options);
+    double T = 0.0;
+    for (std::size_t k = run.begin; k < run.end; ++k) T += searched.segment(k).duration();
+    const double max_scale = options.retime_enabled ? options.max_retime_scale : 1.0;
+    bool forced = false;
+    for (int cells : kProofCells) {
+      BridgeFeasibilityOptions proof;
+      proof.cells = cells;
+      forced = true;
+      for (double scale = 1.0; forced && scale <= max_scale + 1e-9; scale += kForcedJumpScaleStep) {
+        forced = CheckBridgeFeasibility(ends.start, ends.goal, T * scale, options.limits, proof).impossible;
       }
-      out.forced_runs += forced;
+      if (forced) break;
     }
-    b = e;
+    out.forced_runs += forced;
   }
   return out;
 }

@@ -10,6 +10,7 @@
 #include "needle/core/constants.hpp"
 #include "needle/refine/polynomial_bounds.hpp"
 #include "refine/min_jerk_run.hpp"
+#include "refine/position_only_runs.hpp"
 #include "refine/quintic_hermite.hpp"
 
 namespace needle {
@@ -24,6 +25,8 @@ std::string FormatScale(double scale) {
 }
 
 using refine_internal::JunctionState;
+using refine_internal::Run;
+using refine_internal::StateOf;
 
 // Slack of the exact post-solve certificate: floating-point rounding only. The QP keeps
 // solver_margin_m of real slack, so a refined piece passing this is inside with d_safe.
@@ -45,12 +48,6 @@ constexpr double kRetimeWorseningRatio = 1.1;
 constexpr int kMaxFinerPieces = 8;
 // Upper bound of limit_margin_fraction: beyond it the QP would plan for a different vehicle.
 constexpr double kMaxLimitMarginFraction = 0.5;
-
-JunctionState StateOf(const PolynomialSegment& segment, double t) {
-  JunctionState s;
-  for (int d = 0; d < 3; ++d) s.col(d) = segment.Evaluate(t, d);
-  return s;
-}
 
 // The quintic piece joining two junction states (Eq. 25: the refined pieces).
 PolynomialSegment QuinticPiece(const JunctionState& from, const JunctionState& to, double duration,
@@ -112,11 +109,6 @@ std::vector<std::size_t> IntervalPolytopes(const PolynomialSegment& seg, const C
   }
   return out;
 }
-
-struct Run {
-  std::size_t begin = 0;  // first segment
-  std::size_t end = 0;    // one past the last
-};
 
 std::string RunName(const Run& run) {
   return "segments [" + std::to_string(run.begin) + ", " + std::to_string(run.end) + ")";
@@ -245,18 +237,7 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
     }
   }
 
-  // Maximal runs of position-only segments (the index set P of Eq. 22, split by A).
-  std::vector<Run> runs;
-  for (std::size_t i = 0; i < M;) {
-    if (searched.segment(i).type() != SegmentType::kPositionOnly) {
-      ++i;
-      continue;
-    }
-    Run run{i, i};
-    while (run.end < M && searched.segment(run.end).type() == SegmentType::kPositionOnly) ++run.end;
-    runs.push_back(run);
-    i = run.end;
-  }
+  const std::vector<Run> runs = refine_internal::PositionOnlyRuns(searched);
   result.stats.runs = runs.size();
   result.stats.jerk_cost_searched = searched.JerkCost();
 
@@ -322,21 +303,8 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
     // Eq. 25b-d: the run's ends are the global start/goal or the fixed attitude-aware
     // segments' boundary states; these do not change with the retiming, so the fixed
     // segments stay bit-identical and C2-joined.
-    Span first{whole, JunctionState::Zero(), JunctionState::Zero(), 0};
-    if (whole.begin == 0) {
-      first.start = StateOf(searched.segment(0), 0.0);
-      if (options.start_acceleration == BoundaryAcceleration::kZero) first.start.col(2).setZero();
-    } else {
-      const PolynomialSegment& prev = searched.segment(whole.begin - 1);
-      first.start = StateOf(prev, prev.duration());
-    }
-    if (whole.end == M) {
-      const PolynomialSegment& last = searched.segment(M - 1);
-      first.goal = StateOf(last, last.duration());
-      if (options.goal_acceleration == BoundaryAcceleration::kZero) first.goal.col(2).setZero();
-    } else {
-      first.goal = StateOf(searched.segment(whole.end), 0.0);
-    }
+    const refine_internal::RunEnds ends = refine_internal::RunBoundaryStates(searched, whole, options);
+    Span first{whole, ends.start, ends.goal, 0};
     std::size_t refined_segments = 0;
     std::string kept;  // what this run kept as searched, and why
     work.assign(1, first);
