@@ -224,7 +224,9 @@ void ApplyRefine(const YAML::Node& node, const std::string& prefix, PlannerOptio
           ParseNamed<LimitPolicy>(entry.second, key, {{"enforce", LimitPolicy::kEnforce}, {"report", LimitPolicy::kReport}});
     } else if (name == "start_acceleration" || name == "goal_acceleration") {
       const BoundaryAcceleration value = ParseNamed<BoundaryAcceleration>(
-          entry.second, key, {{"zero", BoundaryAcceleration::kZero}, {"searched", BoundaryAcceleration::kSearched}});
+          entry.second, key, {{"given", BoundaryAcceleration::kGiven},
+                                  {"zero", BoundaryAcceleration::kZero},
+                                  {"searched", BoundaryAcceleration::kSearched}});
       (name == "start_acceleration" ? options->refine.start_acceleration : options->refine.goal_acceleration) = value;
     } else {
       fields[name] = entry.second;

@@ -1,5 +1,7 @@
 #include "needle/planner/planner.hpp"
 
+#include "needle/core/flatness.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -47,6 +49,12 @@ double InitialYaw(const Eigen::Vector3d& start, const std::vector<Eigen::Vector3
   }
   const Eigen::Vector2d d = (goal - start).head<2>();
   return d.norm() > kMinHorizontalLegM ? std::atan2(d.y(), d.x()) : 0.0;
+}
+
+// A moving start (a replan in flight) already follows its heading (sec. 3.1): its yaw is
+// the velocity's, as the search's checks and the verifier take it; at rest, `initial_yaw`.
+double StartYaw(const State& start, double initial_yaw, const PlannerOptions& options) {
+  return YawFollowingHeading(start.velocity, start.acceleration, initial_yaw, options.search.min_heading_speed_mps).yaw;
 }
 
 // Labels the free voxels of a padded guide grid by 6-connected region (1, 2, ...); blocked
@@ -194,7 +202,7 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
   State goal_state = goal;
 
   if (options.method == PlannerMethod::kBaseA) {
-    start_state.yaw = InitialYaw(start.position, {}, goal.position);
+    start_state.yaw = StartYaw(start, InitialYaw(start.position, {}, goal.position), options);
     result.start_yaw_rad = start_state.yaw;
     SearchOptions search_options = options.search;
     search_options.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, search_options.time_budget_ms);
@@ -237,7 +245,7 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
     return Fail(result, result.corridor.status, "corridor: " + result.corridor.message);
   }
 
-  start_state.yaw = InitialYaw(start.position, result.guide.path, goal.position);
+  start_state.yaw = StartYaw(start, InitialYaw(start.position, result.guide.path, goal.position), options);
   result.start_yaw_rad = start_state.yaw;
 
   // Base-B: the whole-body optimisation in the same corridor instead of stages 3-4.
@@ -291,6 +299,8 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
   RefineOptions refine_options = options.refine;
   refine_options.d_safe_m = result.corridor.d_safe_m;
   refine_options.limits = limits;
+  refine_options.given_start_acceleration_mps2 = start.acceleration;  // BoundaryAcceleration::kGiven
+  refine_options.given_goal_acceleration_mps2 = goal.acceleration;
   const auto tr = Clock::now();
   RefineResult refined = RefineTrajectory(result.searched, result.corridor.corridor, refine_options);
   result.timing.refine_ms = MillisecondsSince(tr);

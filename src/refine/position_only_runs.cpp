@@ -30,6 +30,9 @@ RunEnds RunBoundaryStates(const Trajectory& searched, const Run& run, const Refi
   if (run.begin == 0) {
     ends.start = StateOf(searched.segment(0), 0.0);
     if (options.start_acceleration == BoundaryAcceleration::kZero) ends.start.col(2).setZero();
+    if (options.start_acceleration == BoundaryAcceleration::kGiven) {
+      ends.start.col(2) = options.given_start_acceleration_mps2;
+    }
   } else {
     const PolynomialSegment& prev = searched.segment(run.begin - 1);
     ends.start = StateOf(prev, prev.duration());
@@ -38,6 +41,9 @@ RunEnds RunBoundaryStates(const Trajectory& searched, const Run& run, const Refi
     const PolynomialSegment& last = searched.segment(M - 1);
     ends.goal = StateOf(last, last.duration());
     if (options.goal_acceleration == BoundaryAcceleration::kZero) ends.goal.col(2).setZero();
+    if (options.goal_acceleration == BoundaryAcceleration::kGiven) {
+      ends.goal.col(2) = options.given_goal_acceleration_mps2;
+    }
   } else {
     ends.goal = StateOf(searched.segment(run.end), 0.0);
   }

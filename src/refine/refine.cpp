@@ -167,6 +167,9 @@ std::string RefineOptions::Validate() const {
   auto pos = [](double x) { return std::isfinite(x) && x > 0.0; };
   if (!nonneg(d_safe_m)) return "d_safe_m must be finite and >= 0";
   if (const std::string m = limits.Validate(); !m.empty()) return "limits." + m;
+  if (!given_start_acceleration_mps2.allFinite() || !given_goal_acceleration_mps2.allFinite()) {
+    return "given_start_acceleration_mps2 and given_goal_acceleration_mps2 must be finite";
+  }
   if (samples_per_piece < 2) return "samples_per_piece must be >= 2";
   if (!pos(max_sample_interval_s)) return "max_sample_interval_s must be finite and > 0";
   if (!nonneg(solver_margin_m)) return "solver_margin_m must be finite and >= 0";

@@ -150,6 +150,43 @@ TEST(Planner, ForestSeedsAreVerified) {
   EXPECT_GE(success, 3);
 }
 
+// A replan in flight starts moving: from the start's velocity, with the start's acceleration
+// where refinement reaches the start (RefineOptions::kGiven), and the yaw of its heading.
+TEST(Planner, AMovingStartIsPlannedFromItsVelocityAndAcceleration) {
+  PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  options.search.time_budget_ms = 5000.0;
+  ScenarioParameters p;
+  p.seed = 1;
+  const Scenario s = GenerateScenario("forest", p);
+  const PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide, BodyShape());
+  State start, goal;
+  start.position = s.start;
+  Eigen::Vector3d heading = s.goal - s.start;
+  heading.z() = 0.0;
+  heading.normalize();
+  start.velocity = 1.0 * heading;
+  start.acceleration = 0.5 * heading;
+  goal.position = s.goal;
+  const PlanResult plan = PlanTrajectory(map, start, goal, BodyShape(), VehicleLimits{}, options);
+  ASSERT_EQ(plan.status, Status::kSuccess) << plan.message;
+  EXPECT_LT((plan.trajectory.Evaluate(0.0) - start.position).norm(), 1e-9);
+  EXPECT_LT((plan.trajectory.Evaluate(0.0, 1) - start.velocity).norm(), 1e-9);
+  EXPECT_NEAR(plan.start_yaw_rad, std::atan2(heading.y(), heading.x()), 1e-12);
+  ASSERT_TRUE(plan.refine.has_value());
+  const Eigen::Matrix3Xd& first = plan.trajectory.segment(0).coefficients();
+  const Eigen::Matrix3Xd& searched = plan.searched.segment(0).coefficients();
+  const bool first_refined = first.cols() != searched.cols() || first != searched;
+  // Measured: the first run is refined, and starts with the start's acceleration.
+  EXPECT_TRUE(first_refined) << plan.message;
+  if (first_refined) {
+    EXPECT_LT((plan.trajectory.Evaluate(0.0, 2) - start.acceleration).norm(), 1e-6);
+  }
+  VerifyOptions v;
+  v.yaw_fallback_rad = plan.start_yaw_rad;
+  const VerifyResult verdict = VerifyTrajectory(plan.trajectory, BodyShape(), s.ground_truth, v);
+  EXPECT_TRUE(verdict.ok()) << verdict.message;
+}
+
 // search.pos_vertex_fallback off is the paper's strict hierarchy: a Pos-SFC sample passes
 // Eq. 11 only, so no segment lying in Pos-SFCs alone is attitude-checked, and refinement
 // (whose runs are then the whole route) leaves every junction acceleration-continuous. With

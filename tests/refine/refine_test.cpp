@@ -572,6 +572,23 @@ TEST(RefineTrajectory, ZeroBoundaryAccelerationIsImposed) {
   EXPECT_LE(r.trajectory.Evaluate(r.trajectory.duration(), 2).norm(), 1e-9);
 }
 
+// kGiven (the default): the planner's start and goal accelerations, e.g. a replan's in flight.
+TEST(RefineTrajectory, GivenBoundaryAccelerationIsImposed) {
+  std::mt19937 rng(26);
+  RefineOptions o;
+  o.given_start_acceleration_mps2 = Eigen::Vector3d(1.0, -0.5, 0.25);
+  o.given_goal_acceleration_mps2 = Eigen::Vector3d(-0.5, 0.0, 0.5);
+  const Case c = RandomChain(rng, 10, {4}, o.d_safe_m, 0.4, 0.6);
+  const RefineResult r = RefineTrajectory(c.trajectory, c.corridor, o);
+  ExpectValidRefinement(c, r, o);
+  ASSERT_EQ(r.stats.runs_refined, 2u);
+  EXPECT_LE((r.trajectory.Evaluate(0.0, 2) - o.given_start_acceleration_mps2).norm(), 1e-9);
+  EXPECT_LE((r.trajectory.Evaluate(r.trajectory.duration(), 2) - o.given_goal_acceleration_mps2).norm(), 1e-9);
+  RefineOptions bad;
+  bad.given_start_acceleration_mps2.x() = std::nan("");
+  EXPECT_EQ(RefineTrajectory(c.trajectory, c.corridor, bad).status, Status::kInvalidInput);
+}
+
 TEST(RefineTrajectory, OnlyAttitudeAwareSegmentsIsANoOp) {
   std::mt19937 rng(27);
   RefineOptions o;

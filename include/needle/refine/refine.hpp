@@ -97,6 +97,10 @@ namespace needle {
 enum class BoundaryAcceleration {
   kSearched,  // the searched trajectory's own acceleration there (the first/last primitive's)
   kZero,      // hover-like: zero acceleration (gravity excluded)
+  // RefineOptions::given_start_acceleration_mps2 / given_goal_acceleration_mps2: the planner
+  // sets them to its start and goal states' accelerations (zero at rest, so the same as kZero
+  // there; a replan from a moving reference state starts with that state's acceleration).
+  kGiven,
 };
 
 // Whether the per-axis v, a, j limits bind the refined pieces. The paper imposes none in
@@ -118,12 +122,16 @@ struct RefineOptions {
   VehicleLimits limits;  // per-axis v, a, j of the refined pieces (paper sec. 5.2)
   LimitPolicy limit_policy = LimitPolicy::kEnforce;
 
-  // Default kZero at both ends: the vehicle starts and ends at rest, hovering (a = 0); the
-  // search's start acceleration is its first primitive's input (up to a_max while at rest),
-  // which the vehicle does not have, and its goal acceleration is whatever the shot ends
-  // with. kSearched reproduces the search's own boundary instead.
-  BoundaryAcceleration start_acceleration = BoundaryAcceleration::kZero;
-  BoundaryAcceleration goal_acceleration = BoundaryAcceleration::kZero;
+  // Default kGiven at both ends, with the planner's start and goal accelerations: zero when
+  // the vehicle starts and ends at rest, hovering; the reference state's own when a replan
+  // starts in flight (explore/). Not the search's: its start acceleration is its first
+  // primitive's input (up to a_max while at rest), which the vehicle does not have, and its
+  // goal acceleration is whatever the shot ends with. kSearched reproduces the search's own
+  // boundary instead.
+  BoundaryAcceleration start_acceleration = BoundaryAcceleration::kGiven;
+  BoundaryAcceleration goal_acceleration = BoundaryAcceleration::kGiven;
+  Eigen::Vector3d given_start_acceleration_mps2 = Eigen::Vector3d::Zero();
+  Eigen::Vector3d given_goal_acceleration_mps2 = Eigen::Vector3d::Zero();
 
   // Sampling of the constraints inside the QP: at least samples_per_piece per piece, and no
   // two samples further apart than max_sample_interval_s (the shot segment is long).
