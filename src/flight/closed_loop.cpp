@@ -148,8 +148,8 @@ std::string ScenarioFlightOptions::Validate() const {
   return "";
 }
 
-FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajectory& reference,
-                           double start_yaw_rad, const FlightOptions& options) {
+FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajectory& first_reference,
+                           double start_yaw_rad, const FlightOptions& options, const ReferenceUpdater& update) {
   if (!model) throw std::invalid_argument("FlyTrajectory: null model");
   FlightResult result;
   result.obstacle_geoms = model->obstacle_geom_count();
@@ -157,7 +157,7 @@ FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajecto
     result.message = "options: " + m;
     return result;
   }
-  if (reference.empty()) {
+  if (first_reference.empty()) {
     result.message = "empty reference trajectory";
     return result;
   }
@@ -179,6 +179,7 @@ FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajecto
   }
 
   QuadrotorSim sim(model);
+  Trajectory reference = first_reference;
   State initial = reference.StateAt(0.0);
   initial.yaw = start_yaw_rad;
   try {
@@ -190,8 +191,8 @@ FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajecto
   DfMpc mpc(options.mpc);
   ReferenceSampler sampler(reference, options.reference);
 
-  const double duration = reference.duration();
-  const auto steps = static_cast<std::size_t>(std::ceil((duration + options.settle_s) / period_s));
+  double duration = reference.duration();
+  auto steps = static_cast<std::size_t>(std::ceil((duration + options.settle_s) / period_s));
   result.log.reserve(steps);
   double commanded_thrust = sim.state().rotor_thrusts_n.sum() / vehicle.mass_kg;
   Eigen::Vector3d predicted_acceleration = initial.acceleration;
@@ -226,6 +227,24 @@ FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajecto
       case AccelerationFeedback::kPredicted:
         x.acceleration = predicted_acceleration;
         break;
+    }
+    if (update) {
+      if (std::optional<Trajectory> next = update(t, x)) {
+        const State now = reference.StateAt(t), then = next->StateAt(t);
+        const double mismatch = std::max({(now.position - then.position).norm(), (now.velocity - then.velocity).norm(),
+                                          (now.acceleration - then.acceleration).norm(),
+                                          (reference.StateAt(0.0).position - next->StateAt(0.0).position).norm()});
+        if (next->empty() || !(mismatch <= kReferenceSwitchTolerance)) {
+          result.status = Status::kInvalidInput;
+          result.message = "reference update at t = " + std::to_string(t) +
+                           " s does not continue the flown reference (mismatch " + std::to_string(mismatch) + ")";
+          break;
+        }
+        reference = std::move(*next);
+        sampler = ReferenceSampler(reference, options.reference);
+        duration = reference.duration();
+        steps = static_cast<std::size_t>(std::ceil((duration + options.settle_s) / period_s));
+      }
     }
     // The disturbance observer (FlightOptions): what the vehicle does against what was planned.
     disturbance += observer_gain * (estimate.acceleration_mps2 - predicted_acceleration - disturbance);
@@ -311,7 +330,8 @@ FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajecto
 }
 
 FlightResult FlyScenario(const Scenario& scenario, const Trajectory& reference,
-                         double start_yaw_rad, const ScenarioFlightOptions& options) {
+                         double start_yaw_rad, const ScenarioFlightOptions& options,
+                         const ReferenceUpdater& update) {
   FlightResult result;
   if (const std::string m = options.Validate(); !m.empty()) {
     result.message = "options: " + m;
@@ -335,7 +355,7 @@ FlightResult FlyScenario(const Scenario& scenario, const Trajectory& reference,
     result.message = "simulator: " + built.message;
     return result;
   }
-  return FlyTrajectory(built.model, reference, start_yaw_rad, options.flight);
+  return FlyTrajectory(built.model, reference, start_yaw_rad, options.flight, update);
 }
 
 std::vector<std::string> FlightCsvColumns() {

@@ -166,6 +166,45 @@ TEST(ClosedLoopTest, DrivingIntoAWallProducesContacts) {
   EXPECT_TRUE(FlyScenario(s, beside, 0.0).contact_free());
 }
 
+// A reference handed over in flight (ReferenceUpdater) is flown from then on, to its end.
+TEST(ClosedLoopTest, AnUpdatedReferenceIsFlownToItsEnd) {
+  const Trajectory gentle = Gentle();
+  const Eigen::Vector3d end = gentle.Evaluate(gentle.duration());
+  Trajectory longer = gentle;
+  longer.Append(MinimumJerk(end, end + Eigen::Vector3d(2, 0, 0), 3.0));
+  bool handed_over = false;
+  const ReferenceUpdater update = [&](double t, const State&) -> std::optional<Trajectory> {
+    if (t < 2.0 || handed_over) return std::nullopt;
+    handed_over = true;
+    return longer;
+  };
+  const FlightResult r = FlyScenario(FreeSpace(), gentle, 0.0, {}, update);
+  ASSERT_EQ(r.status, Status::kSuccess) << r.message;
+  EXPECT_NEAR(r.simulated_s, longer.duration() + 2.0, 1e-9);
+  EXPECT_LT((r.log.back().reference_position_m - (end + Eigen::Vector3d(2, 0, 0))).norm(), 1e-9);
+  EXPECT_LT(r.tracking.final_position_error_m, 0.02);
+  EXPECT_EQ(r.tracking.samples, 1051u);  // t = 0 .. 10.5 s: the metrics span the new reference
+}
+
+// An update that rewrites the past (here: the whole reference shifted by 1 cm) stops the
+// flight with kInvalidInput instead of jumping the controller's reference.
+TEST(ClosedLoopTest, AnUpdateThatChangesTheFlownReferenceIsRefused) {
+  const Trajectory gentle = Gentle();
+  Trajectory shifted;
+  for (const PolynomialSegment& s : gentle.segments()) {
+    Eigen::Matrix3Xd c = s.coefficients();
+    c.col(0) += Eigen::Vector3d(0.01, 0, 0);
+    shifted.Append(PolynomialSegment(c, s.duration(), s.type(), s.corridor_index()));
+  }
+  const ReferenceUpdater update = [&](double t, const State&) -> std::optional<Trajectory> {
+    if (t < 1.0) return std::nullopt;
+    return shifted;
+  };
+  const FlightResult r = FlyScenario(FreeSpace(), gentle, 0.0, {}, update);
+  EXPECT_EQ(r.status, Status::kInvalidInput);
+  EXPECT_NE(r.message.find("does not continue"), std::string::npos) << r.message;
+}
+
 TEST(ClosedLoopTest, CsvHasOneRowPerSampleAndTheDocumentedColumns) {
   const FlightResult r = FlyScenario(FreeSpace(), Gentle(), 0.0);
   const std::string path = std::string(NEEDLE_BINARY_DIR) + "/flight_test_log.csv";

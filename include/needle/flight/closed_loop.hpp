@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -154,11 +155,22 @@ struct FlightResult {
   bool contact_free() const { return contact_count == 0; }
 };
 
+// In-flight reference changes, for receding-horizon replanning (explore/): called before
+// every control step with the flight time and the state estimate; a returned trajectory
+// replaces the reference from that step on. Reference time is flight time throughout, so a
+// new reference holds the part already flown too (the caller stitches: flown part, then the
+// new plan); it must start where the old one did and agree with it at the current time in
+// p, v and a to kReferenceSwitchTolerance, or the flight stops with kInvalidInput. The flight
+// lasts until the last reference's end plus settle_s.
+using ReferenceUpdater = std::function<std::optional<Trajectory>(double time_s, const State& estimate)>;
+inline constexpr double kReferenceSwitchTolerance = 1e-6;  // m, m/s, m/s^2
+
 // Flies `reference` (starting at its first state, yaw start_yaw_rad) in `model`'s world.
 // The vehicle, its noise and wind and the physics options are the model's. Throws
 // std::invalid_argument for a null model.
 FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajectory& reference,
-                           double start_yaw_rad, const FlightOptions& options = {});
+                           double start_yaw_rad, const FlightOptions& options = {},
+                           const ReferenceUpdater& update = {});
 
 // What FlyScenario needs to build the simulated world.
 struct ScenarioFlightOptions {
@@ -176,8 +188,11 @@ struct ScenarioFlightOptions {
 
 // Builds the MuJoCo world from the scenario's ground truth (ObstaclesFromScenario; the
 // occupied voxels when it has none) and flies the reference in it.
+// With `update`, the voxels of a point-cloud-only scenario are kept near the first reference
+// only: replanned flights need the scenario's ground truth.
 FlightResult FlyScenario(const Scenario& scenario, const Trajectory& reference,
-                         double start_yaw_rad, const ScenarioFlightOptions& options = {});
+                         double start_yaw_rad, const ScenarioFlightOptions& options = {},
+                         const ReferenceUpdater& update = {});
 
 // The log as CSV: a header row, then one row per sample (columns in FlightCsvColumns()).
 std::string FlightCsv(const FlightResult& result);
