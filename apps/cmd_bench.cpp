@@ -13,6 +13,7 @@
 
 #include "cli_common.hpp"
 #include "needle/core/flatness.hpp"
+#include "needle/explore/explore.hpp"
 #include "needle/flight/closed_loop.hpp"
 #include "needle/flight/waypoint_trajectory.hpp"
 #include "needle/refine/bridge_feasibility.hpp"
@@ -647,6 +648,107 @@ std::vector<Table> SuiteFlight(const BenchArgs& args) {
   return {t, per_run, ObserverTable()};
 }
 
+// Flight in unknown environments (explore.hpp) against flight on the known map, on the same
+// forest seeds in the same run: the known row plans once on the whole map and flies it; the
+// unknown rows start knowing nothing, sense with the range sensor and replan in flight, at
+// the default range and at a longer one. Every flown reference goes through the verifier.
+std::vector<Table> SuiteUnknown(const BenchArgs& args) {
+  Table t{"Forest flights, map known vs unknown (sensed and replanned in flight)",
+          {"variant", "runs", "reference_verified", "flown_without_contact", "safe_and_clean", "contacts_total",
+           "te_median_s", "max_error_median_m", "replans_median", "replans_failed_total", "late_total",
+           "emergency_stops_total", "plan_ms_median", "v_max_mps"}, {}};
+  Table per_run{"unknown: every run", {"variant", "seed", "status", "verdict", "contacts", "max_error_m", "te_s",
+                                      "replans", "replans_failed", "late", "emergency_stops", "plan_ms_median",
+                                      "known_fraction"}, {}};
+  struct Variant {
+    std::string label;
+    std::optional<double> sensing_range_m;  // nullopt: the map is known
+    bool occlusion = false;
+  };
+  const std::vector<Variant> variants = {{"known map", std::nullopt},
+                                         {"unknown, sensing 6 m", 6.0},
+                                         {"unknown, sensing 10 m", 10.0},
+                                         {"unknown, 6 m, line of sight", 6.0, true}};
+  const PlannerOptions planner = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  Progress progress("unknown", variants.size() * static_cast<std::size_t>(args.forest_seeds));
+  for (const Variant& v : variants) {
+    std::size_t verified = 0, clean = 0, both = 0, contacts = 0, failed = 0, late = 0, stops = 0;
+    std::vector<double> te, error, replans, plan_ms;
+    double v_max = VehicleLimits{}.max_velocity_mps;
+    for (int seed = 1; seed <= args.forest_seeds; ++seed) {
+      ScenarioParameters p;
+      p.seed = static_cast<std::uint64_t>(seed);
+      const Problem problem = MakeProblem("forest", p, BodyShape());
+      Trajectory reference;
+      double start_yaw = 0.0;
+      FlightResult flight;
+      std::string status;
+      std::vector<std::string> row_tail;
+      if (!v.sensing_range_m) {
+        const CaseResult r = RunCase(problem, planner, 1);
+        status = std::string(ToString(r.plan.status));
+        if (r.plan.status == Status::kSuccess) {
+          reference = r.plan.trajectory;
+          start_yaw = r.plan.start_yaw_rad;
+          flight = FlyScenario(problem.scenario, reference, start_yaw);
+          plan_ms.push_back(r.plan.timing.total_ms);
+        }
+        row_tail = {"0", "0", "0", "0", F(r.plan.timing.total_ms, 1), "1"};
+      } else {
+        ExploreOptions o;
+        o.sensing_range_m = *v.sensing_range_m;
+        o.occlusion = v.occlusion;
+        o.planner = planner;
+        o.flight.flight.mpc.boxes = MpcBoxes::FromLimits(problem.limits);
+        const ExploreResult e = FlyUnknownScenario(problem.scenario, problem.body, problem.limits, o);
+        status = std::string(ToString(e.status));
+        v_max = e.planning_max_velocity_mps;
+        std::vector<double> ms;
+        for (const ReplanRecord& r : e.replans) ms.push_back(r.plan_ms);
+        plan_ms.insert(plan_ms.end(), ms.begin(), ms.end());
+        const std::size_t attempted = e.replans.empty() ? 0 : e.replans.size() - 1;
+        failed += attempted - e.replans_succeeded;
+        late += e.replans_late;
+        stops += e.emergency_stops;
+        replans.push_back(static_cast<double>(attempted));
+        if (!e.reference.empty()) {
+          reference = e.reference;
+          start_yaw = e.start_yaw_rad;
+          flight = e.flight;
+        }
+        row_tail = {std::to_string(attempted), std::to_string(attempted - e.replans_succeeded),
+                    std::to_string(e.replans_late), std::to_string(e.emergency_stops), F(Median(ms), 1),
+                    F(static_cast<double>(e.known_points) / static_cast<double>(std::max<std::size_t>(1, e.world_points)), 3)};
+      }
+      progress.Step();
+      std::string verdict = "-";
+      if (!reference.empty()) {
+        const VerifyResult verify = VerifyPlan(problem, reference, start_yaw);
+        verdict = !verify.collision_free ? "COLLISION" : (!verify.limits_ok ? "LIMITS" : "safe");
+        const bool flown = flight.status == Status::kSuccess;
+        verified += verify.ok();
+        clean += flown && flight.contact_free();
+        both += verify.ok() && flown && flight.contact_free();
+        contacts += flight.contact_count;
+        te.push_back(reference.duration());
+        if (flown) error.push_back(flight.tracking.position_max_m);
+      }
+      std::vector<std::string> row = {v.label, std::to_string(seed), status, verdict,
+                                      reference.empty() ? "-" : std::to_string(flight.contact_count),
+                                      reference.empty() ? "-" : F(flight.tracking.position_max_m, 3),
+                                      reference.empty() ? "-" : F(reference.duration())};
+      row.insert(row.end(), row_tail.begin(), row_tail.end());
+      per_run.rows.push_back(row);
+    }
+    const int n = args.forest_seeds;
+    t.rows.push_back({v.label, std::to_string(n), fmt::format("{}/{}", verified, n), fmt::format("{}/{}", clean, n),
+                      fmt::format("{}/{}", both, n), std::to_string(contacts), F(Median(te)), F(Median(error), 3),
+                      v.sensing_range_m ? F(Median(replans), 0) : "-", std::to_string(failed), std::to_string(late),
+                      std::to_string(stops), F(Median(plan_ms), 1), F(v_max)});
+  }
+  return {t, per_run};
+}
+
 int RunBench(const BenchArgs& args) {
   std::vector<Table> tables;
   if (args.suite == "gap") tables = SuiteGap(args);
@@ -656,6 +758,7 @@ int RunBench(const BenchArgs& args) {
   else if (args.suite == "office") tables = SuiteMaps(args, "office");
   else if (args.suite == "ablation") tables = SuiteAblation(args);
   else if (args.suite == "flight") tables = SuiteFlight(args);
+  else if (args.suite == "unknown") tables = SuiteUnknown(args);
   else throw CliError(Status::kInvalidInput, "unknown bench suite '" + args.suite + "'");
   std::filesystem::create_directories(args.csv_dir);
   for (std::size_t i = 0; i < tables.size(); ++i) {
@@ -683,9 +786,9 @@ int RunBench(const BenchArgs& args) {
 void RegisterBenchCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* bench = app.add_subcommand("bench", "Reproduce the paper's experiments (tables on stdout, CSV files)");
-  bench->add_option("suite", args->suite, "gap, window, table1, forest, office, ablation or flight")
+  bench->add_option("suite", args->suite, "gap, window, table1, forest, office, ablation, flight or unknown")
       ->required()
-      ->check(CLI::IsMember({"gap", "window", "table1", "forest", "office", "ablation", "flight"}));
+      ->check(CLI::IsMember({"gap", "window", "table1", "forest", "office", "ablation", "flight", "unknown"}));
   bench->add_option("--csv-dir", args->csv_dir, "Folder for the CSV files")->capture_default_str();
   bench->add_option("--repeats", args->repeats, "Plans per case for the median time")->capture_default_str()->check(CLI::PositiveNumber);
   bench->add_option("--seeds", args->forest_seeds, "Forest seeds 1..N")->capture_default_str()->check(CLI::PositiveNumber);

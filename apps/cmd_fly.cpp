@@ -3,11 +3,13 @@
 #include <fmt/core.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 
 #include "cli_common.hpp"
+#include "needle/explore/explore.hpp"
 #include "needle/flight/closed_loop.hpp"
 #include "needle/flight/waypoint_trajectory.hpp"
 #include "needle/sim/vehicle_params.hpp"
@@ -35,6 +37,9 @@ struct FlyArgs {
   std::string wind_mean;
   bool noise = false;
   std::uint64_t sim_seed = 1;
+  // Unknown environment (explore.hpp): sense, map and replan in flight.
+  bool unknown = false;
+  ExploreOptions explore;
 };
 
 // Where the reference came from, as a PlanResult so that PlanSummary applies unchanged.
@@ -215,9 +220,106 @@ void WriteHtml(const FlyArgs& args, const Problem& problem, const Reference& ref
   spdlog::info("wrote {}", args.html_out);
 }
 
+nlohmann::json ExploreJson(const ExploreResult& e) {
+  nlohmann::json replans = nlohmann::json::array();
+  std::vector<double> plan_ms;
+  for (const ReplanRecord& r : e.replans) {
+    replans.push_back({{"time_s", r.time_s}, {"start_time_s", r.start_time_s}, {"status", std::string(ToString(r.status))},
+                       {"message", r.message}, {"plan_ms", r.plan_ms}, {"known_points", r.known_points},
+                       {"late", r.late}, {"threatened", r.threatened}});
+    plan_ms.push_back(r.plan_ms);
+  }
+  std::sort(plan_ms.begin(), plan_ms.end());
+  const double median_ms = plan_ms.empty() ? 0.0 : plan_ms[plan_ms.size() / 2];
+  return {{"replans", replans},
+          {"replans_attempted", e.replans.empty() ? 0 : e.replans.size() - 1},
+          {"replans_succeeded", e.replans_succeeded},
+          {"replans_late", e.replans_late},
+          {"emergency_stops", e.emergency_stops},
+          {"planning_max_velocity_mps", e.planning_max_velocity_mps},
+          {"plan_ms_median", median_ms},
+          {"plan_ms_max", plan_ms.empty() ? 0.0 : plan_ms.back()},
+          {"known_points", e.known_points},
+          {"world_points", e.world_points}};
+}
+
+// `needle fly --unknown`: the explore stage; the flown reference is verified afterwards.
+int RunFlyUnknown(const FlyArgs& args, const Problem& problem, const ScenarioFlightOptions& flight) {
+  if (!args.trajectory_in.empty() || !args.reference.empty()) {
+    throw CliError(Status::kInvalidInput, "--unknown plans in flight: it excludes --trajectory and --reference");
+  }
+  if (problem.scenario.ground_truth.empty()) {
+    throw CliError(Status::kInvalidInput, "--unknown needs a scenario with ground-truth geometry (not a bare --map)");
+  }
+  ExploreOptions options = args.explore;
+  options.planner = ResolvePlannerOptions(args.planner, problem);
+  options.flight = flight;
+  if (auto m = options.Validate(); !m.empty()) throw CliError(Status::kInvalidInput, m);
+  const ExploreResult e = FlyUnknownScenario(problem.scenario, problem.body, problem.limits, options);
+  if (e.status == Status::kInvalidInput) throw CliError(e.status, "fly --unknown: " + e.message);
+  nlohmann::json summary;
+  summary["status"] = std::string(ToString(e.status));
+  summary["message"] = e.message;
+  summary["reference_source"] = "replanned";
+  summary["explore"] = ExploreJson(e);
+  if (e.status != Status::kSuccess && e.reference.empty()) {
+    if (args.json) {
+      std::printf("%s\n", summary.dump().c_str());
+    } else {
+      std::printf("status      %s %s\n", summary["status"].get<std::string>().c_str(), e.message.c_str());
+    }
+    return ExitCodeFor(e.status);
+  }
+  const VerifyResult verify = VerifyPlan(problem, e.reference, e.start_yaw_rad);
+  PlanResult as_plan;
+  as_plan.status = e.status;
+  as_plan.message = e.message;
+  as_plan.trajectory = e.reference;
+  as_plan.start_yaw_rad = e.start_yaw_rad;
+  nlohmann::json plan_summary = PlanSummary(as_plan, verify);
+  plan_summary.update(summary);
+  plan_summary.update(FlightJson(e.flight, flight, "replanned"));
+  if (args.json) {
+    std::printf("%s\n", plan_summary.dump().c_str());
+  } else {
+    const nlohmann::json& x = plan_summary["explore"];
+    std::printf("explore     sensing %.1f m%s, v_max %.2f m/s per axis, replan every %.2f s (commit %.2f s): "
+                "%zu of %zu replans succeeded, %zu late, %zu emergency stops; plan median %.1f ms, max %.1f ms; "
+                "saw %zu of %zu voxels\n",
+                options.sensing_range_m, options.occlusion ? " in line of sight" : "", e.planning_max_velocity_mps,
+                options.replan_period_s, options.commit_time_s, x["replans_succeeded"].get<std::size_t>(),
+                x["replans_attempted"].get<std::size_t>(), x["replans_late"].get<std::size_t>(), e.emergency_stops,
+                x["plan_ms_median"].get<double>(), x["plan_ms_max"].get<double>(), e.known_points, e.world_points);
+    PrintHuman(plan_summary, e.flight);
+  }
+  if (!args.log_path.empty()) {
+    const WriteFlightCsvResult w = WriteFlightCsv(e.flight, args.log_path);
+    if (w.status != Status::kSuccess) throw CliError(w.status, "--log: " + w.message);
+    spdlog::info("wrote {} ({} rows)", args.log_path, w.rows);
+  }
+  if (!args.html_out.empty()) {
+    Reference ref;
+    ref.plan = as_plan;
+    ref.source = "replanned";
+    WriteHtml(args, problem, ref, e.flight, plan_summary);
+  }
+  if (!verify.ok()) spdlog::warn("the flown reference failed the independent verifier: {}", verify.message);
+  if (e.flight.status != Status::kSuccess) {
+    spdlog::error("flight: {}", e.flight.message);
+    return kExitUnsafe;
+  }
+  if (!e.flight.contact_free()) {
+    spdlog::error("the flown body touched an obstacle {} time(s), first at t = {:.3f} s", e.flight.contact_count,
+                  e.flight.first_contact_time_s.value_or(0.0));
+    return kExitUnsafe;
+  }
+  return verify.ok() ? kExitOk : kExitUnsafe;
+}
+
 int RunFly(const FlyArgs& args) {
   const Problem problem = ResolveProblem(args.problem);
   const ScenarioFlightOptions options = MakeFlightOptions(args, problem);
+  if (args.unknown) return RunFlyUnknown(args, problem, options);
   const Reference ref = MakeReference(args, problem);
   if (ref.plan.status != Status::kSuccess) {
     nlohmann::json summary = PlanSummary(ref.plan, std::nullopt);
@@ -288,6 +390,19 @@ void RegisterFlyCommand(CLI::App& app, int& exit_code) {
   fly->add_option("--wind-mean", args->wind_mean, "Mean wind x,y,z (m/s)");
   fly->add_flag("--noise", args->noise, "Add state-estimate noise (1 cm, 3 cm/s, 0.005 rad, 0.02 rad/s, accelerometer 0.1 m/s^2)");
   fly->add_option("--sim-seed", args->sim_seed, "Seed of the estimate noise and the gusts")->capture_default_str();
+  fly->add_flag("--unknown", args->unknown,
+                "Unknown environment: start knowing nothing, sense with a range sensor and replan in flight");
+  fly->add_option("--sensing-range", args->explore.sensing_range_m, "--unknown: sensor range (m)")
+      ->capture_default_str();
+  fly->add_option("--replan-period", args->explore.replan_period_s, "--unknown: time between replans (s)")
+      ->capture_default_str();
+  fly->add_option("--commit-time", args->explore.commit_time_s,
+                  "--unknown: a replan starts from the reference this far ahead (s)")
+      ->capture_default_str();
+  fly->add_flag("--occlusion", args->explore.occlusion,
+                "--unknown: the sensor sees only what is in line of sight (default: every voxel in range)");
+  fly->add_flag("!--no-speed-cap", args->explore.cap_speed_to_sensing,
+                "--unknown: plan at the full v_max, not at the speed that can stop within the sensing range");
   fly->callback([args, &exit_code] { exit_code = RunGuarded(args->json, [&] { return RunFly(*args); }); });
 }
 

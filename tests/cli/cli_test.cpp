@@ -279,4 +279,27 @@ TEST(Cli, FlyObserverOptionIsReportedAndChecked) {
   EXPECT_NE(bad.out.find("disturbance_observer_time_constant_s"), std::string::npos) << bad.out;
 }
 
+// An unknown environment: sensed and replanned in flight; the flown reference is verified.
+TEST(Cli, FlyUnknownReplansAndVerifiesTheFlownReference) {
+  const RunResult r = RunNeedle("fly forest --unknown --json");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["reference_source"], "replanned");
+  EXPECT_GE(j["explore"]["replans_succeeded"].get<int>(), 10);
+  EXPECT_LT(j["explore"]["known_points"].get<int>(), j["explore"]["world_points"].get<int>());
+  EXPECT_TRUE(j["verify"]["collision_free"].get<bool>());
+  EXPECT_EQ(j["contacts"]["count"].get<int>(), 0);
+  const RunResult blind = RunNeedle("fly forest --unknown --sensing-range 0 --json");
+  EXPECT_EQ(blind.exit_code, kExitInvalidInput);
+  EXPECT_NE(blind.out.find("sensing_range_m"), std::string::npos) << blind.out;
+  const RunResult both = RunNeedle("fly forest --unknown --reference plan --json");
+  EXPECT_EQ(both.exit_code, kExitInvalidInput);
+  const std::string cloud = TempFile("unknown.pcd",
+                                     "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+                                     "WIDTH 1\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1\nDATA ascii\n5 5 1\n");
+  const RunResult bare = RunNeedle("fly --map " + cloud + " --start 1,1,1 --goal 9,9,1 --unknown --json");
+  EXPECT_EQ(bare.exit_code, kExitInvalidInput) << bare.out << bare.err;
+  EXPECT_NE(bare.out.find("ground-truth"), std::string::npos) << bare.out;
+}
+
 }  // namespace

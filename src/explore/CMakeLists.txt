@@ -1,0 +1,1 @@
+needle_add_stage(explore DEPENDS needle_core needle_map needle_scenario needle_planner needle_flight)

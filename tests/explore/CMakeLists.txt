@@ -1,0 +1,1 @@
+needle_add_test(explore LIBS needle_explore needle_scenario needle_verify)
