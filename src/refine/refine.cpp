@@ -26,6 +26,9 @@ std::string FormatScale(double scale) {
 
 using refine_internal::JunctionState;
 using refine_internal::Run;
+using refine_internal::CandidatePolytopes;
+using refine_internal::IntervalPolytopes;
+using refine_internal::SampleCount;
 using refine_internal::StateOf;
 
 // Slack of the exact post-solve certificate: floating-point rounding only. The QP keeps
@@ -33,8 +36,6 @@ using refine_internal::StateOf;
 constexpr double kCertificateTolerance = 1e-9;
 // Sample counts double on every retry; more doublings than this is never useful.
 constexpr int kMaxSampleDoublings = 8;
-// Relative slack when comparing retiming scales (the schedule ends exactly at the maximum).
-constexpr double kScaleEps = 1e-9;
 // Upper bound of max_retime_scale: beyond it the run is so slow that fallback is the answer.
 constexpr double kMaxRetimeScaleBound = 100.0;
 // Slack of the screen (m/s): rounding only, so that it never rejects what could certify.
@@ -60,54 +61,6 @@ PolynomialSegment QuinticPiece(const JunctionState& from, const JunctionState& t
     c.row(ax) = (M * s).transpose();
   }
   return PolynomialSegment(std::move(c), duration, type, corridor_index);
-}
-
-int SampleCount(double duration, int samples_per_piece, double max_interval_s) {
-  return std::max(samples_per_piece, static_cast<int>(std::ceil(duration / max_interval_s)));
-}
-
-// The Pos-SFCs a position-only segment may occupy: the search attributes samples in corridor
-// order, from the polytope the previous segment ended in up to the one this segment ends in
-// (its corridor_index), so a segment crossing a polytope boundary lies in their union.
-std::vector<std::size_t> CandidatePolytopes(const Trajectory& searched, const Corridor& corridor,
-                                            std::size_t k) {
-  const std::size_t hi = *searched.segment(k).corridor_index();
-  std::size_t lo = k == 0 ? 0 : searched.segment(k - 1).corridor_index().value_or(hi);
-  lo = std::min(lo, hi);
-  std::vector<std::size_t> out;
-  for (std::size_t i = lo; i <= hi; ++i) {
-    if (corridor.polytopes[i].type == SegmentType::kPositionOnly) out.push_back(i);
-  }
-  if (out.empty()) out.push_back(hi);
-  return out;
-}
-
-// Eq. 25f made precise for pieces that cross polytopes: the piece's duration is split into
-// `intervals` equal parts and each part gets the polytope that holds the searched segment
-// there (exactly, with d_safe; the latest in corridor order if several, the least violated
-// if none). A segment wholly inside its own corridor_index polytope keeps that one throughout.
-std::vector<std::size_t> IntervalPolytopes(const PolynomialSegment& seg, const Corridor& corridor,
-                                           const std::vector<std::size_t>& candidates,
-                                           int intervals, double d_safe) {
-  const std::size_t own = *seg.corridor_index();
-  if (candidates.size() == 1 ||
-      IsContained(seg, corridor.polytopes[own].polytope, d_safe, 0.0, seg.duration(), 0.0)) {
-    return std::vector<std::size_t>(intervals, own);
-  }
-  std::vector<std::size_t> out(intervals);
-  for (int j = 0; j < intervals; ++j) {
-    const double t0 = seg.duration() * j / intervals;
-    const double t1 = std::min(seg.duration(), seg.duration() * (j + 1) / intervals);
-    double best = std::numeric_limits<double>::infinity();
-    for (std::size_t c : candidates) {
-      const double v = CertifyContainment(seg, corridor.polytopes[c].polytope, d_safe, t0, t1).max_violation_m;
-      if (v <= 0.0 || v < best) {
-        best = std::min(best, v);
-        out[j] = c;
-      }
-    }
-  }
-  return out;
 }
 
 std::string RunName(const Run& run) {
@@ -274,14 +227,7 @@ RefineResult RefineTrajectory(const Trajectory& searched, const Corridor& corrid
 
   // The retiming schedule (Eq. 20-21: the searched durations are the initial allocation):
   // 1, g, g^2, ... below max_retime_scale, then max_retime_scale itself.
-  std::vector<double> scales{1.0};
-  if (options.retime_enabled) {
-    for (double s = options.retime_scale_growth; s < options.max_retime_scale * (1.0 - kScaleEps);
-         s *= options.retime_scale_growth) {
-      scales.push_back(s);
-    }
-    if (options.max_retime_scale > 1.0) scales.push_back(options.max_retime_scale);
-  }
+  const std::vector<double> scales = refine_internal::RetimeSchedule(options);
 
   refine_internal::MinJerkRunSolver solver;
   std::string fallbacks;
