@@ -88,6 +88,11 @@ bool AxisImpossible(double p0, double v0, double a0, double p1, double v1, doubl
 
 }  // namespace
 
+double VerticalAccelerationFloor(const VehicleLimits& limits) {
+  return std::max(-limits.max_acceleration_mps2,
+                  std::max(0.0, limits.min_thrust_acc_mps2 * std::cos(limits.max_tilt_rad)) - kGravity);
+}
+
 std::string BridgeFeasibilityOptions::Validate() const {
   if (cells < 2 || cells > kMaxCells) return "cells must be in [2, " + std::to_string(kMaxCells) + "]";
   if (!(std::isfinite(tolerance) && tolerance >= 0.0)) return "tolerance must be finite and >= 0";
@@ -116,9 +121,7 @@ BridgeFeasibilityResult CheckBridgeFeasibility(const Eigen::Matrix3d& from, cons
   }
   result.status = Status::kSuccess;
   for (int ax = 0; ax < 3; ++ax) {
-    // As in refinement: a_z >= min thrust - g keeps the thrust above its minimum.
-    const double a_lo = ax == 2 ? std::max(-limits.max_acceleration_mps2, limits.min_thrust_acc_mps2 - kGravity)
-                                : -limits.max_acceleration_mps2;
+    const double a_lo = ax == 2 ? VerticalAccelerationFloor(limits) : -limits.max_acceleration_mps2;
     if (AxisImpossible(from(ax, 0), from(ax, 1), from(ax, 2), to(ax, 0), to(ax, 1), to(ax, 2), duration_s,
                        a_lo, limits, options)) {
       result.impossible = true;

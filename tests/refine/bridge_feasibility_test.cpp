@@ -117,22 +117,29 @@ TEST(BridgeFeasibility, CatchesADisplacementTheVelocityScreenLetsThrough) {
   EXPECT_FALSE(CheckBridgeFeasibility(from, to, 0.2, limits).impossible);
 }
 
-// The z axis keeps a_z >= min thrust - g: holding -9 m/s^2 (within +-a_max) is a free fall
-// the rotors cannot fly.
+// The z axis keeps a_z above the floor refinement's certificate implies (min thrust 2 m/s^2 at
+// the 80 deg tilt limit: a_z >= 2 cos(1.4) - 9.81 = -9.47): holding -9.6 m/s^2 (within
+// +-a_max) is a free fall the rotors cannot fly. Holding -9.3 is below min thrust - g (-7.81)
+// but flyable tilted (thrust 2 m/s^2 needs |a_xy| = 1.9 at a_z + g = 0.51), so not excluded.
 TEST(BridgeFeasibility, HoldsTheMinimumThrustOnTheVerticalAxis) {
-  const VehicleLimits limits;  // min thrust 2 m/s^2: a_z >= -7.81
-  Eigen::Matrix3d from = Eigen::Matrix3d::Zero(), to = Eigen::Matrix3d::Zero();
+  const VehicleLimits limits;
+  EXPECT_NEAR(VerticalAccelerationFloor(limits), 2.0 * std::cos(1.4) - 9.81, 1e-12);
+  auto holding = [](double a, double T, int axis) {
+    Eigen::Matrix3d from = Eigen::Matrix3d::Zero(), to = Eigen::Matrix3d::Zero();
+    to(axis, 1) = a * T;
+    to(axis, 0) = 0.5 * a * T * T;
+    from(axis, 2) = to(axis, 2) = a;
+    return std::make_pair(from, to);
+  };
   const double T = 1.0;
-  to(2, 1) = -9.0 * T;
-  to(2, 0) = -4.5 * T * T;
-  from(2, 2) = to(2, 2) = -9.0;
+  const auto [from, to] = holding(-9.6, T, 2);
   const BridgeFeasibilityResult r = CheckBridgeFeasibility(from, to, T, limits);
   EXPECT_TRUE(r.impossible);
   EXPECT_EQ(r.axis, 2);
-  Eigen::Matrix3d lateral = Eigen::Matrix3d::Zero(), lateral_to = Eigen::Matrix3d::Zero();
-  lateral.row(0) = from.row(2);
-  lateral_to.row(0) = to.row(2);
+  const auto [lateral, lateral_to] = holding(-9.6, T, 0);
   EXPECT_FALSE(CheckBridgeFeasibility(lateral, lateral_to, T, limits).impossible);
+  const auto [tilted, tilted_to] = holding(-9.3, T, 2);
+  EXPECT_FALSE(CheckBridgeFeasibility(tilted, tilted_to, T, limits).impossible);
 }
 
 TEST(BridgeFeasibility, InvalidInputIsReportedNotDecided) {

@@ -6,9 +6,16 @@
 // Refinement (refine.hpp) keeps a position-only span's boundary states (p, v, a) fixed: they
 // are the attitude-aware segments' (Eq. 25b-d). A C2 span between them exists within the
 // limits only if, on every axis, some jerk profile j(t) with |j| <= j_max takes (p0, v0, a0)
-// to (p1, v1, a1) in the span's duration T with |a| <= a_max (a_z >= min thrust - g) and
+// to (p1, v1, a1) in the span's duration T with |a| <= a_max (a_z >= the floor below) and
 // |v| <= v_max on the way. The corridor (Eq. 25f) is left out, which only enlarges the set, so
 // "impossible" here means impossible for refinement too, whatever its solver.
+//
+// The vertical floor. Refinement's exact certificate holds the collective thrust
+// |a + g e3| >= min_thrust, a_z + g > 0 and the tilt (|a_xy| <= tan(max_tilt) (a_z + g));
+// together they imply a_z + g >= max(0, min_thrust cos(max_tilt)), and with |a_z| <= a_max the
+// floor is max(-a_max, max(0, min_thrust cos(max_tilt)) - g) (VerticalAccelerationFloor).
+// min_thrust - g, the row refinement's QP holds at its samples, is not implied: a certified
+// piece may go below it while it tilts (|a_xy| then carries the thrust).
 //
 // Method: a linear programme per axis in the jerk's integrals over N equal cells,
 // c_k = int_cell j dt, |c_k| <= j_max h (h = T / N). The acceleration at the cell ends is
@@ -44,6 +51,9 @@ struct BridgeFeasibilityResult {
   int axis = -1;            // the first axis proven impossible (0 x, 1 y, 2 z)
   std::string message;
 };
+
+// The lowest vertical acceleration refinement's certificate allows (above), m/s^2.
+double VerticalAccelerationFloor(const VehicleLimits& limits);
 
 // `from` and `to` are (p, v, a) per axis: column 0 position, 1 velocity, 2 acceleration.
 BridgeFeasibilityResult CheckBridgeFeasibility(const Eigen::Matrix3d& from, const Eigen::Matrix3d& to,
