@@ -455,7 +455,7 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
   Table t{"Search only vs search + refinement (paper sec. 5.1.1, Fig. 5), each flown closed loop",
           {"scenario", "variant", "status", "c2_pos_junctions", "att_jump_pos_junctions_deg", "acc_jump_pos_junctions",
            "att_jump_att_junctions_deg", "f_1e3", "te_s", "refine_ms", "runs_refined/runs",
-           "forced_jump_runs", "verdict", "flown_contacts", "flown_max_error_m"}, {}};
+           "forced_jump_runs", "forced_with_corridor_runs", "verdict", "flown_contacts", "flown_max_error_m"}, {}};
   struct Case {
     std::string label, scenario;
     ScenarioParameters p;
@@ -481,12 +481,12 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
   // follow the reference is what the junctions cost in the end.
   auto add_row = [&](const Case& c, const Problem& problem, const std::string& variant, const Trajectory& trajectory,
                      const std::vector<std::size_t>& source, double start_yaw, const std::string& refine_ms, const std::string& runs,
-                     const std::string& forced, const std::string& verdict) {
+                     const std::string& forced, const std::string& forced_corridor, const std::string& verdict) {
     const JunctionJumps j = MeasureJunctions(trajectory, source, start_yaw);
     std::vector<std::string> row = {c.label, variant, "success", fmt::format("{}/{}", j.pos_junctions_continuous, j.pos_junctions),
                                     F(j.attitude_deg, 1), F(j.acceleration), F(j.fixed_attitude_deg, 1),
                                     F(trajectory.JerkCost() / 1000.0), F(trajectory.duration()), refine_ms, runs, forced,
-                                    verdict};
+                                    forced_corridor, verdict};
     const FlightResult f = FlyScenario(problem.scenario, trajectory, start_yaw);
     row.push_back(f.status == Status::kSuccess ? std::to_string(f.contact_count) : std::string(ToString(f.status)));
     row.push_back(f.status == Status::kSuccess ? F(f.tracking.position_max_m, 3) : "-");
@@ -496,12 +496,16 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
                          const PlannerOptions& options, const CaseResult& r) {
     if (r.plan.status != Status::kSuccess) return;
     const std::string runs = r.plan.refine ? fmt::format("{}/{}", r.plan.refine->runs_refined, r.plan.refine->runs) : "-";
-    // Forced jumps (bridge_feasibility.hpp), against the limits the planner refined with.
+    // Forced jumps (bridge_feasibility.hpp), against the limits and the corridor the planner
+    // refined with: by the limits alone, and by the limits or the limits and the corridor.
     RefineOptions refine = options.refine;
     refine.limits = problem.limits;
-    const ForcedJumpCount forced = CountForcedJumps(r.plan.searched, r.plan.trajectory, r.plan.source_segment, refine);
+    refine.d_safe_m = r.plan.corridor.d_safe_m;
+    const ForcedJumpCount forced =
+        CountForcedJumps(r.plan.searched, r.plan.trajectory, r.plan.source_segment, r.plan.corridor.corridor, refine);
     add_row(c, problem, variant, r.plan.trajectory, r.plan.source_segment, r.plan.start_yaw_rad, F(r.plan.timing.refine_ms, 3), runs,
-            fmt::format("{}/{}", forced.forced_runs, forced.discontinuous_runs), Verdict(r));
+            fmt::format("{}/{}", forced.forced_runs, forced.discontinuous_runs),
+            fmt::format("{}/{}", forced.forced_with_corridor_runs, forced.discontinuous_runs), Verdict(r));
   };
   Progress progress("ablation", cases.size());
   for (const auto& c : cases) {
@@ -510,13 +514,13 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
     const CaseResult r = RunCase(problem, options, args.repeats);
     progress.Step();
     if (r.plan.status != Status::kSuccess) {
-      t.rows.push_back({c.label, "both", std::string(ToString(r.plan.status)), "-", "-", "-", "-", "-", "-", "-", "-", "-", "-", "-", "-"});
+      t.rows.push_back({c.label, "both", std::string(ToString(r.plan.status)), "-", "-", "-", "-", "-", "-", "-", "-", "-", "-", "-", "-", "-"});
       continue;
     }
     const VerifyResult searched_verify = VerifyPlan(problem, r.plan.searched, r.plan.start_yaw_rad);
     std::vector<std::size_t> own(r.plan.searched.size());
     for (std::size_t i = 0; i < own.size(); ++i) own[i] = i;
-    add_row(c, problem, "search only", r.plan.searched, own, r.plan.start_yaw_rad, "-", "-", "-",
+    add_row(c, problem, "search only", r.plan.searched, own, r.plan.start_yaw_rad, "-", "-", "-", "-",
             searched_verify.ok() ? "safe" : (searched_verify.collision_free ? "LIMITS" : "COLLISION"));
     add_refined(c, problem, "search + refine", options, r);
     // The paper's Eq. 25 has no v, a, j rows (it leaves the limits to the MPC): the same
