@@ -25,7 +25,6 @@ constexpr int kPrimalInfeasible = -3;
 constexpr int kProofCells[] = {200, 1000};
 // The corridor LP is denser (its position rows, 3 axes); 400 cells cost ~0.4 s, 1000 ~2 s.
 constexpr int kCorridorProofCells[] = {200, 400};
-static_assert(std::size(kProofCells) == std::size(kCorridorProofCells));
 // Slack when comparing scales of the grid and of the schedule (as refinement's kScaleEps).
 constexpr double kScaleEps = 1e-9;
 
@@ -420,17 +419,20 @@ ForcedJumpCount CountForcedJumps(const Trajectory& searched, const Trajectory& r
     return (a.Evaluate(a.duration(), 2) - refined.segment(i + 1).Evaluate(0.0, 2)).norm();
   };
   const double max_scale = options.retime_enabled ? options.max_retime_scale : 1.0;
-  // The corridor proof's scales: the grid and refinement's own schedule.
-  std::vector<double> scales;
-  for (int i = 0; 1.0 + i * kForcedJumpScaleStep <= max_scale + kScaleEps; ++i) {
-    scales.push_back(1.0 + i * kForcedJumpScaleStep);
+  // The corridor proof's scales: the grid and refinement's own schedule (grid index, or -1).
+  std::vector<std::pair<double, int>> scales;
+  int grid_size = 0;
+  for (double scale = 1.0; scale <= max_scale + 1e-9; scale += kForcedJumpScaleStep) {
+    scales.push_back({scale, grid_size++});
   }
   for (double s : refine_internal::RetimeSchedule(options)) {
     const bool on_grid = std::any_of(scales.begin(), scales.end(),
-                                     [&](double g) { return std::abs(g - s) <= kScaleEps * s; });
-    if (!on_grid) scales.push_back(s);
+                                     [&](const auto& g) { return std::abs(g.first - s) <= kScaleEps * s; });
+    if (!on_grid) scales.push_back({s, -1});
   }
   std::sort(scales.begin(), scales.end());
+  // Verdicts of test 1 per proof level and grid scale, shared by both counts: -1 not yet known.
+  std::vector<std::vector<signed char>> limits_verdict(std::size(kProofCells));
   for (const refine_internal::Run& run : refine_internal::PositionOnlyRuns(searched)) {
     bool continuous = true;  // at every junction of the refined trajectory touching the run
     for (std::size_t i = 0; i + 1 < refined.size() && i + 1 < source.size(); ++i) {
@@ -443,39 +445,48 @@ ForcedJumpCount CountForcedJumps(const Trajectory& searched, const Trajectory& r
     const refine_internal::RunEnds ends = refine_internal::RunBoundaryStates(searched, run, options);
     double T = 0.0;
     for (std::size_t k = run.begin; k < run.end; ++k) T += searched.segment(k).duration();
-    bool forced = false;
-    for (int cells : kProofCells) {
+    for (auto& level : limits_verdict) level.assign(grid_size, -1);
+    auto limits_impossible = [&](std::size_t level, double duration, int grid) {
+      if (grid >= 0 && limits_verdict[level][grid] >= 0) return limits_verdict[level][grid] == 1;
       BridgeFeasibilityOptions proof;
-      proof.cells = cells;
+      proof.cells = kProofCells[level];
+      const BridgeFeasibilityResult r = CheckBridgeFeasibility(ends.start, ends.goal, duration, options.limits, proof);
+      out.solver_failures += r.solver_failed;
+      if (grid >= 0) limits_verdict[level][grid] = r.impossible ? 1 : 0;
+      return r.impossible;
+    };
+    bool forced = false;
+    for (std::size_t level = 0; !forced && level < std::size(kProofCells); ++level) {
       forced = true;
-      for (double scale = 1.0; forced && scale <= max_scale + 1e-9; scale += kForcedJumpScaleStep) {
-        const BridgeFeasibilityResult r = CheckBridgeFeasibility(ends.start, ends.goal, T * scale, options.limits, proof);
-        forced = r.impossible;
-        out.solver_failures += r.solver_failed;
+      for (const auto& [scale, grid] : scales) {
+        if (grid < 0) continue;
+        forced = limits_impossible(level, T * scale, grid);
+        if (!forced) break;
       }
-      if (forced) break;
     }
     out.forced_runs += forced;
     // Limits, or limits and corridor, at every scale.
     bool with_corridor = true, outside = false;
     for (std::size_t s = 0; with_corridor && s < scales.size(); ++s) {
-      double duration = 0.0;
-      const std::vector<PolytopeWindow> windows = RunZoneWindows(searched, corridor, run, scales[s], options, &duration);
-      bool proven = false;
-      for (std::size_t level = 0; !proven && level < std::size(kProofCells); ++level) {
-        BridgeFeasibilityOptions proof;
-        proof.cells = kProofCells[level];
-        const BridgeFeasibilityResult limits_only =
-            CheckBridgeFeasibility(ends.start, ends.goal, duration, options.limits, proof);
-        out.solver_failures += limits_only.solver_failed;
-        proven = limits_only.impossible;
-        if (proven) break;
-        proof.cells = kCorridorProofCells[level];
-        const BridgeFeasibilityResult r = CheckCorridorBridgeFeasibility(ends.start, ends.goal, duration, options.limits,
-                                                                         windows, options.d_safe_m, proof);
-        proven = r.impossible;
-        out.solver_failures += r.solver_failed;
-        outside = outside || r.boundary_outside_zone;
+      const auto [scale, grid] = scales[s];
+      // Cheapest first: test 1 on 200 cells, test 2 on 200 and 400, test 1 on 1000 (~0.5 s).
+      bool proven = limits_impossible(0, T * scale, grid);
+      if (!proven) {
+        double duration = 0.0;
+        const std::vector<PolytopeWindow> windows = RunZoneWindows(searched, corridor, run, scale, options, &duration);
+        for (int cells : kCorridorProofCells) {
+          BridgeFeasibilityOptions proof;
+          proof.cells = cells;
+          const BridgeFeasibilityResult r = CheckCorridorBridgeFeasibility(ends.start, ends.goal, duration,
+                                                                           options.limits, windows, options.d_safe_m, proof);
+          out.solver_failures += r.solver_failed;
+          outside = outside || r.boundary_outside_zone;
+          proven = r.impossible;
+          if (proven) break;
+        }
+      }
+      for (std::size_t level = 1; !proven && level < std::size(kProofCells); ++level) {
+        proven = limits_impossible(level, T * scale, grid);
       }
       with_corridor = proven;
     }

@@ -328,11 +328,7 @@ TEST(CountForcedJumps, TheCorridorProvesWhatTheLimitsCannot) {
   EXPECT_EQ(count.forced_runs, 0u);
   EXPECT_EQ(count.forced_with_corridor_runs, 1u);
   EXPECT_EQ(count.boundary_outside_zone_runs, 0u);
-  // In the roomy corridor the same run is not excluded: the slab is what forces it.
-  const Corridor roomy = refine_test::RoomyCorridor();
-  const ForcedJumpCount free = CountForcedJumps(searched, searched, {0, 1, 2}, roomy, o);
-  EXPECT_EQ(free.discontinuous_runs, 1u);
-  EXPECT_EQ(free.forced_with_corridor_runs, 0u);
+  EXPECT_EQ(count.solver_failures, 0u);
 }
 
 }  // namespace

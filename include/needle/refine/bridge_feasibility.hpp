@@ -119,7 +119,7 @@ BridgeFeasibilityResult CheckCorridorBridgeFeasibility(const Eigen::Matrix3d& fr
 //
 // forced_with_corridor_runs: at every scale s of that grid and of refinement's own retiming
 // schedule (1, g, g^2, ..., max_retime_scale), test 1 or test 2 proves (test 1 on 200 cells,
-// test 2 on 200, test 1 on 1000, test 2 on 400) that no trajectory exists that refinement's
+// test 2 on 200 and 400, test 1 on 1000) that no trajectory exists that refinement's
 // exact certificate could accept for the whole run at s: C2 between the run's fixed boundary
 // states (Eq. 24, 25b-e), the run's segments scaled uniformly by s (refinement's retiming,
 // which fixes the junction times inside the run), within the limits its certificate holds, and
