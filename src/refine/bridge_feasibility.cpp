@@ -44,6 +44,17 @@ LpVerdict Solve(alglib::minlpstate& state) {
   }
 }
 
+// A feasibility LP in n variables scaled to [-1, 1]: zero cost, unit box bounds (the caller
+// adds the rows).
+void StartFeasibilityLp(int n, alglib::minlpstate* state) {
+  alglib::minlpcreate(n, *state);
+  alglib::real_1d_array cost;
+  cost.setlength(n);
+  for (int k = 0; k < n; ++k) cost[k] = 0.0;
+  alglib::minlpsetcost(*state, cost);
+  alglib::minlpsetbcall(*state, -1.0, 1.0);
+}
+
 // One axis: the verdict on the LP of the header.
 LpVerdict AxisImpossible(double p0, double v0, double a0, double p1, double v1, double a1, double T,
                     double a_lo, const VehicleLimits& L, const BridgeFeasibilityOptions& o) {
@@ -96,12 +107,7 @@ LpVerdict AxisImpossible(double p0, double v0, double a0, double p1, double v1, 
     hi[r] /= scale;
   }
   alglib::minlpstate state;
-  alglib::minlpcreate(N, state);
-  alglib::real_1d_array cost;
-  cost.setlength(N);
-  for (int k = 0; k < N; ++k) cost[k] = 0.0;
-  alglib::minlpsetcost(state, cost);
-  alglib::minlpsetbcall(state, -1.0, 1.0);  // x_k = c_k / (j_max h)
+  StartFeasibilityLp(N, &state);  // x_k = c_k / (j_max h)
   alglib::minlpsetlc2dense(state, M, lo, hi, rows);
   alglib::minlpsetalgodss(state, 0.0);
   return Solve(state);
@@ -218,12 +224,7 @@ LpVerdict CorridorLpImpossible(const Eigen::Matrix3d& from, const Eigen::Matrix3
     for (const auto& t : terms[r]) alglib::sparseset(S, r, t.first, t.second);
   }
   alglib::minlpstate state;
-  alglib::minlpcreate(n, state);
-  alglib::real_1d_array cost;
-  cost.setlength(n);
-  for (int k = 0; k < n; ++k) cost[k] = 0.0;
-  alglib::minlpsetcost(state, cost);
-  alglib::minlpsetbcall(state, -1.0, 1.0);
+  StartFeasibilityLp(n, &state);
   alglib::minlpsetlc2(state, S, al, au, m);
   alglib::minlpsetalgodss(state, 0.0);
   return Solve(state);
