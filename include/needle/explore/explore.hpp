@@ -1,32 +1,35 @@
 #pragma once
-// Stage 7: flight in unknown environments (paper sec. 5.3, Fig. 10 and the conclusion:
-// "simulation experiments ... in various unknown environments"). The paper gives no detail of
-// the sensing or of the replanning; this is our design, the receding-horizon scheme usual in
-// the field (e.g. Fast-Planner, Zhou et al., RA-L 2019; Teach-Repeat-Replan, Gao et al.,
-// T-RO 2020), around the unchanged planner (planner.hpp) and closed loop (closed_loop.hpp):
+// Flight in unknown environments (paper sec. 5.3, Fig. 10 and the conclusion: "simulation
+// experiments ... in various unknown environments"). The paper gives no detail of the sensing
+// or of the replanning; this is our design, the receding-horizon scheme usual in the field
+// (e.g. Fast-Planner, Zhou et al., RA-L 2019; Teach-Repeat-Replan, Gao et al., T-RO 2020),
+// around the unchanged planner (planner.hpp) and closed loop (closed_loop.hpp):
 //
 // - Sensing (RangeSensor). The vehicle starts knowing nothing. Every sensing_period_s it sees
 //   the world's obstacle voxels (the scenario's cloud, one point per occupied voxel) within
-//   sensing_range_m of its estimated position, all around (a spinning lidar), and with
-//   occlusion on only those in line of sight: the segment from the sensor to the voxel's
-//   centre crosses no other occupied voxel (a 3-D voxel traversal, Amanatides and Woo,
-//   Eurographics 1987). What it has seen accumulates into the known map.
+//   sensing_range_m of its estimated position, all around, and with occlusion on only those in
+//   line of sight: the segment from the sensor to the voxel's centre crosses no other occupied
+//   voxel (a 3-D voxel traversal, Amanatides and Woo, Eurographics 1987). What it has seen
+//   accumulates into the known map.
 // - Planning. Unknown space counts as free (optimistic, as in Fast-Planner). At t = 0 the
 //   whole pipeline plans from the start at rest to the goal on what the start sees; then every
-//   replan_period_s of flight, and at once when a sensing (every sensing_period_s) reveals a
-//   voxel within the body's bounding radius of the reference still to be flown, it plans
-//   again on the known map, from the reference state commit_time_s ahead (p, v and a: the search starts from that velocity, refinement from that
-//   acceleration, RefineOptions::kGiven) to the goal. The new reference is the current one up
-//   to that instant followed by the plan, so the controller never sees its past change.
+//   replan_period_s of flight, and at once when a sensing reveals a voxel within the body's
+//   bounding radius of the reference still to be flown, it plans again on the known map, from
+//   the reference state commit_time_s ahead (p, v and a: the search starts from that velocity,
+//   refinement from that acceleration, RefineOptions::kGiven) to the goal. When the planner
+//   refuses that state as a start (kStartInCollision), states one sensing_period_s further
+//   along are tried (commit_retries). The new reference is the current one up to the
+//   committed instant followed by the plan, so the controller never sees its past change.
 // - Time. The simulation waits while the planner runs (planning is not simulated in time);
 //   commit_time_s is the time a real vehicle's planner would have had: it is each replan's
-//   time budget (PlannerOptions::time_budget_ms, unless that is set), and a replan whose
-//   wall time still exceeds it is reported (ReplanRecord::late). A replan that fails keeps the
-//   current reference, unless that reference surely collides with what is now known (its
-//   centre comes within the body's inner radius of an obstacle voxel): then the vehicle brakes
-//   from the committed state along its path at max_acceleration, and hovers, until a replan
-//   succeeds (ExploreResult::emergency_stops). A vehicle that stopped and cannot plan from
-//   where it hovers ends its flight there, short of the goal (ExploreResult::reached_goal). Replanning stops once the committed state is
+//   time budget (PlannerOptions::time_budget_ms, unless that is set), and a replan whose wall
+//   time still exceeds it is reported (ReplanRecord::late).
+// - Failure. A replan that fails keeps the current reference, unless that reference surely
+//   collides with what is now known (its centre comes within the body's inner radius of an
+//   obstacle voxel): then the vehicle brakes from the committed state along its path at
+//   max_acceleration and hovers, until a replan succeeds (ExploreResult::emergency_stops). A
+//   vehicle that stopped and cannot plan from where it hovers ends its flight there, short of
+//   the goal (ExploreResult::reached_goal). Replanning stops once the committed state is
 //   within stop_replanning_within_m of the goal or past the reference's end.
 // - Speed. A vehicle that plans into unknown space must be able to stop inside what it has
 //   seen: the planner's per-axis speed limit is capped at SensingLimitedSpeed (below), with
@@ -35,7 +38,9 @@
 //   and then brakes to rest within the sensing range less the body's bounding radius.
 //
 // The flown reference (ExploreResult::reference) is what a test or benchmark hands to the
-// independent verifier, against the ground truth the planner never saw whole.
+// independent verifier, against the ground truth the planner never saw whole. Measured
+// (`needle bench unknown --seeds 20`, forest): 16 of 20 flown safely (reference verified, no
+// contact) at the defaults, 19 of 20 with the map known; see the README.
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
