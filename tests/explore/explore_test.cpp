@@ -87,6 +87,14 @@ TEST(FlyUnknownScenario, FliesTheForestItDiscoversAndTheFlownReferenceIsSafe) {
   ASSERT_FALSE(r.replans.empty());
   EXPECT_EQ(r.replans.front().status, Status::kSuccess);
   EXPECT_GE(r.replans_succeeded, 10u);
+  // Some replans were triggered by voxels seen near the reference, not by the period; each
+  // query starts at least commit_time_s after the instant it was made.
+  std::size_t threatened = 0;
+  for (std::size_t i = 1; i < r.replans.size(); ++i) {
+    threatened += r.replans[i].threatened;
+    EXPECT_GE(r.replans[i].start_time_s, r.replans[i].time_s + o.commit_time_s - 1e-9);
+  }
+  EXPECT_GT(threatened, 0u);
   // It saw more as it flew: at take-off under a tenth of the forest, never all of it.
   EXPECT_LT(r.replans.front().known_points, r.world_points / 10);
   EXPECT_LT(r.replans.front().known_points, r.known_points);
