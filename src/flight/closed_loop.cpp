@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -230,11 +231,14 @@ FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajecto
     }
     if (update) {
       if (std::optional<Trajectory> next = update(t, x)) {
-        const State now = reference.StateAt(t), then = next->StateAt(t);
-        const double mismatch = std::max({(now.position - then.position).norm(), (now.velocity - then.velocity).norm(),
-                                          (now.acceleration - then.acceleration).norm(),
-                                          (reference.StateAt(0.0).position - next->StateAt(0.0).position).norm()});
-        if (next->empty() || !(mismatch <= kReferenceSwitchTolerance)) {
+        double mismatch = std::numeric_limits<double>::infinity();  // an empty one continues nothing
+        if (!next->empty()) {
+          const State now = reference.StateAt(t), then = next->StateAt(t);
+          mismatch = std::max({(now.position - then.position).norm(), (now.velocity - then.velocity).norm(),
+                               (now.acceleration - then.acceleration).norm(),
+                               (reference.StateAt(0.0).position - next->StateAt(0.0).position).norm()});
+        }
+        if (!(mismatch <= kReferenceSwitchTolerance)) {
           result.status = Status::kInvalidInput;
           result.message = "reference update at t = " + std::to_string(t) +
                            " s does not continue the flown reference (mismatch " + std::to_string(mismatch) + ")";

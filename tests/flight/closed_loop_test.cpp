@@ -203,6 +203,13 @@ TEST(ClosedLoopTest, AnUpdateThatChangesTheFlownReferenceIsRefused) {
   const FlightResult r = FlyScenario(FreeSpace(), gentle, 0.0, {}, update);
   EXPECT_EQ(r.status, Status::kInvalidInput);
   EXPECT_NE(r.message.find("does not continue"), std::string::npos) << r.message;
+  const ReferenceUpdater empty = [&](double t, const State&) -> std::optional<Trajectory> {
+    if (t < 1.0) return std::nullopt;
+    return Trajectory();
+  };
+  const FlightResult e = FlyScenario(FreeSpace(), gentle, 0.0, {}, empty);
+  EXPECT_EQ(e.status, Status::kInvalidInput);
+  EXPECT_NE(e.message.find("does not continue"), std::string::npos) << e.message;
 }
 
 TEST(ClosedLoopTest, CsvHasOneRowPerSampleAndTheDocumentedColumns) {
