@@ -160,11 +160,15 @@ CaseResult RunCase(const Problem& problem, const PlannerOptions& options, int re
   return result;
 }
 
+std::string Verdict(const VerifyResult& v) {
+  if (!v.collision_free) return "COLLISION";
+  if (!v.limits_ok) return "LIMITS";
+  return "safe";
+}
+
 std::string Verdict(const CaseResult& r) {
   if (r.plan.status != Status::kSuccess) return std::string(ToString(r.plan.status));
-  if (!r.verify->collision_free) return "COLLISION";
-  if (!r.verify->limits_ok) return "LIMITS";
-  return "safe";
+  return Verdict(*r.verify);
 }
 
 // Roll (ZYX Euler) of the flatness attitude, rad.
@@ -728,7 +732,7 @@ std::vector<Table> SuiteUnknown(const BenchArgs& args) {
       std::string verdict = "-";
       if (!reference.empty()) {
         const VerifyResult verify = VerifyPlan(problem, reference, start_yaw);
-        verdict = !verify.collision_free ? "COLLISION" : (!verify.limits_ok ? "LIMITS" : "safe");
+        verdict = Verdict(verify);
         const bool flown = flight.status == Status::kSuccess;
         verified += verify.ok();
         clean += flown && flight.contact_free();

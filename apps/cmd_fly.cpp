@@ -220,6 +220,40 @@ void WriteHtml(const FlyArgs& args, const Problem& problem, const Reference& ref
   spdlog::info("wrote {}", args.html_out);
 }
 
+// The end of both kinds of `needle fly`: the log and the page, then the verdict as the exit
+// code (the verifier on the reference, the flight, MuJoCo's contacts).
+int FinishFly(const FlyArgs& args, const Problem& problem, const Reference& ref, const FlightResult& flight,
+              const VerifyResult& verify, const nlohmann::json& summary) {
+  if (!args.log_path.empty()) {
+    const WriteFlightCsvResult w = WriteFlightCsv(flight, args.log_path);
+    if (w.status != Status::kSuccess) throw CliError(w.status, "--log: " + w.message);
+    spdlog::info("wrote {} ({} rows)", args.log_path, w.rows);
+  }
+  if (!args.html_out.empty()) WriteHtml(args, problem, ref, flight, summary);
+
+  if (!verify.ok()) spdlog::warn("the reference failed the independent verifier: {}", verify.message);
+  if (flight.status != Status::kSuccess) {
+    spdlog::error("flight: {}", flight.message);
+    return kExitUnsafe;
+  }
+  if (!flight.contact_free()) {
+    spdlog::error("the flown body touched an obstacle {} time(s), first at t = {:.3f} s", flight.contact_count,
+                  flight.first_contact_time_s.value_or(0.0));
+    return kExitUnsafe;
+  }
+  return verify.ok() ? kExitOk : kExitUnsafe;
+}
+
+// No reference to fly: the summary, and the failure's exit code.
+int ReportNoReference(const FlyArgs& args, const nlohmann::json& summary, const std::string& message, Status status) {
+  if (args.json) {
+    std::printf("%s\n", summary.dump().c_str());
+  } else {
+    std::printf("status      %s %s\n", summary["status"].get<std::string>().c_str(), message.c_str());
+  }
+  return ExitCodeFor(status);
+}
+
 nlohmann::json ExploreJson(const ExploreResult& e) {
   nlohmann::json replans = nlohmann::json::array();
   std::vector<double> plan_ms;
@@ -262,21 +296,15 @@ int RunFlyUnknown(const FlyArgs& args, const Problem& problem, const ScenarioFli
   summary["message"] = e.message;
   summary["reference_source"] = "replanned";
   summary["explore"] = ExploreJson(e);
-  if (e.status != Status::kSuccess && e.reference.empty()) {
-    if (args.json) {
-      std::printf("%s\n", summary.dump().c_str());
-    } else {
-      std::printf("status      %s %s\n", summary["status"].get<std::string>().c_str(), e.message.c_str());
-    }
-    return ExitCodeFor(e.status);
-  }
+  if (e.status != Status::kSuccess && e.reference.empty()) return ReportNoReference(args, summary, e.message, e.status);
   const VerifyResult verify = VerifyPlan(problem, e.reference, e.start_yaw_rad);
-  PlanResult as_plan;
-  as_plan.status = e.status;
-  as_plan.message = e.message;
-  as_plan.trajectory = e.reference;
-  as_plan.start_yaw_rad = e.start_yaw_rad;
-  nlohmann::json plan_summary = PlanSummary(as_plan, verify);
+  Reference ref;  // the flown reference, as a plan for PlanSummary and the page
+  ref.source = "replanned";
+  ref.plan.status = e.status;
+  ref.plan.message = e.message;
+  ref.plan.trajectory = e.reference;
+  ref.plan.start_yaw_rad = e.start_yaw_rad;
+  nlohmann::json plan_summary = PlanSummary(ref.plan, verify);
   plan_summary.update(summary);
   plan_summary.update(FlightJson(e.flight, flight, "replanned"));
   if (args.json) {
@@ -292,28 +320,7 @@ int RunFlyUnknown(const FlyArgs& args, const Problem& problem, const ScenarioFli
                 x["plan_ms_median"].get<double>(), x["plan_ms_max"].get<double>(), e.known_points, e.world_points);
     PrintHuman(plan_summary, e.flight);
   }
-  if (!args.log_path.empty()) {
-    const WriteFlightCsvResult w = WriteFlightCsv(e.flight, args.log_path);
-    if (w.status != Status::kSuccess) throw CliError(w.status, "--log: " + w.message);
-    spdlog::info("wrote {} ({} rows)", args.log_path, w.rows);
-  }
-  if (!args.html_out.empty()) {
-    Reference ref;
-    ref.plan = as_plan;
-    ref.source = "replanned";
-    WriteHtml(args, problem, ref, e.flight, plan_summary);
-  }
-  if (!verify.ok()) spdlog::warn("the flown reference failed the independent verifier: {}", verify.message);
-  if (e.flight.status != Status::kSuccess) {
-    spdlog::error("flight: {}", e.flight.message);
-    return kExitUnsafe;
-  }
-  if (!e.flight.contact_free()) {
-    spdlog::error("the flown body touched an obstacle {} time(s), first at t = {:.3f} s", e.flight.contact_count,
-                  e.flight.first_contact_time_s.value_or(0.0));
-    return kExitUnsafe;
-  }
-  return verify.ok() ? kExitOk : kExitUnsafe;
+  return FinishFly(args, problem, ref, e.flight, verify, plan_summary);
 }
 
 int RunFly(const FlyArgs& args) {
@@ -324,12 +331,7 @@ int RunFly(const FlyArgs& args) {
   if (ref.plan.status != Status::kSuccess) {
     nlohmann::json summary = PlanSummary(ref.plan, std::nullopt);
     summary["reference_source"] = ref.source;
-    if (args.json) {
-      std::printf("%s\n", summary.dump().c_str());
-    } else {
-      std::printf("status      %s %s\n", summary["status"].get<std::string>().c_str(), ref.plan.message.c_str());
-    }
-    return ExitCodeFor(ref.plan.status);
+    return ReportNoReference(args, summary, ref.plan.message, ref.plan.status);
   }
   const VerifyResult verify = VerifyPlan(problem, ref.plan.trajectory, ref.plan.start_yaw_rad);
   const FlightResult flight = FlyScenario(problem.scenario, ref.plan.trajectory, ref.plan.start_yaw_rad, options);
@@ -343,24 +345,7 @@ int RunFly(const FlyArgs& args) {
   } else {
     PrintHuman(summary, flight);
   }
-  if (!args.log_path.empty()) {
-    const WriteFlightCsvResult w = WriteFlightCsv(flight, args.log_path);
-    if (w.status != Status::kSuccess) throw CliError(w.status, "--log: " + w.message);
-    spdlog::info("wrote {} ({} rows)", args.log_path, w.rows);
-  }
-  if (!args.html_out.empty()) WriteHtml(args, problem, ref, flight, summary);
-
-  if (!verify.ok()) spdlog::warn("the reference failed the independent verifier: {}", verify.message);
-  if (flight.status != Status::kSuccess) {
-    spdlog::error("flight: {}", flight.message);
-    return kExitUnsafe;
-  }
-  if (!flight.contact_free()) {
-    spdlog::error("the flown body touched an obstacle {} time(s), first at t = {:.3f} s", flight.contact_count,
-                  flight.first_contact_time_s.value_or(0.0));
-    return kExitUnsafe;
-  }
-  return verify.ok() ? kExitOk : kExitUnsafe;
+  return FinishFly(args, problem, ref, flight, verify, summary);
 }
 
 }  // namespace

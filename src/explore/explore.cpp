@@ -98,11 +98,11 @@ double SensingLimitedSpeed(const ExploreOptions& options, double max_acceleratio
 }
 
 RangeSensor::RangeSensor(const ObstacleMap& world, double range_m, bool occlusion)
-    : world_(world), range_m_(range_m), occlusion_(occlusion),
-      seen_(static_cast<std::size_t>(world.occupancy().dims().prod()), 0) {
+    : world_(world), range_m_(range_m), occlusion_(occlusion) {
   if (!(std::isfinite(range_m) && range_m > 0.0)) {
     throw std::invalid_argument("RangeSensor: range must be positive and finite");
   }
+  seen_ = VoxelGrid(world.bounds(), world.resolution());
 }
 
 // Amanatides and Woo's traversal of the voxels the segment from -> to crosses, from the one
@@ -140,16 +140,13 @@ bool RangeSensor::InLineOfSight(const Eigen::Vector3d& from, const Eigen::Vector
 
 std::size_t RangeSensor::Sense(const Eigen::Vector3d& position) {
   world_.PointsWithin(position, range_m_, &in_range_);
-  const VoxelGrid& grid = world_.occupancy();
-  const Eigen::Vector3i& dims = grid.dims();
   std::size_t added = 0;
   for (const Eigen::Vector3d& q : in_range_) {
-    const Eigen::Vector3i voxel = grid.ToIndex(q);
-    if (!grid.InBounds(voxel)) continue;  // outside the map: the planner ignores it too
-    const auto cell = static_cast<std::size_t>(voxel.x() + dims.x() * (voxel.y() + dims.y() * voxel.z()));
-    if (seen_[cell]) continue;
+    const Eigen::Vector3i voxel = seen_.ToIndex(q);
+    // Outside the map (the planner ignores it too; Occupied() counts it as a wall) or seen.
+    if (!seen_.InBounds(voxel) || seen_.Occupied(voxel)) continue;
     if (occlusion_ && !InLineOfSight(position, q)) continue;
-    seen_[cell] = 1;
+    seen_.SetOccupied(voxel);
     known_points_.push_back(q);
     ++added;
   }
@@ -181,10 +178,6 @@ ExploreResult FlyUnknownScenario(const Scenario& scenario, const BodyShape& body
   }
   if (scenario.ground_truth.empty()) {
     result.message = "the scenario has no ground-truth geometry (the simulator's world)";
-    return result;
-  }
-  if (!scenario.bounds.contains(scenario.start) || !scenario.bounds.contains(scenario.goal)) {
-    result.message = "start or goal is outside the map bounds";
     return result;
   }
   VehicleLimits planning_limits = limits;

@@ -43,7 +43,6 @@
 // contact) at the defaults, 19 of 20 with the map known; see the README.
 #include <Eigen/Core>
 #include <cstddef>
-#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -75,7 +74,7 @@ class RangeSensor {
   const ObstacleMap& world_;
   double range_m_;
   bool occlusion_;
-  std::vector<std::uint8_t> seen_;  // per voxel of the world's grid
+  VoxelGrid seen_;  // the voxels seen, on the world's grid
   std::vector<Eigen::Vector3d> known_points_;
   std::vector<Eigen::Vector3d> in_range_;  // workspace of Sense
 };
