@@ -23,6 +23,8 @@ std::string VehicleLimits::Validate() const {
   if (!Positive(max_tilt_rad) || max_tilt_rad > std::numbers::pi) {
     return "max_tilt_rad must be in (0, pi]";
   }
+  if (!Positive(max_body_rate_radps)) return "max_body_rate_radps must be finite and > 0";
+  if (!Positive(max_yaw_rate_radps)) return "max_yaw_rate_radps must be finite and > 0";
   return {};
 }
 

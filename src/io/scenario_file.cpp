@@ -160,9 +160,11 @@ VehicleLimits ParseLimits(const Checker& c, const YAML::Node& node) {
   const std::pair<const char*, double*> fields[] = {
       {"max_velocity_mps", &l.max_velocity_mps},       {"max_acceleration_mps2", &l.max_acceleration_mps2},
       {"max_jerk_mps3", &l.max_jerk_mps3},             {"min_thrust_acc_mps2", &l.min_thrust_acc_mps2},
-      {"max_thrust_acc_mps2", &l.max_thrust_acc_mps2}, {"max_tilt_rad", &l.max_tilt_rad}};
+      {"max_thrust_acc_mps2", &l.max_thrust_acc_mps2}, {"max_tilt_rad", &l.max_tilt_rad},
+      {"max_body_rate_radps", &l.max_body_rate_radps}, {"max_yaw_rate_radps", &l.max_yaw_rate_radps}};
   c.Keys(node, "limits", {"max_velocity_mps", "max_acceleration_mps2", "max_jerk_mps3", "min_thrust_acc_mps2",
-                          "max_thrust_acc_mps2", "max_tilt_rad"});
+                          "max_thrust_acc_mps2", "max_tilt_rad",
+                          "max_body_rate_radps", "max_yaw_rate_radps"});
   for (const auto& [key, value] : fields) {
     if (node[key]) *value = c.Number(node[key], std::string("limits.") + key);
   }

@@ -13,6 +13,12 @@ struct VehicleLimits {
   double min_thrust_acc_mps2 = 2.0;
   double max_thrust_acc_mps2 = 30.0;
   double max_tilt_rad = 1.4;  // angle between body z and world z (about 80 deg)
+  // Body rate |omega| (Eq. 7) the trajectory may ask for, rad/s: 10 rad/s (573 deg/s), an
+  // acro rate well inside the default vehicle's torque (vehicles/default.yaml: ~1150 rad/s^2
+  // of roll acceleration, so 10 rad/s is reached in under 10 ms).
+  double max_body_rate_radps = 10.0;
+  // Yaw rate psi', rad/s.
+  double max_yaw_rate_radps = 3.0;
 
   // Empty when valid; otherwise names the offending field and the broken constraint.
   std::string Validate() const;
