@@ -30,22 +30,43 @@ double TauFromDuration(double duration_s) {
                           : 1.0 - std::sqrt(2.0 / duration_s - 1.0);
 }
 
+namespace {
+
+std::vector<PieceConstraint> AllVertexChecked(const std::vector<std::size_t>& polytope_of_piece) {
+  std::vector<PieceConstraint> pieces;
+  pieces.reserve(polytope_of_piece.size());
+  for (std::size_t index : polytope_of_piece) pieces.push_back({index, PieceCheck::kVertices});
+  return pieces;
+}
+
+}  // namespace
+
 WholeBodyObjective::WholeBodyObjective(const Corridor& corridor, const State& start,
                                        const State& goal, const BodyShape& body,
                                        const VehicleLimits& limits,
                                        const WholeBodyOptimizerOptions& options,
                                        std::vector<std::size_t> polytope_of_piece)
+    : WholeBodyObjective(corridor, start, goal, body, limits, options,
+                         AllVertexChecked(polytope_of_piece), 0.0, false) {}
+
+WholeBodyObjective::WholeBodyObjective(const Corridor& corridor, const State& start,
+                                       const State& goal, const BodyShape& body,
+                                       const VehicleLimits& limits,
+                                       const WholeBodyOptimizerOptions& options,
+                                       std::vector<PieceConstraint> pieces,
+                                       double centre_clearance_m, bool limit_body_rates)
     : corridor_(corridor),
       body_vertices_(body.vertices()),
       vertices_(body.vertices()),
       options_(options),
-      polytope_of_piece_(std::move(polytope_of_piece)),
-      pieces_(static_cast<int>(polytope_of_piece_.size())),
+      constraints_(std::move(pieces)),
+      centre_clearance_m_(centre_clearance_m),
+      pieces_(static_cast<int>(constraints_.size())),
       minco_(Boundary(start), Boundary(goal), std::max(pieces_, 1)),
       penalty_weight_(options.penalty_weight) {
   if (pieces_ < 1) throw std::invalid_argument("WholeBodyObjective: no pieces");
-  for (std::size_t index : polytope_of_piece_) {
-    if (index >= corridor.polytopes.size()) {
+  for (const PieceConstraint& piece : constraints_) {
+    if (piece.polytope >= corridor.polytopes.size()) {
       throw std::invalid_argument("WholeBodyObjective: polytope index out of range");
     }
   }
@@ -58,6 +79,11 @@ WholeBodyObjective::WholeBodyObjective(const Corridor& corridor, const State& st
   bounds_.min_thrust_acc_mps2 = limits.min_thrust_acc_mps2 / keep;
   bounds_.max_thrust_acc_mps2 = keep * limits.max_thrust_acc_mps2;
   bounds_.max_tilt_rad = keep * limits.max_tilt_rad;
+  if (limit_body_rates) {
+    bounds_.max_tilt_rate_radps = keep * limits.max_body_rate_radps;
+    bounds_.max_heading_rate_radps = keep * limits.max_yaw_rate_radps;
+    bounds_.heading_min_speed_mps = options.heading_min_speed_mps;
+  }
   waypoints_ = Eigen::Matrix3Xd::Zero(3, pieces_ - 1);
   durations_ = Eigen::VectorXd::Ones(pieces_);
   partial_t_ = Eigen::VectorXd::Zero(pieces_);
@@ -89,7 +115,8 @@ double WholeBodyObjective::Evaluate(const double* x, double* gradient) {
     const auto c = coefficients.middleRows<MincoS3::kCoefficients>(MincoS3::kCoefficients * i);
     const double T = durations_(i);
     const double step = T / kappa;
-    const HPolytope& polytope = corridor_.polytopes[polytope_of_piece_[i]].polytope;
+    const PieceConstraint& constraint = constraints_[i];
+    const HPolytope& polytope = corridor_.polytopes[constraint.polytope].polytope;
     for (int j = 0; j <= kappa; ++j) {
       const double s = static_cast<double>(j) / kappa;
       const double t = s * T;
@@ -98,9 +125,13 @@ double WholeBodyObjective::Evaluate(const double* x, double* gradient) {
       const Eigen::Vector3d p = c.transpose() * b0, v = c.transpose() * b1,
                             a = c.transpose() * b2, jerk = c.transpose() * b3;
       grad.SetZero();
-      const double penalty = CorridorVertexPenalty(polytope, vertices_, p, v, a, attitude_,
-                                                   options_.corridor_margin_m, &grad) +
-                             DynamicLimitPenalty(v, a, jerk, bounds_, &grad);
+      const double corridor_penalty =
+          constraint.check == PieceCheck::kVertices
+              ? CorridorVertexPenalty(polytope, vertices_, p, v, a, attitude_,
+                                      options_.corridor_margin_m, &grad)
+              : CentreClearancePenalty(polytope, p, centre_clearance_m_,
+                                       &grad);
+      const double penalty = corridor_penalty + DynamicLimitPenalty(v, a, jerk, bounds_, &grad);
       if (penalty == 0.0) continue;
       // Trapezoidal rule over the piece: the sampled penalty integral.
       const double weight = penalty_weight_ * ((j == 0 || j == kappa) ? 0.5 : 1.0);

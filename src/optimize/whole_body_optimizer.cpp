@@ -1,7 +1,5 @@
 #include "needle/optimize/whole_body_optimizer.hpp"
 
-#include <lbfgs.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -14,6 +12,7 @@
 #include "needle/core/constants.hpp"
 #include "needle/core/flatness.hpp"
 #include "needle/corridor/build_corridor.hpp"
+#include "needle/optimize/lbfgs_minimiser.hpp"
 #include "needle/optimize/minco.hpp"
 #include "needle/optimize/whole_body_objective.hpp"
 
@@ -25,36 +24,6 @@ using Clock = std::chrono::steady_clock;
 double ElapsedMs(Clock::time_point since) {
   return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
 }
-
-struct FreeDeleter {
-  void operator()(lbfgsfloatval_t* p) const { lbfgs_free(p); }
-};
-
-// What the liblbfgs callbacks see: the objective, the clock and the counters.
-struct Driver {
-  WholeBodyObjective* objective = nullptr;
-  Clock::time_point started;
-  double time_budget_ms = 0.0;
-  std::size_t iterations = 0;
-  bool timed_out = false;
-
-  static lbfgsfloatval_t Evaluate(void* instance, const lbfgsfloatval_t* x, lbfgsfloatval_t* g,
-                                  int /*n*/, lbfgsfloatval_t /*step*/) {
-    return static_cast<Driver*>(instance)->objective->Evaluate(x, g);
-  }
-  // Counts iterations and enforces the time budget.
-  static int Progress(void* instance, const lbfgsfloatval_t*, const lbfgsfloatval_t*,
-                      lbfgsfloatval_t, lbfgsfloatval_t, lbfgsfloatval_t, lbfgsfloatval_t, int, int,
-                      int) {
-    auto* self = static_cast<Driver*>(instance);
-    ++self->iterations;
-    if (ElapsedMs(self->started) > self->time_budget_ms) {
-      self->timed_out = true;
-      return 1;  // non-zero cancels lbfgs()
-    }
-    return 0;
-  }
-};
 
 // Worst violation of the trajectory at dense samples (see the entry point's header).
 struct CheckOutcome {
@@ -290,24 +259,21 @@ WholeBodyOptimizerResult OptimizeWholeBody(const Corridor& corridor, const State
   }
 
   WholeBodyObjective problem(corridor, start, goal, body, limits, options, polytope_of_piece);
-  Driver driver;
-  driver.objective = &problem;
-  driver.started = started;
-  driver.time_budget_ms = options.time_budget_ms;
+  const Clock::time_point deadline =
+      started + std::chrono::duration_cast<Clock::duration>(
+                    std::chrono::duration<double, std::milli>(options.time_budget_ms));
   const int n = problem.variables();
-  std::unique_ptr<lbfgsfloatval_t, FreeDeleter> x(lbfgs_malloc(n));
-
-  lbfgs_parameter_t param;
-  lbfgs_parameter_init(&param);
-  param.m = options.lbfgs_memory;
-  param.epsilon = options.lbfgs_gradient_tolerance;
-  param.past = options.lbfgs_past;
-  param.delta = options.lbfgs_relative_decrease;
-  param.max_iterations = options.max_iterations;
-  param.max_linesearch = options.max_linesearch;
-  param.linesearch = options.line_search == LineSearch::kMoreThuente
-                         ? LBFGS_LINESEARCH_MORETHUENTE
-                         : LBFGS_LINESEARCH_BACKTRACKING_STRONG_WOLFE;
+  std::vector<double> x(static_cast<std::size_t>(n));
+  std::size_t iterations = 0;
+  bool timed_out = false;
+  int lbfgs_status = 0;
+  auto minimise = [&](double* objective_value) {
+    const LbfgsOutcome outcome = MinimiseLbfgs(problem, x.data(), options, deadline);
+    iterations += outcome.iterations;
+    timed_out = timed_out || outcome.timed_out;
+    lbfgs_status = outcome.status;
+    *objective_value = outcome.value;
+  };
 
   WholeBodyOptimizerResult result;
   result.stats.pieces = polytope_of_piece.size();
@@ -329,10 +295,10 @@ WholeBodyOptimizerResult OptimizeWholeBody(const Corridor& corridor, const State
   check.limit_violation = std::numeric_limits<double>::infinity();
   double objective = 0.0;
   for (double speed : options.initial_speeds_mps) {
-    if (driver.timed_out) break;
+    if (timed_out) break;
     ++result.stats.attempts;
     for (int i = 0; i < problem.pieces(); ++i) {
-      x.get()[i] = TauFromDuration(std::max(options.min_initial_duration_s, leg_lengths[i] / speed));
+      x[i] = TauFromDuration(std::max(options.min_initial_duration_s, leg_lengths[i] / speed));
     }
     // A seeded perturbation breaks exact symmetries (a slot centred on the guide gives zero
     // gradient in roll at zero roll, a saddle L-BFGS never leaves).
@@ -341,15 +307,14 @@ WholeBodyOptimizerResult OptimizeWholeBody(const Corridor& corridor, const State
                                                   options.initial_perturbation_m);
     for (std::size_t w = 0; w < initial_waypoints.size(); ++w) {
       for (int axis = 0; axis < 3; ++axis) {
-        x.get()[problem.pieces() + 3 * w + axis] = initial_waypoints[w](axis) + jitter(rng);
+        x[problem.pieces() + 3 * w + axis] = initial_waypoints[w](axis) + jitter(rng);
       }
     }
     problem.set_penalty_weight(options.penalty_weight);
     double attempt_objective = 0.0;
     if (options.flat_body_warm_start) {
       problem.set_body_z_scale(0.0);
-      result.stats.lbfgs_status = lbfgs(n, x.get(), &attempt_objective, &Driver::Evaluate,
-                                        &Driver::Progress, &driver, &param);
+      minimise(&attempt_objective);
       problem.set_body_z_scale(1.0);
     }
     // Rounds of L-BFGS with a growing penalty weight; the check after each. At least one
@@ -357,17 +322,16 @@ WholeBodyOptimizerResult OptimizeWholeBody(const Corridor& corridor, const State
     CheckOutcome attempt;
     Trajectory attempt_trajectory;
     for (int round = 0; round < options.max_penalty_rounds; ++round) {
-      if (round == 0 || !driver.timed_out) {
+      if (round == 0 || !timed_out) {
         ++result.stats.penalty_rounds;
-        if (!driver.timed_out) {
-          result.stats.lbfgs_status = lbfgs(n, x.get(), &attempt_objective, &Driver::Evaluate,
-                                            &Driver::Progress, &driver, &param);
+        if (!timed_out) {
+          minimise(&attempt_objective);
         }
       }
-      attempt_objective = problem.Evaluate(x.get(), nullptr);  // leaves the pieces in minco
+      attempt_objective = problem.Evaluate(x.data(), nullptr);  // leaves the pieces in minco
       attempt_trajectory = problem.minco().ToTrajectory(types, polytope_of_piece);
       attempt = CheckTrajectory(attempt_trajectory, corridor, body, limits, start, options);
-      if (feasible(attempt) || driver.timed_out) break;
+      if (feasible(attempt) || timed_out) break;
       problem.set_penalty_weight(problem.penalty_weight() * options.penalty_growth);
     }
     if (result.trajectory.empty() || better(attempt, check)) {
@@ -378,9 +342,10 @@ WholeBodyOptimizerResult OptimizeWholeBody(const Corridor& corridor, const State
     if (feasible(check)) break;
   }
 
-  result.stats.iterations = driver.iterations;
+  result.stats.iterations = iterations;
+  result.stats.lbfgs_status = lbfgs_status;
   result.stats.function_evaluations = problem.evaluations();
-  result.stats.stopped_by_time_budget = driver.timed_out;
+  result.stats.stopped_by_time_budget = timed_out;
   result.stats.jerk_cost = result.trajectory.JerkCost();
   result.stats.duration_s = result.trajectory.duration();
   result.stats.objective = objective;
@@ -396,8 +361,8 @@ WholeBodyOptimizerResult OptimizeWholeBody(const Corridor& corridor, const State
             << " L-BFGS iterations (" << result.stats.attempts << " attempts, "
             << result.stats.penalty_rounds << " penalty rounds)";
   } else {
-    result.status = driver.timed_out ? Status::kTimeout : Status::kNoPath;
-    message << (driver.timed_out ? "time budget reached" : "optimisation ended")
+    result.status = timed_out ? Status::kTimeout : Status::kNoPath;
+    message << (timed_out ? "time budget reached" : "optimisation ended")
             << " with constraints violated at the check samples:";
     if (!corridor_ok) {
       message << " corridor " << check.corridor_violation_m << " m (" << check.worst_corridor

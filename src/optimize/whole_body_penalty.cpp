@@ -82,6 +82,20 @@ double CorridorVertexPenalty(const HPolytope& polytope, const std::vector<Eigen:
   return cost;
 }
 
+double CentreClearancePenalty(const HPolytope& polytope, const Eigen::Vector3d& position,
+                              double clearance_m, FlatStateGradient* gradient) {
+  const auto& A = polytope.A();
+  const auto& b = polytope.b();
+  double cost = 0.0;
+  for (Eigen::Index f = 0; f < A.rows(); ++f) {
+    const double violation = A.row(f).dot(position) - b(f) + clearance_m;
+    if (violation <= 0.0) continue;
+    cost += violation * violation * violation;
+    if (gradient) gradient->position += 3.0 * violation * violation * A.row(f).transpose();
+  }
+  return cost;
+}
+
 double DynamicLimitPenalty(const Eigen::Vector3d& velocity, const Eigen::Vector3d& acceleration,
                            const Eigen::Vector3d& jerk, const DynamicBounds& bounds,
                            FlatStateGradient* gradient) {
@@ -122,6 +136,43 @@ double DynamicLimitPenalty(const Eigen::Vector3d& velocity, const Eigen::Vector3
         const Eigen::Vector3d dcos_da =
             Eigen::Vector3d::UnitZ() / c - thrust.z() * thrust / (c * c * c);
         gradient->acceleration -= 3.0 * violation * violation * dcos_da;
+      }
+    }
+    if (std::isfinite(bounds.max_tilt_rate_radps)) {
+      // q = |(I - z z^T) j|^2 / c^2 = omega_xy^2, z = thrust / c.
+      const Eigen::Vector3d z = thrust / c;
+      const double zj = z.dot(jerk);
+      const double q = (jerk.squaredNorm() - zj * zj) / (c * c);
+      const double omega = std::sqrt(std::max(q, 0.0));
+      const double excess = omega - bounds.max_tilt_rate_radps;
+      if (excess > 0.0) {
+        cost += excess * excess * excess;
+        if (gradient) {
+          const double scale = 3.0 * excess * excess / (2.0 * omega);
+          const Eigen::Vector3d perpendicular = jerk - zj * z;  // (I - z z^T) j
+          gradient->jerk += scale * 2.0 * perpendicular / (c * c);
+          gradient->acceleration -=
+              scale * 2.0 / (c * c * c) * (zj * perpendicular + (jerk.squaredNorm() - zj * zj) * z);
+        }
+      }
+    }
+  }
+  if (std::isfinite(bounds.max_heading_rate_radps)) {
+    const double speed_sq = velocity.head<2>().squaredNorm();
+    if (speed_sq >= bounds.heading_min_speed_mps * bounds.heading_min_speed_mps) {
+      const double numerator = velocity.x() * acceleration.y() - velocity.y() * acceleration.x();
+      const double rate = numerator / speed_sq;
+      const double excess = std::abs(rate) - bounds.max_heading_rate_radps;
+      if (excess > 0.0) {
+        cost += excess * excess * excess;
+        if (gradient) {
+          const double scale = 3.0 * excess * excess * (rate >= 0.0 ? 1.0 : -1.0);
+          gradient->acceleration += scale * Eigen::Vector3d(-velocity.y(), velocity.x(), 0.0) / speed_sq;
+          gradient->velocity +=
+              scale * (Eigen::Vector3d(acceleration.y(), -acceleration.x(), 0.0) / speed_sq -
+                       2.0 * numerator / (speed_sq * speed_sq) *
+                           Eigen::Vector3d(velocity.x(), velocity.y(), 0.0));
+        }
       }
     }
   }

@@ -125,6 +125,50 @@ TEST(WholeBodyPenalty, DynamicGradientMatchesFiniteDifferences) {
   }
 }
 
+// The body-rate terms: the tilt rate |omega_xy| and the heading rate beyond their bounds.
+TEST(WholeBodyPenalty, RateGradientMatchesFiniteDifferences) {
+  std::mt19937 rng(24);
+  const BodyShape body;
+  AttitudeModel att;
+  DynamicBounds rates;
+  rates.max_velocity_mps = rates.max_acceleration_mps2 = rates.max_jerk_mps3 = 1e6;
+  rates.min_thrust_acc_mps2 = 0.0;
+  rates.max_thrust_acc_mps2 = 1e6;
+  rates.max_tilt_rad = M_PI;
+  rates.max_tilt_rate_radps = 4.0;
+  rates.max_heading_rate_radps = 1.0;
+  const HPolytope huge = HPolytope::FromBox(
+      Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-100.0), Eigen::Vector3d::Constant(100.0)));
+  int active = 0;
+  for (int trial = 0; trial < kTrials; ++trial) {
+    const RandomState s = Draw(rng);
+    active += DynamicLimitPenalty(s.v, s.a, s.j, rates, nullptr) > 0.0;
+    ExpectGradientMatches(huge, body, s, att, rates, trial);
+  }
+  EXPECT_GT(active, kTrials / 2);
+}
+
+TEST(WholeBodyPenalty, CentreGradientMatchesFiniteDifferences) {
+  std::mt19937 rng(25);
+  int active = 0;
+  for (int trial = 0; trial < kTrials; ++trial) {
+    const HPolytope P = RandomPolytope(rng);
+    const RandomState s = Draw(rng);
+    FlatStateGradient g;
+    const double value = CentreClearancePenalty(P, s.p, 0.4, &g);
+    active += value > 0.0;
+    for (int axis = 0; axis < 3; ++axis) {
+      Eigen::Vector3d up = s.p, down = s.p;
+      up(axis) += kStep;
+      down(axis) -= kStep;
+      const double fd = (CentreClearancePenalty(P, up, 0.4, nullptr) - CentreClearancePenalty(P, down, 0.4, nullptr)) /
+                        (2.0 * kStep);
+      EXPECT_NEAR(g.position(axis), fd, kRelTolerance * (1.0 + std::abs(fd))) << "trial " << trial;
+    }
+  }
+  EXPECT_GT(active, kTrials / 2);
+}
+
 // Below the heading speed the yaw is the fallback and does not depend on v.
 TEST(WholeBodyPenalty, FallbackYawGradientMatchesFiniteDifferences) {
   std::mt19937 rng(23);

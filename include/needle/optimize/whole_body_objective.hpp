@@ -31,15 +31,35 @@ double DurationFromTau(double tau);
 double DurationDerivative(double tau);  // dT / dtau
 double TauFromDuration(double duration_s);  // inverse, duration > 0
 
+// How a piece is kept inside its polytope: every body vertex at the flatness attitude
+// (Eq. 14), or the centre with a clearance from every face (Eq. 11), which holds the whole
+// body at any attitude when the clearance is the bounding radius.
+enum class PieceCheck { kVertices, kCentre };
+
+struct PieceConstraint {
+  std::size_t polytope = 0;  // index into corridor.polytopes
+  PieceCheck check = PieceCheck::kVertices;
+};
+
 class WholeBodyObjective {
  public:
-  // polytope_of_piece[i]: index into corridor.polytopes of piece i (size N >= 1). The
-  // corridor, body and options must outlive the objective. Penalty bounds are the limits
-  // shrunk by options.limit_margin_fraction; the yaw fallback is start.yaw.
+  // polytope_of_piece[i]: index into corridor.polytopes of piece i (size N >= 1), every piece
+  // vertex-checked (Base-B). The corridor, body and options must outlive the objective.
+  // Penalty bounds are the limits shrunk by options.limit_margin_fraction; the yaw fallback
+  // is start.yaw.
   WholeBodyObjective(const Corridor& corridor, const State& start, const State& goal,
                      const BodyShape& body, const VehicleLimits& limits,
                      const WholeBodyOptimizerOptions& options,
                      std::vector<std::size_t> polytope_of_piece);
+  // The hierarchical form: each piece with its own check; kCentre pieces keep
+  // centre_clearance_m from their faces (vertices keep options.corridor_margin_m). With
+  // limit_body_rates, the tilt rate |omega_xy| = |(I - z_b z_b^T) j| / c and the heading
+  // rate are penalised beyond limits.max_body_rate_radps and max_yaw_rate_radps.
+  WholeBodyObjective(const Corridor& corridor, const State& start, const State& goal,
+                     const BodyShape& body, const VehicleLimits& limits,
+                     const WholeBodyOptimizerOptions& options,
+                     std::vector<PieceConstraint> pieces, double centre_clearance_m,
+                     bool limit_body_rates);
 
   int pieces() const { return pieces_; }
   int variables() const { return pieces_ + 3 * (pieces_ - 1); }
@@ -54,7 +74,7 @@ class WholeBodyObjective {
   void set_body_z_scale(double scale);
 
   const MincoS3& minco() const { return minco_; }
-  const std::vector<std::size_t>& polytope_of_piece() const { return polytope_of_piece_; }
+  const std::vector<PieceConstraint>& piece_constraints() const { return constraints_; }
   std::size_t evaluations() const { return evaluations_; }
 
  private:
@@ -62,7 +82,8 @@ class WholeBodyObjective {
   const std::vector<Eigen::Vector3d>& body_vertices_;
   std::vector<Eigen::Vector3d> vertices_;  // body_vertices_ with the body-z scale applied
   const WholeBodyOptimizerOptions& options_;
-  std::vector<std::size_t> polytope_of_piece_;
+  std::vector<PieceConstraint> constraints_;
+  double centre_clearance_m_ = 0.0;
   int pieces_;
   MincoS3 minco_;
   double penalty_weight_;

@@ -22,6 +22,7 @@
 // Dynamic terms: per-axis |v_i|, |a_i|, |j_i| above their bounds; the collective thrust
 // c = |a + g e3| outside [min, max]; tilt: cos(max_tilt) - (a_z + g) / c > 0.
 #include <Eigen/Core>
+#include <limits>
 #include <vector>
 
 #include "needle/core/hpolytope.hpp"
@@ -55,6 +56,11 @@ double CorridorVertexPenalty(const HPolytope& polytope, const std::vector<Eigen:
                              const Eigen::Vector3d& acceleration, const AttitudeModel& attitude,
                              double margin_m, FlatStateGradient* gradient);
 
+// sum_f max(0, n_f^T p - b_f + clearance_m)^3: the centre at least clearance_m inside every
+// face (paper Eq. 11 with d_safe); the gradient is ADDED to gradient->position (may be null).
+double CentreClearancePenalty(const HPolytope& polytope, const Eigen::Vector3d& position,
+                              double clearance_m, FlatStateGradient* gradient);
+
 // The bounds the dynamic penalty enforces (already shrunk by any safety margin).
 struct DynamicBounds {
   double max_velocity_mps = 10.0;
@@ -63,6 +69,12 @@ struct DynamicBounds {
   double min_thrust_acc_mps2 = 2.0;
   double max_thrust_acc_mps2 = 30.0;
   double max_tilt_rad = 1.4;
+  // Rate at which the thrust direction turns, |omega_xy| = |(I - z_b z_b^T) j| / c (the
+  // roll and pitch body rates of Eq. 33), and the rate of the heading yaw
+  // (v_x a_y - v_y a_x) / (v_x^2 + v_y^2), above heading_min_speed_mps; infinite = unbounded.
+  double max_tilt_rate_radps = std::numeric_limits<double>::infinity();
+  double max_heading_rate_radps = std::numeric_limits<double>::infinity();
+  double heading_min_speed_mps = 0.1;
 };
 
 // Sum of the cubic violations of the dynamic bounds; the gradient is ADDED to *gradient.
