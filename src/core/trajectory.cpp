@@ -62,7 +62,31 @@ State PolynomialSegment::StateAt(double t) const {
   s.velocity = Evaluate(t, 1);
   s.acceleration = Evaluate(t, 2);
   s.jerk = Evaluate(t, 3);
+  s.yaw = Yaw(t);
   return s;
+}
+
+void PolynomialSegment::set_yaw(std::optional<Eigen::Vector4d> coefficients) {
+  if (coefficients && !coefficients->allFinite()) {
+    throw std::invalid_argument("PolynomialSegment: yaw coefficients must be finite");
+  }
+  yaw_ = std::move(coefficients);
+}
+
+double PolynomialSegment::Yaw(double t, int derivative) const {
+  if (!yaw_) return 0.0;
+  t = std::clamp(t, 0.0, duration_);
+  double value = 0.0;
+  for (int k = 3; k >= derivative; --k) value = value * t + FallingFactorial(k, derivative) * (*yaw_)(k);
+  return value;
+}
+
+Eigen::Vector4d PolynomialSegment::HermiteYaw(double yaw0, double rate0, double yaw1, double rate1,
+                                              double duration_s) {
+  const double T = duration_s;
+  const double delta = yaw1 - yaw0;
+  return Eigen::Vector4d(yaw0, rate0, (3.0 * delta - (2.0 * rate0 + rate1) * T) / (T * T),
+                         (-2.0 * delta + (rate0 + rate1) * T) / (T * T * T));
 }
 
 double PolynomialSegment::JerkCost() const {
@@ -77,6 +101,39 @@ double PolynomialSegment::JerkCost() const {
     }
   }
   return cost;
+}
+
+PolynomialSegment PolynomialSegment::Part(double t0, double t1) const {
+  if (!(t0 >= 0.0 && t1 > t0 && t1 <= duration_)) {
+    throw std::invalid_argument("PolynomialSegment::Part: need 0 <= t0 < t1 <= duration");
+  }
+  // p(t0 + s) = sum_k c_k (t0 + s)^k = sum_m s^m sum_{k >= m} C(k, m) t0^(k - m) c_k.
+  const int n = degree();
+  Eigen::Matrix3Xd shifted = Eigen::Matrix3Xd::Zero(3, n + 1);
+  for (int m = 0; m <= n; ++m) {
+    double binomial = 1.0;  // C(k, m), starting at k = m
+    double power = 1.0;     // t0^(k - m)
+    for (int k = m; k <= n; ++k) {
+      shifted.col(m) += binomial * power * coefficients_.col(k);
+      binomial = binomial * (k + 1) / (k + 1 - m);
+      power *= t0;
+    }
+  }
+  PolynomialSegment part(std::move(shifted), t1 - t0, type_, corridor_index_);
+  if (yaw_) {
+    // The same Taylor shift for the cubic yaw.
+    Eigen::Vector4d y = Eigen::Vector4d::Zero();
+    for (int m = 0; m <= 3; ++m) {
+      double binomial = 1.0, power = 1.0;
+      for (int k = m; k <= 3; ++k) {
+        y(m) += binomial * power * (*yaw_)(k);
+        binomial = binomial * (k + 1) / (k + 1 - m);
+        power *= t0;
+      }
+    }
+    part.set_yaw(y);
+  }
+  return part;
 }
 
 Trajectory::Trajectory(std::vector<PolynomialSegment> segments) : segments_(std::move(segments)) {}
@@ -118,6 +175,16 @@ Eigen::Vector3d Trajectory::Evaluate(double t, int derivative) const {
 State Trajectory::StateAt(double t) const {
   const Location loc = Locate(t);
   return segments_[loc.segment_index].StateAt(loc.local_time);
+}
+
+double Trajectory::Yaw(double t, int derivative) const {
+  const Location loc = Locate(t);
+  return segments_[loc.segment_index].Yaw(loc.local_time, derivative);
+}
+
+bool Trajectory::has_yaw() const {
+  return !segments_.empty() &&
+         std::all_of(segments_.begin(), segments_.end(), [](const PolynomialSegment& s) { return s.yaw().has_value(); });
 }
 
 double Trajectory::JerkCost() const {

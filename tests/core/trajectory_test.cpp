@@ -66,6 +66,43 @@ TEST(PolynomialSegment, ConstantInputMatchesIntegration) {
   EXPECT_LT((acc_seg.Evaluate(0.1, 2) - jerk).norm(), 1e-12);
 }
 
+TEST(PolynomialSegment, PartIsTheSameMotion) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> coefficient(-3.0, 3.0);
+  for (int trial = 0; trial < 50; ++trial) {
+    Eigen::Matrix3Xd c(3, 6);
+    for (int i = 0; i < c.size(); ++i) c.data()[i] = coefficient(rng);
+    PolynomialSegment segment(c, 1.5, SegmentType::kAttitudeAware, 4);
+    segment.set_yaw(Eigen::Vector4d(0.3, -0.2, 0.5, 0.1));
+    const double t0 = 0.2 + 0.01 * trial, t1 = 1.4;
+    const PolynomialSegment part = segment.Part(t0, t1);
+    EXPECT_DOUBLE_EQ(part.duration(), t1 - t0);
+    EXPECT_EQ(part.type(), SegmentType::kAttitudeAware);
+    EXPECT_EQ(part.corridor_index(), std::optional<std::size_t>(4));
+    for (double s : {0.0, 0.3, 0.7, t1 - t0}) {
+      for (int d = 0; d <= 3; ++d) EXPECT_NEAR(part.Yaw(s, d), segment.Yaw(t0 + s, d), 1e-9);
+      for (int d = 0; d <= 5; ++d) {
+        EXPECT_LT((part.Evaluate(s, d) - segment.Evaluate(t0 + s, d)).norm(), 1e-9 * (1.0 + segment.Evaluate(t0 + s, d).norm()));
+      }
+    }
+  }
+  const PolynomialSegment segment(Eigen::Matrix3Xd::Ones(3, 2), 1.0);
+  EXPECT_THROW(segment.Part(0.5, 0.5), std::invalid_argument);
+  EXPECT_THROW(segment.Part(-0.1, 0.5), std::invalid_argument);
+  EXPECT_THROW(segment.Part(0.2, 1.1), std::invalid_argument);
+}
+
+TEST(PolynomialSegment, HermiteYawMeetsItsEnds) {
+  for (double T : {0.05, 0.3, 2.0}) {
+    PolynomialSegment segment(Eigen::Matrix3Xd::Zero(3, 2), T);
+    segment.set_yaw(PolynomialSegment::HermiteYaw(0.4, -1.0, 1.1, 2.5, T));
+    EXPECT_NEAR(segment.Yaw(0.0), 0.4, 1e-12);
+    EXPECT_NEAR(segment.Yaw(0.0, 1), -1.0, 1e-12);
+    EXPECT_NEAR(segment.Yaw(T), 1.1, 1e-9);
+    EXPECT_NEAR(segment.Yaw(T, 1), 2.5, 1e-9);
+  }
+}
+
 TEST(PolynomialSegment, RejectsBadInput) {
   EXPECT_THROW(PolynomialSegment(Eigen::Matrix3Xd::Zero(3, 2), 0.0), std::invalid_argument);
   EXPECT_THROW(PolynomialSegment(Eigen::Matrix3Xd::Zero(3, 2), -1.0), std::invalid_argument);

@@ -1,0 +1,1 @@
+needle_add_stage(yaw DEPENDS needle_core)

@@ -1,0 +1,1 @@
+needle_add_test(yaw LIBS needle_yaw needle_core)
