@@ -68,6 +68,10 @@ TEST(SearchBaseA, TimeBoundExpandsFewerNodesAndStaysBelowTheCost) {
     EXPECT_GE(r->trajectory.duration(), distance_inf / limits.max_velocity_mps);
     VerifyOptions verify;
     verify.yaw_fallback_rad = start.yaw;
+    // A stage's own output, checked pose by pose (the paper's model): steps in acceleration
+    // are what refinement and smoothing remove later in the pipeline.
+    verify.require_continuity = false;
+    verify.sweep_attitude_jumps = false;
     // The cuboid inscribed in Base-A's ellipsoid (half-extents / sqrt 3): what its body
     // model guarantees; the full cuboid's corners stick out of the ellipsoid.
     const Eigen::Vector3d h = BodyShape().half_extents() / std::sqrt(3.0);

@@ -2,20 +2,33 @@
 // The independent safety verifier: the oracle every test and benchmark trusts. It shares
 // no code with the planner's collision checks (no HPolytope, corridor, collision/ or map/
 // code): the body is an fcl::Convex, the world the scenario's ground-truth primitives in
-// an FCL broadphase, and the attitude comes from the vehicle model of core/flatness.hpp.
+// an FCL broadphase, and the attitude comes from the vehicle model of core/flatness.hpp with
+// the yaw the trajectory carries (PolynomialSegment::yaw; a trajectory without any is taken
+// to follow its heading, VerifyOptions::yaw_fallback_rad below heading_min_speed_mps).
+//
+// Continuity (a plan is flown, so it must be continuous)
+// ------------------------------------------------------
+// At every junction p, v, a and the yaw and its rate must agree to continuity_tolerance;
+// the first junction that does not is named. A discontinuous trajectory is not flyable:
+// ok() fails (require_continuity). Where the attitude jumps at a junction, the rotation
+// between the two poses is swept (the shortest rotation, in steps of max_step_m of vertex
+// motion) and checked for collision like any other pose, so a flip that would hit the wall
+// is a collision, not an instantaneous event.
 //
 // Collision and clearance (sampling in time, with a proven bound on body motion)
 // ---------------------------------------------------------------------------------
 // A body point b (|b| <= r_s, r_s = BodyShape::bounding_radius) is at x(t) = p(t) + R(t) b,
 // so |x'| = |v + R [omega]_x b| <= |v| + |omega| r_s and over a step [t0, t1], h = t1 - t0,
 //   displacement <= h (V + r_s W),
-// with V = (|v(t0)| + |v(t1)| + A h) / 2 a rigorous bound on |v| over the step (A = the
-// segment's exact max |a|: |v(t)| <= min(|v0| + A (t - t0), |v1| + A (t1 - t))) and W the
-// largest flatness body rate |omega| (ComputeFlatState, yaw = YawFollowingHeading or
-// fixed) at t0, the step's midpoint and t1. Every accepted step also has the largest
-// vertex displacement between the poses at t0 and t1 (exact for a rigid motion of a convex
-// body) within the same target, which catches attitude jumps (e.g. the yaw switching from
-// its fallback to the heading at heading_min_speed_mps). Steps never cross a segment end.
+// with bounds over the step (A, J: the segment's exact max |a|, |j|):
+//   V = (|v(t0)| + |v(t1)| + A h) / 2                       (|v| is A-Lipschitz)
+//   c >= c_lo = (c(t0) + c(t1) - J h) / 2                   (c = |a + g e3| is J-Lipschitz)
+//   |omega_xy| <= J / c_lo = Omega                         (Eq. 33)
+//   |psi'| <= Psi, the yaw's exact rate maximum over the step
+//   |x_c . z_b| <= s = max over t0, t1 + (Omega + Psi) h / 2
+//   |omega_z| <= (Psi + s Omega) / sqrt(1 - s^2),   W = Omega + |omega_z| bound
+// (flatness.hpp's omega_z). Every accepted step also has the largest vertex displacement
+// between the poses at t0 and t1 within the same target. Steps never cross a segment end.
 //
 // The step target is chosen by conservative advancement: with d_k the signed clearance at
 // sample k and m the smallest clearance seen so far (seeded by a coarse pass at
@@ -42,11 +55,14 @@
 // Per segment: per-axis |v_i|, |a_i|, |j_i| at the segment's end points and at the real
 // roots of their derivatives; thrust c = |a + g e3| from the roots of d/dt c^2 = 2 (a+g e3).j;
 // tilt atan2(|a_xy|, a_z + g) (= TiltAngle of the flatness attitude) at the roots of
-// (a_z + g)(a_xy . j_xy) - |a_xy|^2 j_z, where d tilt/dt changes sign. The reported norm
-// maxima (speed, acceleration, jerk) come the same way from |q|^2. A thrust below
-// min_thrust_acc_mps2 (including the singular c ~ 0 where flatness has no attitude) is a
-// "thrust_min" violation; NaN is never produced. One violation is reported per segment
-// and quantity (at the segment's worst time), at most max_violations_per_quantity each.
+// (a_z + g)(a_xy . j_xy) - |a_xy|^2 j_z, where d tilt/dt changes sign; the yaw rate at the
+// roots of the cubic yaw's second derivative. The reported norm maxima (speed,
+// acceleration, jerk) come the same way from |q|^2. The body rate |omega| is sampled every
+// rate_sample_step_s (it is not polynomial); it and the yaw rate are judged against the limits
+// only for a trajectory that carries its yaw. A thrust below min_thrust_acc_mps2 (including
+// the singular c ~ 0 where flatness has no attitude) is a "thrust_min" violation; NaN is
+// never produced. One violation is reported per segment and quantity (at the segment's worst
+// time), at most max_violations_per_quantity each.
 #include <Eigen/Core>
 #include <cstddef>
 #include <optional>
@@ -71,9 +87,18 @@ struct VerifyOptions {
   // Relative tolerance on every limit: value > limit * (1 + limit_tolerance) violates.
   double limit_tolerance = 1e-6;
   bool check_limits = true;  // false: skip the limit checks (limits_ok stays true)
-  // Yaw model of the vehicle: follow the horizontal heading of the velocity (paper
-  // sec. 3.1), falling back to yaw_fallback_rad (pass the trajectory's initial yaw)
-  // below heading_min_speed_mps; or hold yaw_fallback_rad throughout.
+  // Continuity: junctions whose p, v, a (per axis) or yaw, yaw rate differ by more than
+  // continuity_tolerance are discontinuous; with require_continuity, ok() needs none.
+  bool require_continuity = true;
+  double continuity_tolerance = 1e-6;
+  // Sweep the rotation at a junction where the attitude jumps (header comment); false: only
+  // the poses on both sides are checked, as the paper's model takes the flip (the search's
+  // own output, checked as a stage of the pipeline).
+  bool sweep_attitude_jumps = true;
+  double rate_sample_step_s = 0.005;  // body-rate and attitude-change samples
+  // Yaw of a trajectory that carries none (every segment without PolynomialSegment::yaw):
+  // follow the horizontal heading of the velocity (paper sec. 3.1), falling back to
+  // yaw_fallback_rad below heading_min_speed_mps; or hold yaw_fallback_rad throughout.
   bool yaw_follows_heading = true;
   double yaw_fallback_rad = 0.0;
   double heading_min_speed_mps = 0.1;
@@ -87,7 +112,8 @@ struct VerifyOptions {
 };
 
 struct LimitViolation {
-  // "velocity", "acceleration", "jerk" (per axis), "thrust_min", "thrust_max", "tilt".
+  // "velocity", "acceleration", "jerk" (per axis), "thrust_min", "thrust_max", "tilt",
+  // "yaw_rate", "body_rate".
   std::string quantity;
   double time_s = 0.0;  // global trajectory time of the segment's worst value
   double value = 0.0;   // |component| for per-axis quantities, m/s^x; thrust m/s^2; tilt rad
@@ -125,10 +151,24 @@ struct VerifyResult {
   double min_thrust_acc_mps2 = 0.0;  // min |a + g e3|, exact
   double max_thrust_acc_mps2 = 0.0;  // max |a + g e3|, exact
   // Largest |a(t+) - a(t-)| at a junction of segments: an acceleration step is an attitude
-  // step the vehicle cannot fly (reported, not a limit: an acceleration-controlled search
-  // produces them by design, sec. 3.2.3).
+  // step the vehicle cannot fly (an acceleration-controlled search produces them by design,
+  // sec. 3.2.3).
   double max_acceleration_jump_mps2 = 0.0;
   double max_acceleration_jump_time_s = 0.0;
+  // Continuity (header comment): the first discontinuity, named, when there is one.
+  // motion_continuous: p and v agree at every junction (a jump there is no motion at all);
+  // continuous: p, v, a, the yaw and its rate agree (the vehicle can fly it).
+  bool motion_continuous = true;
+  bool continuous = true;
+  std::string discontinuity;
+  std::size_t swept_junctions = 0;  // junctions whose attitude jump was swept
+  bool starts_at_rest = false;      // v = a = 0 at t = 0 (to continuity_tolerance)
+  bool ends_at_rest = false;        // and at the end
+  double max_body_rate_radps = 0.0;     // |omega|, sampled (rate_sample_step_s)
+  double max_yaw_rate_radps = 0.0;      // exact
+  double max_attitude_change_per_10ms_rad = 0.0;  // angle of R(t)^T R(t + 10 ms), sampled; at
+                                                  // a jump, the jump itself
+  bool yaw_given = false;  // the trajectory carried its yaw
 
   std::size_t samples = 0;  // collision samples (distance queries), seed pass included
   // Steps accepted at the minimum time step because the pose jumps there (an attitude
@@ -140,9 +180,13 @@ struct VerifyResult {
   std::size_t singular_attitude_samples = 0;
   double time_ms = 0.0;  // wall time of VerifyTrajectory
 
-  bool ok() const {
-    return status == Status::kSuccess && collision_free && clearance_ok && limits_ok;
+  bool require_continuity = true;  // copied from the options
+  // Safe: no contact (attitude jumps swept), the clearance and the limits held, and p, v
+  // continuous. Flyable (ok, with require_continuity): safe and continuous in a and the yaw.
+  bool safe() const {
+    return status == Status::kSuccess && collision_free && clearance_ok && limits_ok && motion_continuous;
   }
+  bool ok() const { return safe() && (continuous || !require_continuity); }
 };
 
 // Throws std::invalid_argument for an empty trajectory. Invalid options are returned as
