@@ -36,6 +36,7 @@ ReferenceSampler::ReferenceSampler(Trajectory trajectory, const ReferenceOptions
     throw std::invalid_argument("ReferenceOptions: " + error);
   }
   if (trajectory_.empty()) throw std::invalid_argument("ReferenceSampler: empty trajectory");
+  has_yaw_ = trajectory_.has_yaw();
   samples_.resize(static_cast<std::size_t>(options_.horizon_steps) + 1);
 }
 
@@ -49,8 +50,16 @@ std::span<const ReferenceSample> ReferenceSampler::Sample(double time_s, double 
       // Hold the final state: the vehicle is asked to stop there.
       sample.state = State{};
       sample.state.position = trajectory_.Evaluate(end, 0);
+      sample.state.yaw = trajectory_.Yaw(end);
     } else {
       sample.state = trajectory_.StateAt(t);
+    }
+    if (has_yaw_) {
+      // The planned yaw (plan_yaw.hpp), taken modulo the body's symmetry nearest the previous.
+      sample.state.yaw = UnwrapNear(sample.state.yaw, previous_yaw, options_.yaw_symmetry_period_rad);
+      sample.yaw_rate_radps = t > end ? 0.0 : trajectory_.Yaw(t, 1);
+      previous_yaw = sample.state.yaw;
+      continue;
     }
     const HeadingYaw heading = YawFollowingHeading(sample.state.velocity, sample.state.acceleration,
                                                    previous_yaw, options_.min_heading_speed_mps);

@@ -182,7 +182,12 @@ FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajecto
   QuadrotorSim sim(model);
   Trajectory reference = first_reference;
   State initial = reference.StateAt(0.0);
-  initial.yaw = start_yaw_rad;
+  if (options.start_at_rest) {
+    initial.velocity.setZero();
+    initial.acceleration.setZero();
+    initial.jerk.setZero();
+  }
+  initial.yaw = reference.has_yaw() ? reference.Yaw(0.0) : start_yaw_rad;
   try {
     sim.Reset(initial);
   } catch (const std::invalid_argument& e) {

@@ -1,6 +1,6 @@
 #pragma once
 // Reference sampling for the DF-MPC (paper sec. 4): the planned trajectory sampled at the
-// controller's prediction instants t + k dt, k = 0..N, with the yaw following the heading.
+// controller's prediction instants t + k dt, k = 0..N, with the trajectory's yaw.
 #include <numbers>
 #include <span>
 #include <string>
@@ -39,7 +39,10 @@ class ReferenceSampler {
   ReferenceSampler(Trajectory trajectory, const ReferenceOptions& options = {});
 
   // Samples at time_s + k * step_s, k = 0..N. Past the trajectory's end the final position
-  // is held with zero velocity, acceleration and jerk. The yaw follows the horizontal
+  // is held with zero velocity, acceleration and jerk. A trajectory that carries its yaw
+  // (every segment's PolynomialSegment::yaw) gives it, with its rate, taken modulo
+  // yaw_symmetry_period_rad nearest the previous sample (sample 0: nearest the anchor);
+  // otherwise the yaw follows the horizontal
   // heading atan2(v_y, v_x) (YawFollowingHeading, with its rate) and is unwrapped so that
   // sample 0 lies within half a yaw_symmetry_period_rad of `anchor_yaw_rad` (e.g. the
   // vehicle's current yaw) and each sample within half a period of the previous one; where the heading is undefined (slow, hovering,
@@ -53,6 +56,7 @@ class ReferenceSampler {
  private:
   Trajectory trajectory_;
   ReferenceOptions options_;
+  bool has_yaw_ = false;  // the trajectory carries its yaw: the reference uses it
   std::vector<ReferenceSample> samples_;
 };
 

@@ -46,11 +46,35 @@ enum class AccelerationFeedback {
   kMeasured,
 };
 
+// The DF-MPC's prediction in flight: dt = 0.05 s, N = 30 (a 1.5 s horizon). Departure from
+// the paper's dt = 0.15 s, N = 16 (sec. 5.3): the roll into a passage takes 0.15-0.25 s, which a
+// 0.15 s step cannot represent, so the MPC cut the corner and the body met the slot's edge.
+// Measured with `needle fly` on the default vehicle (0.15 x 16 -> 0.05 x 30): gap 0.65 m 55 -> 0
+// contacts, aggressive reference position RMSE 0.032 -> 0.026 m.
+inline constexpr double kFlightMpcStep_s = 0.05;
+inline constexpr int kFlightMpcHorizonSteps = 30;
+inline MpcOptions FlightMpcOptions() {
+  MpcOptions o;
+  o.step_s = kFlightMpcStep_s;
+  o.horizon_steps = kFlightMpcHorizonSteps;
+  return o;
+}
+inline ReferenceOptions FlightReferenceOptions() {
+  ReferenceOptions o;
+  o.step_s = kFlightMpcStep_s;
+  o.horizon_steps = kFlightMpcHorizonSteps;
+  return o;
+}
+
 struct FlightOptions {
   double control_rate_hz = 100.0;  // MPC rate (issue 6: e.g. 100 Hz)
   double settle_s = 2.0;           // flown after the reference ends, holding its final state
-  MpcOptions mpc;                  // N = 16, dt = 0.15 s (paper sec. 5.3)
-  ReferenceOptions reference;      // must use the MPC's N and dt
+  // The vehicle starts hovering at rest at the reference's first position (and yaw), so that a
+  // plan's first acceleration is flown, not given; false: it starts in the reference's first
+  // state (p, v, a), as a flight handed over in mid-air.
+  bool start_at_rest = true;
+  MpcOptions mpc = FlightMpcOptions();
+  ReferenceOptions reference = FlightReferenceOptions();  // must use the MPC's N and dt
   AccelerationFeedback acceleration_feedback = AccelerationFeedback::kPredicted;
   // Feed the vehicle's drag (the rotor drag and body drag of its VehicleParams) forward:
   // the thrust is asked for a - F_drag(v) / m instead of a, the first-order drag-aware
@@ -165,7 +189,8 @@ struct FlightResult {
 using ReferenceUpdater = std::function<std::optional<Trajectory>(double time_s, const State& estimate)>;
 inline constexpr double kReferenceSwitchTolerance = 1e-6;  // m, m/s, m/s^2
 
-// Flies `reference` (starting at its first state, yaw start_yaw_rad) in `model`'s world.
+// Flies `reference` (from rest at its first position, FlightOptions::start_at_rest; yaw: the
+// reference's own, or start_yaw_rad when it carries none) in `model`'s world.
 // The vehicle, its noise and wind and the physics options are the model's. Throws
 // std::invalid_argument for a null model.
 FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajectory& reference,
