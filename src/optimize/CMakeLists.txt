@@ -1,1 +1,1 @@
-needle_add_stage(optimize DEPENDS needle_core needle_corridor PRIVATE_DEPENDS PkgConfig::LBFGS)
+needle_add_stage(optimize DEPENDS needle_core needle_corridor needle_refine PRIVATE_DEPENDS PkgConfig::LBFGS)

@@ -19,16 +19,23 @@ struct Driver {
   Clock::time_point deadline;
   std::size_t iterations = 0;
   bool timed_out = false;
+  const std::function<bool(const double*)>* stop = nullptr;
+  int stop_every = 1;
+  bool stopped = false;
 
   static lbfgsfloatval_t Evaluate(void* instance, const lbfgsfloatval_t* x, lbfgsfloatval_t* g,
                                   int /*n*/, lbfgsfloatval_t /*step*/) {
     return static_cast<Driver*>(instance)->objective->Evaluate(x, g);
   }
-  static int Progress(void* instance, const lbfgsfloatval_t*, const lbfgsfloatval_t*,
+  static int Progress(void* instance, const lbfgsfloatval_t* x, const lbfgsfloatval_t*,
                       lbfgsfloatval_t, lbfgsfloatval_t, lbfgsfloatval_t, lbfgsfloatval_t, int, int,
                       int) {
     auto* self = static_cast<Driver*>(instance);
     ++self->iterations;
+    if (self->stop && *self->stop && self->iterations % self->stop_every == 0 && (*self->stop)(x)) {
+      self->stopped = true;
+      return 1;
+    }
     if (Clock::now() > self->deadline) {
       self->timed_out = true;
       return 1;  // non-zero cancels lbfgs()
@@ -40,7 +47,8 @@ struct Driver {
 }  // namespace
 
 LbfgsOutcome MinimiseLbfgs(WholeBodyObjective& objective, double* x,
-                           const WholeBodyOptimizerOptions& options, Clock::time_point deadline) {
+                           const WholeBodyOptimizerOptions& options, Clock::time_point deadline,
+                           const std::function<bool(const double*)>& stop, int stop_every) {
   lbfgs_parameter_t param;
   lbfgs_parameter_init(&param);
   param.m = options.lbfgs_memory;
@@ -58,12 +66,15 @@ LbfgsOutcome MinimiseLbfgs(WholeBodyObjective& objective, double* x,
   Driver driver;
   driver.objective = &objective;
   driver.deadline = deadline;
+  driver.stop = &stop;
+  driver.stop_every = std::max(1, stop_every);
   LbfgsOutcome outcome;
   lbfgsfloatval_t value = 0.0;
   outcome.status = lbfgs(n, buffer.get(), &value, &Driver::Evaluate, &Driver::Progress, &driver, &param);
   for (int i = 0; i < n; ++i) x[i] = buffer.get()[i];
   outcome.iterations = driver.iterations;
   outcome.timed_out = driver.timed_out;
+  outcome.stopped = driver.stopped;
   outcome.value = value;
   return outcome;
 }

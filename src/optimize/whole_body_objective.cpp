@@ -35,7 +35,7 @@ namespace {
 std::vector<PieceConstraint> AllVertexChecked(const std::vector<std::size_t>& polytope_of_piece) {
   std::vector<PieceConstraint> pieces;
   pieces.reserve(polytope_of_piece.size());
-  for (std::size_t index : polytope_of_piece) pieces.push_back({index, PieceCheck::kVertices});
+  for (std::size_t index : polytope_of_piece) pieces.push_back({index, PieceCheck::kVertices, std::nullopt});
   return pieces;
 }
 
@@ -80,7 +80,7 @@ WholeBodyObjective::WholeBodyObjective(const Corridor& corridor, const State& st
   bounds_.max_thrust_acc_mps2 = keep * limits.max_thrust_acc_mps2;
   bounds_.max_tilt_rad = keep * limits.max_tilt_rad;
   if (limit_body_rates) {
-    bounds_.max_tilt_rate_radps = keep * limits.max_body_rate_radps;
+    bounds_.max_tilt_rate_radps = kTiltRateShare * keep * limits.max_body_rate_radps;
     bounds_.max_heading_rate_radps = keep * limits.max_yaw_rate_radps;
     bounds_.heading_min_speed_mps = options.heading_min_speed_mps;
   }
@@ -90,6 +90,18 @@ WholeBodyObjective::WholeBodyObjective(const Corridor& corridor, const State& st
   grad_t_ = Eigen::VectorXd::Zero(pieces_);
   partial_c_ = Eigen::MatrixX3d::Zero(MincoS3::kCoefficients * pieces_, 3);
   grad_q_ = Eigen::Matrix3Xd::Zero(3, pieces_ - 1);
+}
+
+void WholeBodyObjective::set_piece_constraints(std::vector<PieceConstraint> pieces) {
+  if (static_cast<int>(pieces.size()) != pieces_) {
+    throw std::invalid_argument("WholeBodyObjective: set_piece_constraints needs one constraint per piece");
+  }
+  for (const PieceConstraint& piece : pieces) {
+    if (piece.polytope >= corridor_.polytopes.size()) {
+      throw std::invalid_argument("WholeBodyObjective: polytope index out of range");
+    }
+  }
+  constraints_ = std::move(pieces);
 }
 
 void WholeBodyObjective::set_body_z_scale(double scale) {
@@ -107,6 +119,7 @@ double WholeBodyObjective::Evaluate(const double* x, double* gradient) {
   partial_c_.setZero();
   partial_t_.setConstant(options_.time_weight);
   double cost = minco_.JerkCost() + options_.time_weight * durations_.sum();
+  const double smooth_cost = cost;
   minco_.AddJerkCostPartials(&partial_c_, &partial_t_);
   const int kappa = options_.samples_per_piece;
   const Eigen::MatrixX3d& coefficients = minco_.coefficients();
@@ -125,12 +138,24 @@ double WholeBodyObjective::Evaluate(const double* x, double* gradient) {
       const Eigen::Vector3d p = c.transpose() * b0, v = c.transpose() * b1,
                             a = c.transpose() * b2, jerk = c.transpose() * b3;
       grad.SetZero();
-      const double corridor_penalty =
-          constraint.check == PieceCheck::kVertices
-              ? CorridorVertexPenalty(polytope, vertices_, p, v, a, attitude_,
-                                      options_.corridor_margin_m, &grad)
-              : CentreClearancePenalty(polytope, p, centre_clearance_m_,
-                                       &grad);
+      double grad_yaw = 0.0;
+      double yaw_dT = 0.0;  // d psi / d T_i at this s (the Hermite's rate terms scale with T)
+      double corridor_penalty = 0.0;
+      if (constraint.check == PieceCheck::kCentre) {
+        corridor_penalty = CentreClearancePenalty(polytope, p, centre_clearance_m_, &grad);
+      } else if (constraint.yaw) {
+        const PieceYaw& y = *constraint.yaw;
+        const double s2 = s * s, s3 = s2 * s;
+        const double h00 = 2.0 * s3 - 3.0 * s2 + 1.0, h10 = s3 - 2.0 * s2 + s, h01 = -2.0 * s3 + 3.0 * s2,
+                     h11 = s3 - s2;
+        const double yaw = h00 * y.yaw0 + h10 * T * y.rate0 + h01 * y.yaw1 + h11 * T * y.rate1;
+        yaw_dT = h10 * y.rate0 + h11 * y.rate1;
+        corridor_penalty = CorridorVertexPenaltyAtYaw(polytope, vertices_, p, a, yaw, options_.corridor_margin_m,
+                                                      &grad, &grad_yaw);
+      } else {
+        corridor_penalty = CorridorVertexPenalty(polytope, vertices_, p, v, a, attitude_, options_.corridor_margin_m,
+                                                 &grad);
+      }
       const double penalty = corridor_penalty + DynamicLimitPenalty(v, a, jerk, bounds_, &grad);
       if (penalty == 0.0) continue;
       // Trapezoidal rule over the piece: the sampled penalty integral.
@@ -144,9 +169,10 @@ double WholeBodyObjective::Evaluate(const double* x, double* gradient) {
       const Eigen::Vector3d snap = c.transpose() * QuinticBasis(t, 4);
       const double dpenalty_dt = grad.position.dot(v) + grad.velocity.dot(a) +
                                  grad.acceleration.dot(jerk) + grad.jerk.dot(snap);
-      partial_t_(i) += weight * (penalty / kappa + step * s * dpenalty_dt);
+      partial_t_(i) += weight * (penalty / kappa + step * (s * dpenalty_dt + grad_yaw * yaw_dT));
     }
   }
+  last_penalty_ = cost - smooth_cost;
   if (gradient == nullptr) return cost;
   minco_.PropagateGradient(&partial_c_, partial_t_, &grad_q_, &grad_t_);
   for (int i = 0; i < pieces_; ++i) gradient[i] = grad_t_(i) * DurationDerivative(x[i]);

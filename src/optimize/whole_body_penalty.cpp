@@ -27,13 +27,11 @@ double AbsBoundPenalty(double value, double bound, double* derivative) {
 
 }  // namespace
 
-double CorridorVertexPenalty(const HPolytope& polytope, const std::vector<Eigen::Vector3d>& vertices,
-                             const Eigen::Vector3d& position, const Eigen::Vector3d& velocity,
-                             const Eigen::Vector3d& acceleration, const AttitudeModel& attitude,
-                             double margin_m, FlatStateGradient* gradient) {
-  const HeadingYaw heading = YawFollowingHeading(velocity, acceleration, attitude.fallback_yaw_rad,
-                                                 attitude.heading_min_speed_mps);
-  const std::optional<Eigen::Matrix3d> rotation = AttitudeFromFlatOutput(acceleration, heading.yaw);
+double CorridorVertexPenaltyAtYaw(const HPolytope& polytope, const std::vector<Eigen::Vector3d>& vertices,
+                                  const Eigen::Vector3d& position, const Eigen::Vector3d& acceleration,
+                                  double yaw_rad, double margin_m, FlatStateGradient* gradient,
+                                  double* gradient_yaw) {
+  const std::optional<Eigen::Matrix3d> rotation = AttitudeFromFlatOutput(acceleration, yaw_rad);
   if (!rotation) return 0.0;
   const Eigen::Matrix3d& R = *rotation;
   const auto& A = polytope.A();
@@ -54,29 +52,46 @@ double CorridorVertexPenalty(const HPolytope& polytope, const std::vector<Eigen:
     grad_world += g;
     weighted += g * q.transpose();
   }
-  if (gradient == nullptr || cost == 0.0) return cost;
+  if (cost == 0.0 || (gradient == nullptr && gradient_yaw == nullptr)) return cost;
 
   // Chain rule through R(a, psi), see the header.
   const Eigen::Vector3d thrust = acceleration + kGravity * Eigen::Vector3d::UnitZ();
   const double c = thrust.norm();
   const Eigen::Vector3d y_b = R.col(1), z_b = R.col(2);
-  const Eigen::Vector3d x_c(std::cos(heading.yaw), std::sin(heading.yaw), 0.0);
-  const Eigen::Vector3d y_c(-std::sin(heading.yaw), std::cos(heading.yaw), 0.0);
+  const Eigen::Vector3d x_c(std::cos(yaw_rad), std::sin(yaw_rad), 0.0);
+  const Eigen::Vector3d y_c(-std::sin(yaw_rad), std::cos(yaw_rad), 0.0);
   const double w_norm = z_b.cross(x_c).norm();
   const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
-  const Eigen::Matrix3d dz_da = (I - z_b * z_b.transpose()) / c;
   const Eigen::Matrix3d project_y = (I - y_b * y_b.transpose()) / w_norm;
-  const Eigen::Matrix3d dy_da = project_y * (-Skew(x_c)) * dz_da;
-  const Eigen::Matrix3d dx_da = Skew(y_b) * dz_da - Skew(z_b) * dy_da;
-  gradient->position += grad_world;
-  gradient->acceleration += dx_da.transpose() * weighted.col(0) +
-                            dy_da.transpose() * weighted.col(1) +
-                            dz_da.transpose() * weighted.col(2);
-  const double speed_sq = velocity.x() * velocity.x() + velocity.y() * velocity.y();
-  if (speed_sq >= attitude.heading_min_speed_mps * attitude.heading_min_speed_mps) {
+  if (gradient != nullptr) {
+    const Eigen::Matrix3d dz_da = (I - z_b * z_b.transpose()) / c;
+    const Eigen::Matrix3d dy_da = project_y * (-Skew(x_c)) * dz_da;
+    const Eigen::Matrix3d dx_da = Skew(y_b) * dz_da - Skew(z_b) * dy_da;
+    gradient->position += grad_world;
+    gradient->acceleration += dx_da.transpose() * weighted.col(0) + dy_da.transpose() * weighted.col(1) +
+                              dz_da.transpose() * weighted.col(2);
+  }
+  if (gradient_yaw != nullptr) {
     const Eigen::Vector3d dy_dpsi = project_y * z_b.cross(y_c);
     const Eigen::Vector3d dx_dpsi = -z_b.cross(dy_dpsi);
-    const double grad_psi = dx_dpsi.dot(weighted.col(0)) + dy_dpsi.dot(weighted.col(1));
+    *gradient_yaw += dx_dpsi.dot(weighted.col(0)) + dy_dpsi.dot(weighted.col(1));
+  }
+  return cost;
+}
+
+double CorridorVertexPenalty(const HPolytope& polytope, const std::vector<Eigen::Vector3d>& vertices,
+                             const Eigen::Vector3d& position, const Eigen::Vector3d& velocity,
+                             const Eigen::Vector3d& acceleration, const AttitudeModel& attitude,
+                             double margin_m, FlatStateGradient* gradient) {
+  const HeadingYaw heading = YawFollowingHeading(velocity, acceleration, attitude.fallback_yaw_rad,
+                                                 attitude.heading_min_speed_mps);
+  double grad_psi = 0.0;
+  const double cost = CorridorVertexPenaltyAtYaw(polytope, vertices, position, acceleration, heading.yaw, margin_m,
+                                                 gradient, gradient ? &grad_psi : nullptr);
+  if (gradient == nullptr || cost == 0.0) return cost;
+  // psi = atan2(v_y, v_x) above the heading speed (the fallback, constant, below).
+  const double speed_sq = velocity.x() * velocity.x() + velocity.y() * velocity.y();
+  if (speed_sq >= attitude.heading_min_speed_mps * attitude.heading_min_speed_mps) {
     gradient->velocity += grad_psi * Eigen::Vector3d(-velocity.y(), velocity.x(), 0.0) / speed_sq;
   }
   return cost;

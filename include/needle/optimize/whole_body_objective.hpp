@@ -13,6 +13,7 @@
 // Wang et al., IEEE T-RO 2022, sec. VI-B.
 #include <Eigen/Core>
 #include <cstddef>
+#include <optional>
 #include <vector>
 
 #include "needle/core/body_shape.hpp"
@@ -31,14 +32,25 @@ double DurationFromTau(double tau);
 double DurationDerivative(double tau);  // dT / dtau
 double TauFromDuration(double duration_s);  // inverse, duration > 0
 
+// Share of VehicleLimits::max_body_rate_radps the tilt rate |omega_xy| may take: the yaw rate
+// adds the rest of the body rate (Eq. 33's omega_z).
+inline constexpr double kTiltRateShare = 0.85;
+
 // How a piece is kept inside its polytope: every body vertex at the flatness attitude
 // (Eq. 14), or the centre with a clearance from every face (Eq. 11), which holds the whole
 // body at any attitude when the clearance is the bounding radius.
 enum class PieceCheck { kVertices, kCentre };
 
+// A piece's yaw given at its ends (rad and rad/s): psi(t) is their cubic Hermite over the
+// piece's current duration, instead of the heading.
+struct PieceYaw {
+  double yaw0 = 0.0, rate0 = 0.0, yaw1 = 0.0, rate1 = 0.0;
+};
+
 struct PieceConstraint {
   std::size_t polytope = 0;  // index into corridor.polytopes
   PieceCheck check = PieceCheck::kVertices;
+  std::optional<PieceYaw> yaw;  // kVertices: this yaw; unset: the heading
 };
 
 class WholeBodyObjective {
@@ -72,8 +84,13 @@ class WholeBodyObjective {
   double penalty_weight() const { return penalty_weight_; }
   // Scales the body-frame z coordinate of every vertex (1 = the real body, 0 = flattened).
   void set_body_z_scale(double scale);
+  // Re-assigns the pieces' polytopes and checks (same count), for a continuation from the
+  // current variables.
+  void set_piece_constraints(std::vector<PieceConstraint> pieces);
 
   const MincoS3& minco() const { return minco_; }
+  // The penalty part of the last Evaluate (0: every sampled constraint held with its margin).
+  double last_penalty() const { return last_penalty_; }
   const std::vector<PieceConstraint>& piece_constraints() const { return constraints_; }
   std::size_t evaluations() const { return evaluations_; }
 
@@ -94,6 +111,7 @@ class WholeBodyObjective {
   Eigen::MatrixX3d partial_c_;
   Eigen::Matrix3Xd grad_q_;
   std::size_t evaluations_ = 0;
+  double last_penalty_ = 0.0;
 };
 
 }  // namespace needle

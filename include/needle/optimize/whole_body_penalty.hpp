@@ -61,6 +61,13 @@ double CorridorVertexPenalty(const HPolytope& polytope, const std::vector<Eigen:
 double CentreClearancePenalty(const HPolytope& polytope, const Eigen::Vector3d& position,
                               double clearance_m, FlatStateGradient* gradient);
 
+// The same term at a given yaw psi (not the heading): the gradient is ADDED to
+// gradient->position and ->acceleration, and d/dpsi to *gradient_yaw (both may be null).
+double CorridorVertexPenaltyAtYaw(const HPolytope& polytope, const std::vector<Eigen::Vector3d>& vertices,
+                                  const Eigen::Vector3d& position, const Eigen::Vector3d& acceleration,
+                                  double yaw_rad, double margin_m, FlatStateGradient* gradient,
+                                  double* gradient_yaw);
+
 // The bounds the dynamic penalty enforces (already shrunk by any safety margin).
 struct DynamicBounds {
   double max_velocity_mps = 10.0;
