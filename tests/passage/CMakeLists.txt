@@ -1,0 +1,1 @@
+needle_add_test(passage LIBS needle_planner needle_passage needle_verify needle_scenario needle_map)
