@@ -1,0 +1,1 @@
+needle_add_stage(smooth DEPENDS needle_core needle_corridor needle_collision needle_passage needle_optimize needle_yaw)

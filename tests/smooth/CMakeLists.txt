@@ -1,0 +1,1 @@
+needle_add_test(smooth LIBS needle_planner needle_smooth needle_verify needle_scenario needle_map)
