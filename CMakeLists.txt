@@ -66,7 +66,7 @@ function(needle_add_test stage)
 endfunction()
 
 # Stages in pipeline order.
-foreach(stage core map scenario io guide corridor collision search refine optimize control sim flight verify planner explore viz)
+foreach(stage core map scenario io guide corridor collision search passage refine yaw optimize smooth control sim flight verify planner explore viz)
   add_subdirectory(src/${stage})
 endforeach()
 
@@ -76,7 +76,7 @@ if(NEEDLE_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   enable_testing()
-  foreach(stage core map scenario io guide corridor collision search refine optimize control sim flight verify planner explore viz cli)
+  foreach(stage core map scenario io guide corridor collision search passage refine yaw optimize smooth control sim flight verify planner explore viz cli)
     add_subdirectory(tests/${stage})
   endforeach()
 endif()

@@ -218,8 +218,9 @@ nlohmann::json PlanSummary(const PlanResult& plan, const std::optional<VerifyRes
   j["status"] = std::string(ToString(plan.status));
   j["message"] = plan.message;
   j["method"] = std::string(ToString(plan.method));
-  j["timing_ms"] = {{"guide", plan.timing.guide_ms},   {"corridor", plan.timing.corridor_ms},
-                    {"search", plan.timing.search_ms}, {"refine", plan.timing.refine_ms},
+  j["timing_ms"] = {{"guide", plan.timing.guide_ms},     {"corridor", plan.timing.corridor_ms},
+                    {"search", plan.timing.search_ms},   {"passage", plan.timing.passage_ms},
+                    {"refine", plan.timing.refine_ms},   {"smooth", plan.timing.smooth_ms},
                     {"total", plan.timing.total_ms}};
   j["nodes_expanded"] = plan.search.nodes_expanded;
   j["search"] = {{"nodes_expanded", plan.search.nodes_expanded},
@@ -245,6 +246,21 @@ nlohmann::json PlanSummary(const PlanResult& plan, const std::optional<VerifyRes
                    {"pieces_over_limits", plan.refine->pieces_over_limits},
                    {"time_ms", plan.refine->time_ms}};
   }
+  if (plan.passage) {
+    j["passage"] = {{"passages", plan.passage->passages},
+                    {"crossings", plan.passage->crossings},
+                    {"candidates_tried", plan.passage->candidates_tried},
+                    {"min_margin_m", plan.passage->min_margin_m},
+                    {"time_ms", plan.passage->time_ms}};
+  }
+  if (plan.smooth) {
+    j["smooth"] = {{"discontinuous_junctions", plan.smooth->discontinuous_junctions},
+                   {"windows", plan.smooth->windows},
+                   {"windows_smoothed", plan.smooth->windows_smoothed},
+                   {"remaining_discontinuities", plan.smooth->remaining_discontinuities},
+                   {"iterations", plan.smooth->iterations},
+                   {"time_ms", plan.smooth->time_ms}};
+  }
   if (plan.optimizer) {
     j["optimizer"] = {{"iterations", plan.optimizer->iterations},
                       {"attempts", plan.optimizer->attempts},
@@ -265,16 +281,28 @@ nlohmann::json PlanSummary(const PlanResult& plan, const std::optional<VerifyRes
     j["max_acc"] = verify->max_acc_mps2;
     j["max_jerk"] = verify->max_jerk_mps3;
     j["max_acc_jump"] = verify->max_acceleration_jump_mps2;
+    j["max_body_rate_radps"] = verify->max_body_rate_radps;
+    j["max_yaw_rate_radps"] = verify->max_yaw_rate_radps;
+    j["max_attitude_change_per_10ms_deg"] = verify->max_attitude_change_per_10ms_rad * 180.0 / std::numbers::pi;
     j["verify"] = {{"collision_free", verify->collision_free},
                    {"min_clearance_m", std::isfinite(verify->min_clearance_m) ? nlohmann::json(verify->min_clearance_m)
                                                                               : nlohmann::json(nullptr)},
-                   {"limits_ok", verify->limits_ok}};
+                   {"limits_ok", verify->limits_ok},
+                   {"continuous", verify->continuous},
+                   {"discontinuity", verify->discontinuity},
+                   {"starts_at_rest", verify->starts_at_rest},
+                   {"ends_at_rest", verify->ends_at_rest},
+                   {"swept_junctions", verify->swept_junctions},
+                   {"ok", verify->ok()}};
   } else {
     j["max_tilt_deg"] = nullptr;
     j["max_speed"] = nullptr;
     j["max_acc"] = nullptr;
     j["max_jerk"] = nullptr;
     j["max_acc_jump"] = nullptr;
+    j["max_body_rate_radps"] = nullptr;
+    j["max_yaw_rate_radps"] = nullptr;
+    j["max_attitude_change_per_10ms_deg"] = nullptr;
     j["verify"] = nullptr;
   }
   return j;

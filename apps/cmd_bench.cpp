@@ -507,7 +507,7 @@ std::vector<Table> SuiteAblation(const BenchArgs& args) {
     refine.limits = problem.limits;
     refine.d_safe_m = r.plan.corridor.d_safe_m;
     const ForcedJumpCount forced =
-        CountForcedJumps(r.plan.searched, r.plan.trajectory, r.plan.source_segment, r.plan.corridor.corridor, refine);
+        CountForcedJumps(r.plan.crossed, r.plan.trajectory, r.plan.source_segment, r.plan.corridor.corridor, refine);
     add_row(c, problem, variant, r.plan.trajectory, r.plan.source_segment, r.plan.start_yaw_rad, F(r.plan.timing.refine_ms, 3), runs,
             fmt::format("{}/{}", forced.forced_runs, forced.discontinuous_runs),
             fmt::format("{}/{}", forced.forced_with_corridor_runs, forced.discontinuous_runs), Verdict(r));

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 
@@ -33,6 +34,8 @@ struct FlyArgs {
   double rate_hz = 100.0;
   double settle_s = 2.0;
   double observer_time_constant_s = FlightOptions{}.disturbance_observer_time_constant_s;
+  double mpc_step_s = FlightOptions{}.mpc.step_s;
+  int mpc_horizon_steps = FlightOptions{}.mpc.horizon_steps;
   double wind_gust_mps = 0.0;
   std::string wind_mean;
   bool noise = false;
@@ -106,6 +109,8 @@ ScenarioFlightOptions MakeFlightOptions(const FlyArgs& args, const Problem& prob
   o.flight.settle_s = args.settle_s;
   o.flight.disturbance_observer_time_constant_s = args.observer_time_constant_s;
   o.flight.mpc.boxes = MpcBoxes::FromLimits(problem.limits);
+  o.flight.mpc.step_s = o.flight.reference.step_s = args.mpc_step_s;
+  o.flight.mpc.horizon_steps = o.flight.reference.horizon_steps = args.mpc_horizon_steps;
   if (auto m = o.Validate(); !m.empty()) throw CliError(Status::kInvalidInput, m);
   return o;
 }
@@ -369,6 +374,8 @@ void RegisterFlyCommand(CLI::App& app, int& exit_code) {
   fly->add_option("--observer", args->observer_time_constant_s,
                   "Time constant of the acceleration-disturbance observer (s); 0 = off (the paper's MPC)")
       ->capture_default_str();
+  fly->add_option("--mpc-step", args->mpc_step_s, "DF-MPC prediction step dt (s)")->capture_default_str();
+  fly->add_option("--mpc-horizon", args->mpc_horizon_steps, "DF-MPC horizon N (steps)")->capture_default_str();
   fly->add_option("--settle", args->settle_s, "Hold the final state this long after the end (s)")
       ->capture_default_str();
   fly->add_option("--wind", args->wind_gust_mps, "Wind gusts: standard deviation per axis (m/s)")->capture_default_str();

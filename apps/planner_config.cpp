@@ -7,6 +7,8 @@
 //     guide:    {centre_clearance_m: 0.1}
 //     corridor: {max_seed_length_m: 2.0, d_safe_m: 0.5}
 //     search:   {primitive_duration_s: 0.2, heuristic_weight: 5}
+//     passage:  {margin_m: 0.05, connection: {time_weight: 1024}}   # or false
+//     smooth:   {window_margin_s: 0.4, window: {max_iterations: 400}} # or false
 //     optimizer: {time_budget_ms: 3000}     # Base-B
 // A few flat keys of the first format (time_resolution_s, primitive_duration_s,
 // input_samples_per_side) are still read as search fields. Unknown keys, wrong types and
@@ -30,7 +32,9 @@ namespace {
 template <class T>
 struct Field {
   const char* name;
-  std::variant<double T::*, int T::*, bool T::*, std::size_t T::*, std::optional<double> T::*> member;
+  std::variant<double T::*, int T::*, bool T::*, std::size_t T::*, std::optional<double> T::*,
+               std::vector<double> T::*>
+      member;
 };
 
 double FiniteDouble(const YAML::Node& node, const std::string& key) {
@@ -57,6 +61,13 @@ void Apply(const YAML::Node& section, const std::string& prefix, const std::vect
             using Member = std::remove_reference_t<decltype(options->*member)>;
             if constexpr (std::is_same_v<Member, double> || std::is_same_v<Member, std::optional<double>>) {
               options->*member = FiniteDouble(entry.second, key);
+            } else if constexpr (std::is_same_v<Member, std::vector<double>>) {
+              if (!entry.second.IsSequence()) throw CliError(Status::kInvalidInput, key + ": must be a list of numbers");
+              std::vector<double> values;
+              for (std::size_t i = 0; i < entry.second.size(); ++i) {
+                values.push_back(FiniteDouble(entry.second[i], key + "[" + std::to_string(i) + "]"));
+              }
+              options->*member = values;
             } else if constexpr (std::is_same_v<Member, std::size_t>) {
               const long long value = entry.second.as<long long>();
               if (value < 0) throw CliError(Status::kInvalidInput, key + ": must be >= 0");
@@ -165,6 +176,79 @@ std::vector<Field<WholeBodyOptimizerOptions>> OptimizerFields() {
   };
 }
 
+std::vector<Field<WholeBodyWindowOptions>> WindowFields() {
+  using W = WholeBodyWindowOptions;
+  return {
+      {"max_piece_duration_s", &W::max_piece_duration_s},
+      {"initial_duration_scale", &W::initial_duration_scale},
+      {"time_weight", &W::time_weight},
+      {"penalty_weight", &W::penalty_weight},
+      {"penalty_growth", &W::penalty_growth},
+      {"max_penalty_rounds", &W::max_penalty_rounds},
+      {"samples_per_piece", &W::samples_per_piece},
+      {"vertex_margin_m", &W::vertex_margin_m},
+      {"centre_margin_m", &W::centre_margin_m},
+      {"limit_margin_fraction", &W::limit_margin_fraction},
+      {"max_iterations", &W::max_iterations},
+      {"certify_every", &W::certify_every},
+      {"certificate_step_s", &W::certificate_step_s},
+      {"certificate_min_step_s", &W::certificate_min_step_s},
+  };
+}
+
+std::vector<Field<SmoothOptions>> SmoothFields() {
+  using S = SmoothOptions;
+  return {
+      {"enabled", &S::enabled},
+      {"junction_tolerance", &S::junction_tolerance},
+      {"window_margin_s", &S::window_margin_s},
+      {"blend_durations_s", &S::blend_durations_s},
+      {"blend_check_resolution_s", &S::blend_check_resolution_s},
+      {"time_budget_ms", &S::time_budget_ms},
+  };
+}
+
+std::vector<Field<PassageOptions>> PassageFields() {
+  using P = PassageOptions;
+  return {
+      {"enabled", &P::enabled},
+      {"margin_m", &P::margin_m},
+      {"min_margin_m", &P::min_margin_m},
+      {"entry_margin_m", &P::entry_margin_m},
+      {"speeds_mps", &P::speeds_mps},
+      {"thrusts_mps2", &P::thrusts_mps2},
+      {"roll_step_rad", &P::roll_step_rad},
+      {"roll_steps", &P::roll_steps},
+      {"face_samples", &P::face_samples},
+      {"min_shot_duration_s", &P::min_shot_duration_s},
+      {"max_shot_candidates", &P::max_shot_candidates},
+      {"shot_duration_step", &P::shot_duration_step},
+      {"max_shot_duration_steps", &P::max_shot_duration_steps},
+      {"time_resolution_s", &P::time_resolution_s},
+      {"limit_margin_fraction", &P::limit_margin_fraction},
+      {"time_budget_ms", &P::time_budget_ms},
+      {"max_quintic_candidates", &P::max_quintic_candidates},
+      {"max_optimised_candidates", &P::max_optimised_candidates},
+  };
+}
+
+// A map of `T`'s fields, of which one key (`nested_key`) is a map of a nested options struct.
+template <class T, class N>
+void ApplyWithNested(const YAML::Node& node, const std::string& prefix, const std::vector<Field<T>>& fields,
+                     T* options, const char* nested_key, const std::vector<Field<N>>& nested_fields, N* nested) {
+  if (!node.IsMap()) throw CliError(Status::kInvalidInput, prefix + ": must be a map");
+  YAML::Node own(YAML::NodeType::Map);
+  for (const auto& entry : node) {
+    const std::string name = entry.first.as<std::string>();
+    if (name == nested_key) {
+      Apply(entry.second, prefix + "." + name, nested_fields, nested);
+    } else {
+      own[name] = entry.second;
+    }
+  }
+  Apply(own, prefix, fields, options);
+}
+
 std::vector<Field<RefineOptions>> RefineFields() {
   using R = RefineOptions;
   return {
@@ -257,6 +341,20 @@ void ApplyPlannerConfig(const std::string& yaml_text, const std::string& origin,
         Apply(entry.second, origin + ": planner.corridor", CorridorFields(), &options->corridor);
       } else if (key == "optimizer") {
         Apply(entry.second, origin + ": planner.optimizer", OptimizerFields(), &options->optimizer);
+      } else if (key == "smooth") {
+        if (entry.second.IsScalar()) {
+          options->smooth.enabled = entry.second.as<bool>();
+        } else {
+          ApplyWithNested(entry.second, origin + ": planner.smooth", SmoothFields(), &options->smooth, "window",
+                          WindowFields(), &options->smooth.window);
+        }
+      } else if (key == "passage") {
+        if (entry.second.IsScalar()) {
+          options->passage.enabled = entry.second.as<bool>();
+        } else {
+          ApplyWithNested(entry.second, origin + ": planner.passage", PassageFields(), &options->passage, "connection",
+                          WindowFields(), &options->passage.connection);
+        }
       } else if (key == "guide") {
         Apply(entry.second, origin + ": planner.guide", GuideFields(), &options->guide);
       } else if (key == "time_budget_ms") {

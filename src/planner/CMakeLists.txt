@@ -1,1 +1,1 @@
-needle_add_stage(planner DEPENDS needle_core needle_map needle_guide needle_corridor needle_search needle_refine needle_optimize)
+needle_add_stage(planner DEPENDS needle_core needle_map needle_guide needle_corridor needle_search needle_passage needle_refine needle_yaw needle_optimize needle_smooth)

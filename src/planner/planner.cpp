@@ -135,6 +135,9 @@ std::string PlannerOptions::Validate() const {
   if (refine_enabled) {
     if (auto m = refine.Validate(); !m.empty()) return "refine." + m;
   }
+  if (auto m = passage.Validate(); !m.empty()) return "passage." + m;
+  if (auto m = smooth.Validate(); !m.empty()) return "smooth." + m;
+  if (auto m = yaw.Validate(); !m.empty()) return "yaw." + m;
   return {};
 }
 
@@ -214,6 +217,7 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
     result.timing.total_ms = MillisecondsSince(t0);
     if (search.status != Status::kSuccess) return Fail(result, search.status, "search: " + search.message);
     result.searched = search.trajectory;
+    result.crossed = search.trajectory;
     result.trajectory = std::move(search.trajectory);
     result.source_segment = EachItsOwnSource(result.trajectory);
     result.status = Status::kSuccess;
@@ -262,6 +266,7 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
       return Fail(result, optimized.status, "optimizer: " + optimized.message);
     }
     result.searched = optimized.trajectory;
+    result.crossed = optimized.trajectory;
     result.trajectory = std::move(optimized.trajectory);
     result.source_segment = EachItsOwnSource(result.trajectory);
     result.status = Status::kSuccess;
@@ -285,11 +290,31 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
     return Fail(result, search.status, "search: " + search.message);
   }
   result.searched = search.trajectory;
+  result.crossed = std::move(search.trajectory);
   std::string search_note = search.message.empty() ? "" : "search: " + search.message;
 
-  // 4. Refinement of the position-only runs (sec. 3.2.3).
+  // 4. Passage crossings at constant attitude.
+  if (options.passage.enabled && result.corridor.corridor.count(SegmentType::kAttitudeAware) > 0) {
+    const double rho = search_options.time_penalty.value_or(
+        4.0 * std::pow(search_options.max_input.value_or(limits.max_acceleration_mps2), 2));
+    const auto tp = Clock::now();
+    PassageResult crossed = PlanPassages(result.crossed, result.corridor.corridor, start_state, goal_state, body,
+                                         limits, result.corridor.d_safe_m, rho, options.passage);
+    result.timing.passage_ms = MillisecondsSince(tp);
+    result.passage = crossed.stats;
+    if (crossed.status != Status::kSuccess) {
+      result.timing.total_ms = MillisecondsSince(t0);
+      return Fail(result, crossed.status, "passage: " + crossed.message);
+    }
+    result.crossed = std::move(crossed.trajectory);
+    if (crossed.stats.crossings < crossed.stats.passages) {
+      search_note += (search_note.empty() ? "" : "; ") + std::string("passage: ") + crossed.message;
+    }
+  }
+
+  // 5. Refinement of the position-only runs (sec. 3.2.3).
   if (!options.refine_enabled) {
-    result.trajectory = std::move(search.trajectory);
+    result.trajectory = result.crossed;
     result.source_segment = EachItsOwnSource(result.trajectory);
     result.timing.total_ms = MillisecondsSince(t0);
     result.status = Status::kSuccess;
@@ -302,7 +327,7 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
   refine_options.given_start_acceleration_mps2 = start.acceleration;  // BoundaryAcceleration::kGiven
   refine_options.given_goal_acceleration_mps2 = goal.acceleration;
   const auto tr = Clock::now();
-  RefineResult refined = RefineTrajectory(result.searched, result.corridor.corridor, refine_options);
+  RefineResult refined = RefineTrajectory(result.crossed, result.corridor.corridor, refine_options);
   result.timing.refine_ms = MillisecondsSince(tr);
   result.refine = refined.stats;
   result.timing.total_ms = MillisecondsSince(t0);
@@ -315,7 +340,48 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
   if (refined.stats.runs_fallback > 0 || refined.stats.runs_split > 0) {
     result.message += (result.message.empty() ? "" : "; ") + std::string("refine: ") + refined.message;
   }
+
+  // 6. Whole-body smoothing of what refinement kept discontinuous.
+  if (options.smooth.enabled) {
+    SmoothOptions smooth_options = options.smooth;
+    smooth_options.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, smooth_options.time_budget_ms);
+    const auto tsm = Clock::now();
+    SmoothResult smoothed = SmoothTrajectory(result.trajectory, result.corridor.corridor, start_state, goal_state,
+                                             body, limits, result.corridor.d_safe_m, smooth_options);
+    result.timing.smooth_ms = MillisecondsSince(tsm);
+    result.smooth = smoothed.stats;
+    result.timing.total_ms = MillisecondsSince(t0);
+    if (smoothed.status != Status::kSuccess) return Fail(result, smoothed.status, "smooth: " + smoothed.message);
+    std::vector<std::size_t> source;
+    source.reserve(smoothed.source_segment.size());
+    for (std::size_t k : smoothed.source_segment) source.push_back(result.source_segment[k]);
+    result.trajectory = std::move(smoothed.trajectory);
+    result.source_segment = std::move(source);
+    if (smoothed.stats.remaining_discontinuities > 0) {
+      result.message += (result.message.empty() ? "" : "; ") + std::string("smooth: ") + smoothed.message;
+    }
+  }
   return result;
+}
+
+}  // namespace
+
+namespace {
+
+// The last stage of every method: the yaw flown (plan_yaw.hpp), set on every segment.
+PlanResult WithYaw(PlanResult plan, const VehicleLimits& limits, const PlannerOptions& options) {
+  if (plan.status != Status::kSuccess) return plan;
+  const auto t0 = Clock::now();
+  YawResult yaw = PlanYaw(plan.trajectory, plan.start_yaw_rad, limits, options.yaw);
+  plan.timing.total_ms += MillisecondsSince(t0);
+  if (yaw.status != Status::kSuccess) return Fail(std::move(plan), yaw.status, "yaw: " + yaw.message);
+  plan.trajectory = std::move(yaw.trajectory);
+  plan.max_yaw_rate_radps = yaw.max_yaw_rate_radps;
+  std::vector<std::size_t> source;
+  source.reserve(yaw.source_segment.size());
+  for (std::size_t k : yaw.source_segment) source.push_back(plan.source_segment[k]);
+  plan.source_segment = std::move(source);
+  return plan;
 }
 
 }  // namespace
@@ -323,7 +389,8 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
 PlanResult PlanTrajectory(const PlanningMap& planning_map, const State& start, const State& goal,
                           const BodyShape& body, const VehicleLimits& limits,
                           const PlannerOptions& options, PlannerWorkspace* workspace) {
-  PlanResult first = PlanOnce(planning_map, start, goal, body, limits, options, workspace, nullptr);
+  PlanResult first = WithYaw(PlanOnce(planning_map, start, goal, body, limits, options, workspace, nullptr), limits,
+                             options);
   // GuideOptions::retry_clearance_m: a second pass along the guide of that clearance (more
   // than the centre-only guide's, less than the sphere-clear one's), when the first found a
   // guide but no trajectory along it, and no overall budget is set.
@@ -333,7 +400,8 @@ PlanResult PlanTrajectory(const PlanningMap& planning_map, const State& start, c
       first.guide.status != Status::kSuccess || options.time_budget_ms > 0.0) {
     return first;
   }
-  PlanResult second = PlanOnce(planning_map, start, goal, body, limits, options, workspace, retry);
+  PlanResult second = WithYaw(PlanOnce(planning_map, start, goal, body, limits, options, workspace, retry), limits,
+                              options);
   std::ostringstream clearance;
   clearance << options.guide.retry_clearance_m;
   if (second.status == Status::kSuccess) {

@@ -22,8 +22,11 @@
 #include "needle/guide/guide_path.hpp"
 #include "needle/map/obstacle_map.hpp"
 #include "needle/optimize/whole_body_optimizer.hpp"
+#include "needle/passage/passage.hpp"
 #include "needle/refine/refine.hpp"
 #include "needle/search/kinodynamic_search.hpp"
+#include "needle/smooth/smooth.hpp"
+#include "needle/yaw/plan_yaw.hpp"
 
 namespace needle {
 
@@ -41,7 +44,10 @@ struct PlannerOptions {
   GuideOptions guide;
   CorridorOptions corridor;
   SearchOptions search;  // for kBaseA, start from BaseAOptions()
+  PassageOptions passage;  // needle only: between search and refinement (passage.enabled)
   RefineOptions refine;
+  SmoothOptions smooth;  // needle only: after refinement (smooth.enabled)
+  YawOptions yaw;        // every method: the yaw flown (plan_yaw.hpp)
   WholeBodyOptimizerOptions optimizer;  // kBaseB
   bool refine_enabled = true;  // needle only: false returns the searched trajectory
   // Look for a guide path that keeps the body's bounding sphere clear first, and only when
@@ -105,23 +111,31 @@ struct PlanResult {
   std::string message;
   PlannerMethod method = PlannerMethod::kNeedle;
   Trajectory trajectory;  // the final trajectory (refined when enabled)
-  Trajectory searched;    // the search's output, before refinement
-  // For every segment of `trajectory`, the index of the segment of `searched` it stands for
+  Trajectory searched;    // the search's output
+  // `searched` with its passages crossed at constant attitude (passage.hpp): the input of
+  // refinement; equal to `searched` without passages or with passage.enabled false.
+  Trajectory crossed;
+  // For every segment of `trajectory`, the index of the segment of `crossed` it stands for
   // (refinement may split a segment into finer pieces; otherwise 0, 1, 2, ...).
   std::vector<std::size_t> source_segment;
-  double start_yaw_rad = 0.0;  // yaw the trajectory starts with (heading fallback)
+  double start_yaw_rad = 0.0;  // yaw the trajectory starts with
+  double max_yaw_rate_radps = 0.0;  // of the planned yaw, exact
 
   GuideResult guide;                       // needle only
   CorridorResult corridor;                 // needle only
   SearchResult::Stats search;
+  std::optional<PassageResult::Stats> passage;  // when the passage stage ran
   std::optional<RefineResult::Stats> refine;  // when refinement ran
+  std::optional<SmoothResult::Stats> smooth;  // when smoothing ran
   std::optional<WholeBodyOptimizerResult::Stats> optimizer;  // kBaseB
 
   struct Timing {
     double guide_ms = 0.0;
     double corridor_ms = 0.0;
     double search_ms = 0.0;
+    double passage_ms = 0.0;
     double refine_ms = 0.0;
+    double smooth_ms = 0.0;
     double total_ms = 0.0;
   } timing;
 };
