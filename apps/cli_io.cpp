@@ -45,14 +45,19 @@ nlohmann::json TrajectoryToJson(const Trajectory& trajectory, double start_yaw_r
                           {"type", std::string(ToString(s.type()))},
                           {"coefficients", coeffs}};
     if (s.corridor_index()) seg["corridor_index"] = *s.corridor_index();
+    if (s.yaw()) seg["yaw_coefficients"] = {(*s.yaw())(0), (*s.yaw())(1), (*s.yaw())(2), (*s.yaw())(3)};
     segments.push_back(seg);
   }
-  return {{"format", "needle-trajectory-1"}, {"start_yaw_rad", start_yaw_rad}, {"segments", segments}};
+  return {{"format", "needle-trajectory-2"}, {"start_yaw_rad", start_yaw_rad}, {"segments", segments}};
 }
 
 Trajectory TrajectoryFromJson(const nlohmann::json& j, double* start_yaw_rad) {
-  if (!j.is_object() || j.value("format", "") != "needle-trajectory-1") {
-    throw CliError(Status::kInvalidInput, "not a needle trajectory file (format must be needle-trajectory-1)");
+  // needle-trajectory-2 carries each segment's yaw (yaw_coefficients, a cubic in local time);
+  // needle-trajectory-1 has none (its yaw follows the heading, from start_yaw_rad).
+  const std::string format = j.is_object() ? j.value("format", "") : "";
+  if (format != "needle-trajectory-2" && format != "needle-trajectory-1") {
+    throw CliError(Status::kInvalidInput,
+                   "not a needle trajectory file (format must be needle-trajectory-2 or needle-trajectory-1)");
   }
   *start_yaw_rad = j.value("start_yaw_rad", 0.0);
   Trajectory trajectory;
@@ -73,9 +78,16 @@ Trajectory TrajectoryFromJson(const nlohmann::json& j, double* start_yaw_rad) {
     std::optional<std::size_t> corridor;
     if (seg.contains("corridor_index")) corridor = seg["corridor_index"].get<std::size_t>();
     try {
-      trajectory.Append(PolynomialSegment(c, seg.at("duration_s").get<double>(),
-                                          type == "att" ? SegmentType::kAttitudeAware : SegmentType::kPositionOnly,
-                                          corridor));
+      PolynomialSegment segment(c, seg.at("duration_s").get<double>(),
+                                type == "att" ? SegmentType::kAttitudeAware : SegmentType::kPositionOnly, corridor);
+      if (seg.contains("yaw_coefficients")) {
+        const auto& y = seg["yaw_coefficients"];
+        if (!y.is_array() || y.size() != 4) {
+          throw CliError(Status::kInvalidInput, "segment " + std::to_string(i) + ": yaw_coefficients must be 4 numbers");
+        }
+        segment.set_yaw(Eigen::Vector4d(y[0].get<double>(), y[1].get<double>(), y[2].get<double>(), y[3].get<double>()));
+      }
+      trajectory.Append(std::move(segment));
     } catch (const std::invalid_argument& e) {
       throw CliError(Status::kInvalidInput, "segment " + std::to_string(i) + ": " + e.what());
     }
