@@ -293,7 +293,8 @@ nlohmann::json PlanSummary(const PlanResult& plan, const std::optional<VerifyRes
                    {"starts_at_rest", verify->starts_at_rest},
                    {"ends_at_rest", verify->ends_at_rest},
                    {"swept_junctions", verify->swept_junctions},
-                   {"ok", verify->ok()}};
+                   {"ok", verify->ok()},
+                   {"flyable", verify->flyable()}};
   } else {
     j["max_tilt_deg"] = nullptr;
     j["max_speed"] = nullptr;

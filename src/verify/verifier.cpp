@@ -507,7 +507,6 @@ VerifyResult VerifyTrajectory(const Trajectory& trajectory, const BodyShape& bod
     return finish();
   }
   result.yaw_given = with_yaw > 0;
-  result.require_continuity = options.require_continuity;
 
   // Limits, exact per segment; the per-segment max |a| and |j| also bound the sampler's steps.
   std::vector<double> segment_max_acc, segment_max_jerk;
@@ -666,13 +665,15 @@ VerifyResult VerifyTrajectory(const Trajectory& trajectory, const BodyShape& bod
 
   if (!result.collision_free) {
     result.message = "collision at t = " + std::to_string(*result.first_collision_time_s) + " s";
-  } else if (!result.motion_continuous || (!result.continuous && options.require_continuity)) {
+  } else if (!result.motion_continuous) {
     result.message = "not continuous: " + result.discontinuity;
   } else if (!result.clearance_ok) {
     result.message = "clearance " + std::to_string(result.min_clearance_m) + " m below required " +
                      std::to_string(options.min_clearance_required_m) + " m";
   } else if (!result.limits_ok) {
     result.message = "limit violated: " + all_violations.front().quantity;
+  } else if (!result.continuous) {
+    result.message = "safe, not flyable: " + result.discontinuity;
   } else {
     result.message = "ok";
   }

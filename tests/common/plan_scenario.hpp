@@ -16,7 +16,8 @@ struct Planned {
 };
 
 inline Planned PlanScenario(const std::string& name, const ScenarioParameters& parameters,
-                            const PlannerOptions& options, const BodyShape& body = BodyShape()) {
+                            const PlannerOptions& options, const BodyShape& body = BodyShape(),
+                            VerifyOptions verify = {}) {
   Planned out;
   out.scenario = GenerateScenario(name, parameters);
   const Scenario& s = out.scenario;
@@ -26,9 +27,8 @@ inline Planned PlanScenario(const std::string& name, const ScenarioParameters& p
   goal.position = s.goal;
   out.plan = PlanTrajectory(map, start, goal, body, VehicleLimits{}, options);
   if (out.plan.status == Status::kSuccess) {
-    VerifyOptions v;
-    v.yaw_fallback_rad = out.plan.start_yaw_rad;
-    out.verify = VerifyTrajectory(out.plan.trajectory, body, s.ground_truth, v);
+    verify.yaw_fallback_rad = out.plan.start_yaw_rad;
+    out.verify = VerifyTrajectory(out.plan.trajectory, body, s.ground_truth, verify);
   }
   return out;
 }

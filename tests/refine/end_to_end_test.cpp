@@ -123,7 +123,6 @@ RefineResult RefineAndVerify(const std::string& label, const Planned& p) {
   v.yaw_fallback_rad = p.yaw;  // limits checked too (VerifyOptions::check_limits)
   // A stage's own output, checked pose by pose (the paper's model): steps in acceleration
   // are what refinement and smoothing remove later in the pipeline.
-  v.require_continuity = false;
   v.sweep_attitude_jumps = false;
   const VerifyResult before = VerifyTrajectory(p.search.trajectory, BodyShape(), p.scenario.ground_truth, v);
   const VerifyResult after = VerifyTrajectory(r.trajectory, BodyShape(), p.scenario.ground_truth, v);

@@ -91,7 +91,6 @@ TEST(RefineVerified, RefinedChannelTrajectoriesPassTheVerifier) {
   VerifyOptions v;
   // A stage's output, checked pose by pose (the paper's model): the steps refinement leaves
   // at its fixed segments are what smoothing removes later in the pipeline.
-  v.require_continuity = false;
   v.sweep_attitude_jumps = false;
   std::size_t refined = 0, trials = 0;
   for (int trial = 0; trial < 12; ++trial) {

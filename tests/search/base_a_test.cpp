@@ -70,7 +70,6 @@ TEST(SearchBaseA, TimeBoundExpandsFewerNodesAndStaysBelowTheCost) {
     verify.yaw_fallback_rad = start.yaw;
     // A stage's own output, checked pose by pose (the paper's model): steps in acceleration
     // are what refinement and smoothing remove later in the pipeline.
-    verify.require_continuity = false;
     verify.sweep_attitude_jumps = false;
     // The cuboid inscribed in Base-A's ellipsoid (half-extents / sqrt 3): what its body
     // model guarantees; the full cuboid's corners stick out of the ellipsoid.

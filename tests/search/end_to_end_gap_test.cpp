@@ -46,7 +46,6 @@ VerifyResult Verify(const Planned& p) {
   verify.yaw_fallback_rad = kStartYaw;
   // A stage's own output, checked pose by pose (the paper's model): steps in acceleration
   // are what refinement and smoothing remove later in the pipeline.
-  verify.require_continuity = false;
   verify.sweep_attitude_jumps = false;
   return VerifyTrajectory(p.search.trajectory, BodyShape(), p.scenario.ground_truth, verify);
 }

@@ -29,7 +29,6 @@ VerifyResult Verify(const Trajectory& trajectory, const GroundTruth& truth, doub
   options.yaw_fallback_rad = start_yaw;
   // A stage's own output, checked pose by pose (the paper's model): steps in acceleration
   // are what refinement and smoothing remove later in the pipeline.
-  options.require_continuity = false;
   options.sweep_attitude_jumps = false;
   return VerifyTrajectory(trajectory, BodyShape(), truth, options);
 }

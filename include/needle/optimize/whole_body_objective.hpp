@@ -32,9 +32,10 @@ double DurationFromTau(double tau);
 double DurationDerivative(double tau);  // dT / dtau
 double TauFromDuration(double duration_s);  // inverse, duration > 0
 
-// Share of VehicleLimits::max_body_rate_radps the tilt rate |omega_xy| may take: the yaw rate
-// adds the rest of the body rate (Eq. 33's omega_z).
-inline constexpr double kTiltRateShare = 0.85;
+// Share of VehicleLimits::max_body_rate_radps the tilt rate |omega_xy| of a re-planned stretch
+// may take (9 rad/s of the default 15): the yaw rate adds to the body rate (Eq. 33's omega_z),
+// and the vehicle's rate loop follows a slower roll more closely (its lag is ~50 ms).
+inline constexpr double kTiltRateShare = 0.6;
 
 // How a piece is kept inside its polytope: every body vertex at the flatness attitude
 // (Eq. 14), or the centre with a clearance from every face (Eq. 11), which holds the whole

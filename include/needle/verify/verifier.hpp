@@ -9,8 +9,9 @@
 // Continuity (a plan is flown, so it must be continuous)
 // ------------------------------------------------------
 // At every junction p, v, a and the yaw and its rate must agree to continuity_tolerance;
-// the first junction that does not is named. A discontinuous trajectory is not flyable:
-// ok() fails (require_continuity). Where the attitude jumps at a junction, the rotation
+// the first junction that does not is named. A jump in p or v is no motion at all: ok()
+// fails; a jump in a or the yaw is not flyable (flyable() fails). Where the attitude jumps at
+// a junction, the rotation
 // between the two poses is swept (the shortest rotation, in steps of max_step_m of vertex
 // motion) and checked for collision like any other pose, so a flip that would hit the wall
 // is a collision, not an instantaneous event.
@@ -88,8 +89,7 @@ struct VerifyOptions {
   double limit_tolerance = 1e-6;
   bool check_limits = true;  // false: skip the limit checks (limits_ok stays true)
   // Continuity: junctions whose p, v, a (per axis) or yaw, yaw rate differ by more than
-  // continuity_tolerance are discontinuous; with require_continuity, ok() needs none.
-  bool require_continuity = true;
+  // continuity_tolerance are discontinuous (VerifyResult::continuous, flyable()).
   double continuity_tolerance = 1e-6;
   // Sweep the rotation at a junction where the attitude jumps (header comment); false: only
   // the poses on both sides are checked, as the paper's model takes the flip (the search's
@@ -180,13 +180,13 @@ struct VerifyResult {
   std::size_t singular_attitude_samples = 0;
   double time_ms = 0.0;  // wall time of VerifyTrajectory
 
-  bool require_continuity = true;  // copied from the options
-  // Safe: no contact (attitude jumps swept), the clearance and the limits held, and p, v
-  // continuous. Flyable (ok, with require_continuity): safe and continuous in a and the yaw.
-  bool safe() const {
+  // ok (safe): no contact (attitude jumps swept), the clearance and the limits held, and p, v
+  // continuous. flyable: ok and continuous in a and the yaw too, so a jerk-limited vehicle can
+  // follow it.
+  bool ok() const {
     return status == Status::kSuccess && collision_free && clearance_ok && limits_ok && motion_continuous;
   }
-  bool ok() const { return safe() && (continuous || !require_continuity); }
+  bool flyable() const { return ok() && continuous; }
 };
 
 // Throws std::invalid_argument for an empty trajectory. Invalid options are returned as
