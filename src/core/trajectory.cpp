@@ -63,6 +63,7 @@ State PolynomialSegment::StateAt(double t) const {
   s.acceleration = Evaluate(t, 2);
   s.jerk = Evaluate(t, 3);
   s.yaw = Yaw(t);
+  s.yaw_rate = Yaw(t, 1);
   return s;
 }
 

@@ -39,7 +39,7 @@ Trajectory Prefix(const Trajectory& reference, double t) {
   for (const PolynomialSegment& segment : reference.segments()) {
     const double local = std::min(segment.duration(), t - start);
     if (local <= kMinPrefixSegmentS) break;
-    prefix.Append(PolynomialSegment(segment.coefficients(), local, segment.type(), segment.corridor_index()));
+    prefix.Append(local < segment.duration() ? segment.Part(0.0, local) : segment);
     start += segment.duration();
   }
   return prefix;
@@ -66,7 +66,8 @@ bool PassesNearKnown(const Trajectory& reference, double t, const ObstacleMap& k
 }
 
 // From `state`, brake at a constant deceleration along the velocity, as large as
-// max_acceleration allows per axis, to rest, then hover.
+// max_acceleration allows per axis, to rest, then hover; the yaw rate runs down to 0 over the
+// braking (a cubic from the state's yaw and rate) and the yaw is held in the hover.
 Trajectory BrakingTrajectory(const State& state, double max_acceleration_mps2) {
   Trajectory stop;
   const double speed = state.velocity.norm();
@@ -75,13 +76,17 @@ Trajectory BrakingTrajectory(const State& state, double max_acceleration_mps2) {
     const Eigen::Vector3d direction = state.velocity / speed;
     const double deceleration = max_acceleration_mps2 / direction.cwiseAbs().maxCoeff();
     const double duration = speed / deceleration;
-    const PolynomialSegment brake = PolynomialSegment::FromConstantInput(state, -deceleration * direction, 2, duration);
+    PolynomialSegment brake = PolynomialSegment::FromConstantInput(state, -deceleration * direction, 2, duration);
+    rest.yaw = state.yaw + 0.5 * state.yaw_rate * duration;
+    brake.set_yaw(PolynomialSegment::HermiteYaw(state.yaw, state.yaw_rate, rest.yaw, 0.0, duration));
     rest.position = brake.Evaluate(duration);
     stop.Append(brake);
   }
   rest.velocity.setZero();
   rest.acceleration.setZero();
-  stop.Append(PolynomialSegment::FromConstantInput(rest, Eigen::Vector3d::Zero(), 2, kHoverAfterStopS));
+  PolynomialSegment hover = PolynomialSegment::FromConstantInput(rest, Eigen::Vector3d::Zero(), 2, kHoverAfterStopS);
+  hover.set_yaw(Eigen::Vector4d(rest.yaw, 0.0, 0.0, 0.0));
+  stop.Append(hover);
   return stop;
 }
 

@@ -1,1 +1,1 @@
-needle_add_stage(passage DEPENDS needle_core needle_corridor needle_collision needle_search needle_refine needle_optimize PRIVATE_DEPENDS needle_control)
+needle_add_stage(passage DEPENDS needle_core needle_corridor needle_collision needle_search needle_refine needle_optimize PRIVATE_DEPENDS needle_control needle_yaw)

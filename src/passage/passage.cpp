@@ -14,6 +14,7 @@
 #include "needle/optimize/whole_body_objective.hpp"
 #include "needle/search/dynamic_limits.hpp"
 #include "needle/search/lqmt.hpp"
+#include "needle/yaw/plan_yaw.hpp"
 #include "passage/crossing.hpp"
 
 namespace needle {
@@ -196,8 +197,23 @@ std::optional<Trajectory> Connection(const State& from, const State& to, std::si
   constexpr double kMaxConnection_s = 8.0;
   constexpr double kCertificateTolerance = 1e-9;
   const double shortest = std::max(0.2, (to.position - from.position).norm() / (keep * limits.max_velocity_mps));
+  // The yaw of a join flown at its yaw: from a state in flight (a re-plan's start, or the end
+  // of the crossing before) a cubic from its yaw and rate to the crossing's, within the
+  // yaw-rate limit (kept by `keep`); from rest the crossing's, which the vehicle turns to
+  // before it departs.
+  const bool in_flight = from.velocity.squaredNorm() > 0.0 || from.yaw_rate != 0.0;
+  auto turning = [&](double duration_s) -> Eigen::Vector4d {
+    if (!in_flight) return Eigen::Vector4d(yaw, 0.0, 0.0, 0.0);
+    return PolynomialSegment::HermiteYaw(from.yaw, from.yaw_rate, yaw, 0.0, duration_s);
+  };
+  auto turns_in_time = [&](const PolynomialSegment& segment) {
+    return MaxYawRate(segment) <= keep * limits.max_yaw_rate_radps;
+  };
   if (auto join = QuinticJoin(from, to, shortest, kMaxConnection_s, first, last, corridor, body, limits, keep, check)) {
-    if (join->type() == SegmentType::kAttitudeAware) join->set_yaw(Eigen::Vector4d(yaw, 0.0, 0.0, 0.0));
+    if (join->type() == SegmentType::kAttitudeAware) {
+      join->set_yaw(turning(join->duration()));
+      if (!turns_in_time(*join)) return std::nullopt;
+    }
     return Trajectory({*join});
   }
   if (!optimise) return std::nullopt;
@@ -214,7 +230,8 @@ std::optional<Trajectory> Connection(const State& from, const State& to, std::si
   }
   if (!seed || Clock::now() > deadline) return std::nullopt;
   PolynomialSegment typed(seed->coefficients(), seed->duration(), SegmentType::kPositionOnly, last);
-  typed.set_yaw(Eigen::Vector4d(yaw, 0.0, 0.0, 0.0));
+  typed.set_yaw(turning(typed.duration()));
+  if (!turns_in_time(typed)) return std::nullopt;
   const WholeBodyWindowResult replanned = ReplanWindow(Trajectory({typed}), from, to, first, corridor, body, limits,
                                                        d_safe_m, options.connection, deadline);
   return replanned.trajectory;

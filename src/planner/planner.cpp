@@ -51,11 +51,11 @@ double InitialYaw(const Eigen::Vector3d& start, const std::vector<Eigen::Vector3
   return d.norm() > kMinHorizontalLegM ? std::atan2(d.y(), d.x()) : 0.0;
 }
 
-// A moving start (a replan in flight) already follows its heading (sec. 3.1): its yaw is
-// the velocity's, as the search's checks and the verifier take it; at rest, `initial_yaw`.
-double StartYaw(const State& start, double initial_yaw, const PlannerOptions& options) {
-  return YawFollowingHeading(start.velocity, start.acceleration, initial_yaw, options.search.min_heading_speed_mps).yaw;
-}
+// A start in flight (a re-plan) keeps the yaw the vehicle has: the crossings and smoothed
+// pieces that carry their yaw begin there, and the yaw stage continues it (WithYaw). At rest
+// the vehicle may turn before it departs: `initial_yaw`, towards the guide.
+bool InFlight(const State& start) { return start.velocity.squaredNorm() > 0.0 || start.yaw_rate != 0.0; }
+double StartYaw(const State& start, double initial_yaw) { return InFlight(start) ? start.yaw : initial_yaw; }
 
 // Labels the free voxels of a padded guide grid by 6-connected region (1, 2, ...); blocked
 // voxels, the padding included, keep 0.
@@ -205,7 +205,7 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
   State goal_state = goal;
 
   if (options.method == PlannerMethod::kBaseA) {
-    start_state.yaw = StartYaw(start, InitialYaw(start.position, {}, goal.position), options);
+    start_state.yaw = StartYaw(start, InitialYaw(start.position, {}, goal.position));
     result.start_yaw_rad = start_state.yaw;
     SearchOptions search_options = options.search;
     search_options.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, search_options.time_budget_ms);
@@ -249,7 +249,7 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
     return Fail(result, result.corridor.status, "corridor: " + result.corridor.message);
   }
 
-  start_state.yaw = StartYaw(start, InitialYaw(start.position, result.guide.path, goal.position), options);
+  start_state.yaw = StartYaw(start, InitialYaw(start.position, result.guide.path, goal.position));
   result.start_yaw_rad = start_state.yaw;
 
   // Base-B: the whole-body optimisation in the same corridor instead of stages 3-4.
@@ -368,13 +368,39 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
 
 namespace {
 
-// The last stage of every method: the yaw flown (plan_yaw.hpp), set on every segment.
-PlanResult WithYaw(PlanResult plan, const VehicleLimits& limits, const PlannerOptions& options) {
+// The last stage of every method: the yaw flown (plan_yaw.hpp), set on every segment. From
+// a start at rest the yaw starts where the search's did (start_yaw_rad); from a start in
+// flight (a re-plan) it starts with the vehicle's yaw and yaw rate, so that the re-planned
+// reference continues the flown one.
+PlanResult WithYaw(PlanResult plan, const State& start, const VehicleLimits& limits, const PlannerOptions& options) {
   if (plan.status != Status::kSuccess) return plan;
   const auto t0 = Clock::now();
-  YawResult yaw = PlanYaw(plan.trajectory, plan.start_yaw_rad, limits, options.yaw);
+  const bool in_flight = InFlight(start);
+  if (in_flight) plan.start_yaw_rad = start.yaw;
+  YawResult yaw = PlanYaw(plan.trajectory, plan.start_yaw_rad, limits, options.yaw, in_flight ? start.yaw_rate : 0.0);
+  // At rest the vehicle turns in place to a yaw from which the first crossing is in reach.
+  if (!in_flight && yaw.status == Status::kSuccess && !yaw.unreachable.empty()) {
+    plan.start_yaw_rad = yaw.reachable_start_yaw_rad;
+    yaw = PlanYaw(plan.trajectory, plan.start_yaw_rad, limits, options.yaw);
+  }
   plan.timing.total_ms += MillisecondsSince(t0);
   if (yaw.status != Status::kSuccess) return Fail(std::move(plan), yaw.status, "yaw: " + yaw.message);
+  // A crossing right at the start: a vehicle at rest turns to its yaw before it departs; one
+  // in flight cannot. A kept yaw out of reach would need more than the rate limit.
+  constexpr double kYawMatchRad = 1e-9;
+  if (in_flight && yaw.start_mismatch_rad > kYawMatchRad) {
+    return Fail(std::move(plan), Status::kNoPath,
+                "yaw: the crossing at the start needs a yaw " + std::to_string(yaw.start_mismatch_rad) +
+                    " rad from the vehicle's");
+  }
+  // The yaw planner bounds the secant of each knot interval; the flown rate is its cubic's.
+  constexpr double kRateTolerance = 1e-9;
+  if (yaw.max_yaw_rate_radps > limits.max_yaw_rate_radps * (1.0 + kRateTolerance)) {
+    return Fail(std::move(plan), Status::kNoPath,
+                "yaw: rate " + std::to_string(yaw.max_yaw_rate_radps) + " rad/s exceeds the limit" +
+                    (yaw.unreachable.empty() ? std::string() : " (" + yaw.unreachable + ")"));
+  }
+  if (yaw.start_mismatch_rad > kYawMatchRad) plan.start_yaw_rad = yaw.trajectory.Yaw(0.0);
   plan.trajectory = std::move(yaw.trajectory);
   plan.max_yaw_rate_radps = yaw.max_yaw_rate_radps;
   std::vector<std::size_t> source;
@@ -389,7 +415,7 @@ PlanResult WithYaw(PlanResult plan, const VehicleLimits& limits, const PlannerOp
 PlanResult PlanTrajectory(const PlanningMap& planning_map, const State& start, const State& goal,
                           const BodyShape& body, const VehicleLimits& limits,
                           const PlannerOptions& options, PlannerWorkspace* workspace) {
-  PlanResult first = WithYaw(PlanOnce(planning_map, start, goal, body, limits, options, workspace, nullptr), limits,
+  PlanResult first = WithYaw(PlanOnce(planning_map, start, goal, body, limits, options, workspace, nullptr), start, limits,
                              options);
   // GuideOptions::retry_clearance_m: a second pass along the guide of that clearance (more
   // than the centre-only guide's, less than the sphere-clear one's), when the first found a
@@ -400,7 +426,7 @@ PlanResult PlanTrajectory(const PlanningMap& planning_map, const State& start, c
       first.guide.status != Status::kSuccess || options.time_budget_ms > 0.0) {
     return first;
   }
-  PlanResult second = WithYaw(PlanOnce(planning_map, start, goal, body, limits, options, workspace, retry), limits,
+  PlanResult second = WithYaw(PlanOnce(planning_map, start, goal, body, limits, options, workspace, retry), start, limits,
                               options);
   std::ostringstream clearance;
   clearance << options.guide.retry_clearance_m;

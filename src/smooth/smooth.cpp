@@ -251,7 +251,7 @@ SmoothResult SmoothTrajectory(const Trajectory& input, const Corridor& corridor,
 
   // 2. Whole-body windows for what is left, at the yaw planned for the rounded trajectory (the
   // one the vertex-checked pieces are held at, plan_yaw.hpp).
-  const YawResult seed_yaw = PlanYaw(rounded, start.yaw, limits);
+  const YawResult seed_yaw = PlanYaw(rounded, start.yaw, limits, {}, start.yaw_rate);
   if (seed_yaw.status != Status::kSuccess) return finish(seed_yaw.status, "yaw: " + seed_yaw.message);
   const Trajectory& trajectory = seed_yaw.trajectory;
   const Trajectory& seed = trajectory;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <vector>
 
 namespace needle {
@@ -47,7 +48,7 @@ double MaxYawRate(const PolynomialSegment& segment) {
 }
 
 YawResult PlanYaw(const Trajectory& trajectory, double start_yaw_rad, const VehicleLimits& limits,
-                  const YawOptions& options) {
+                  const YawOptions& options, double start_yaw_rate_radps) {
   YawResult result;
   if (auto m = options.Validate(); !m.empty()) {
     result.message = m;
@@ -57,8 +58,8 @@ YawResult PlanYaw(const Trajectory& trajectory, double start_yaw_rad, const Vehi
     result.message = "limits." + m;
     return result;
   }
-  if (trajectory.empty() || !std::isfinite(start_yaw_rad)) {
-    result.message = trajectory.empty() ? "empty trajectory" : "start yaw is not finite";
+  if (trajectory.empty() || !std::isfinite(start_yaw_rad) || !std::isfinite(start_yaw_rate_radps)) {
+    result.message = trajectory.empty() ? "empty trajectory" : "start yaw or yaw rate is not finite";
     return result;
   }
   const double w = options.rate_limit_fraction * limits.max_yaw_rate_radps;
@@ -79,6 +80,7 @@ YawResult PlanYaw(const Trajectory& trajectory, double start_yaw_rad, const Vehi
   for (std::size_t k = 0; k < n; ++k) time[k + 1] = time[k] + segments[k].duration();
 
   // Junction k is pinned when a kept segment touches it: its value (and rate) come from there.
+  result.reachable_start_yaw_rad = start_yaw_rad;
   std::vector<bool> pinned(n + 1, false);
   std::vector<double> value(n + 1, 0.0), rate(n + 1, 0.0);
   double previous = start_yaw_rad;
@@ -135,12 +137,21 @@ YawResult PlanYaw(const Trajectory& trajectory, double start_yaw_rad, const Vehi
       lo = std::max(lo, value[next_pinned] - reach);
       hi = std::min(hi, value[next_pinned] + reach);
     }
+    constexpr double kReachToleranceRad = 1e-9;
+    const bool start_out_of_reach = k == 0 && (start_yaw_rad < lo - kReachToleranceRad || start_yaw_rad > hi + kReachToleranceRad);
+    if ((lo > hi || start_out_of_reach) && result.unreachable.empty()) {
+      std::ostringstream m;
+      m << "the kept yaw at t = " << time[next_pinned] << " s is out of reach at " << w << " rad/s";
+      result.unreachable = m.str();
+    }
+    if (k == 0) result.reachable_start_yaw_rad = lo <= hi ? std::clamp(start_yaw_rad, lo, hi) : 0.5 * (lo + hi);
     value[k] = k == 0 ? start_yaw_rad : (lo <= hi ? std::clamp(target, lo, hi) : 0.5 * (lo + hi));
   }
+  if (pinned[0]) result.start_mismatch_rad = std::abs(value[0] - start_yaw_rad);
   for (std::size_t k = 0; k <= n; ++k) {
     if (pinned[k]) continue;
     if (k == 0 || k == n) {
-      rate[k] = 0.0;  // at rest at both ends (and the start's yaw is held there)
+      rate[k] = k == 0 ? start_yaw_rate_radps : 0.0;  // the vehicle's rate at the start; at rest at the goal
       continue;
     }
     // minmod of the secants on either side: 0 at a turning point, else the smaller one.

@@ -47,11 +47,20 @@ struct YawResult {
   std::vector<std::size_t> source_segment;
   double max_yaw_rate_radps = 0.0;  // exact, over the whole trajectory
   std::size_t kept_segments = 0;    // segments whose yaw was kept
+  // Where the plan cannot be both continuous and within the rate: a kept segment at the very
+  // start whose yaw is not the start's (|difference|, rad; 0 otherwise), and the first kept
+  // yaw the yaw cannot reach in time at w ("" when every one is reached).
+  double start_mismatch_rad = 0.0;
+  std::string unreachable;
+  // The start yaw nearest start_yaw_rad from which the first kept yaw is in reach (a vehicle
+  // at rest may turn there before it departs; equal to start_yaw_rad when it is in reach).
+  double reachable_start_yaw_rad = 0.0;
 };
 
-// start_yaw_rad: the vehicle's yaw at the start.
+// start_yaw_rad, start_yaw_rate_radps: the vehicle's yaw and yaw rate at the start (a
+// re-plan from a state in flight starts with the yaw rate the vehicle has).
 YawResult PlanYaw(const Trajectory& trajectory, double start_yaw_rad, const VehicleLimits& limits,
-                  const YawOptions& options = {});
+                  const YawOptions& options = {}, double start_yaw_rate_radps = 0.0);
 
 // The exact maximum of |psi'(t)| over a segment with its yaw set (0 without).
 double MaxYawRate(const PolynomialSegment& segment);
