@@ -129,6 +129,7 @@ struct CaseResult {
   std::optional<VerifyResult> verify;
   double median_total_ms = 0.0;
   bool ok() const { return plan.status == Status::kSuccess && verify && verify->ok(); }
+  bool flyable() const { return ok() && verify->flyable(); }
 };
 
 Problem MakeProblem(const std::string& scenario, const ScenarioParameters& p, const BodyShape& body) {
@@ -163,6 +164,8 @@ CaseResult RunCase(const Problem& problem, const PlannerOptions& options, int re
 std::string Verdict(const VerifyResult& v) {
   if (!v.collision_free) return "COLLISION";
   if (!v.limits_ok) return "LIMITS";
+  if (!v.motion_continuous) return "BROKEN";
+  if (!v.continuous) return "safe, steps";  // safe, not C2 or the yaw jumps: not flyable
   return "safe";
 }
 
@@ -364,6 +367,15 @@ constexpr double kBaseAGreedyWeight = 2.0;
 PlannerOptions NeedleWithPaperLattice() {
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
   options.search.bound_acceleration_steps = false;
+  return options;
+}
+
+// The paper's hierarchy as written: the attitude-aware segments of the search kept fixed
+// through refinement (no constant-attitude crossing, no corner rounding).
+PlannerOptions NeedleWithFixedSegments() {
+  PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  options.passage.enabled = false;
+  options.smooth.enabled = false;
   return options;
 }
 
@@ -583,13 +595,15 @@ Table ObserverTable() {
 }
 
 // Closed-loop flights of the planner's plans (DF-MPC on the MuJoCo vehicle: default vehicle,
-// no noise or wind): the forest seeds with the default search and with the paper's lattice,
-// and the gaps and windows. A row counts the plans that verified and those flown without a
-// contact (MuJoCo's), with the median te and the largest tracking error.
+// no noise or wind): the forest seeds, the gaps and the windows, planned by needle, by needle
+// with the paper's lattice and by needle with the paper's fixed attitude-aware segments. A row
+// counts the plans that verified (safe), those also flyable (C2, the yaw continuous), those
+// flown without a contact (MuJoCo's) and those that count: flyable and flown without contact;
+// with the median te and the largest tracking error.
 std::vector<Table> SuiteFlight(const BenchArgs& args) {
   Table t{"Planned and flown closed loop (DF-MPC on the MuJoCo vehicle)",
-          {"scenario", "planner", "plans", "verified", "flown_without_contact", "contacts_total", "te_median_s",
-           "max_error_median_m"}, {}};
+          {"scenario", "planner", "plans", "verified", "flyable", "flown_without_contact", "counts",
+           "contacts_total", "te_median_s", "max_error_median_m"}, {}};
   Table per_run{"flight: every run", {"scenario", "planner", "status", "verdict", "contacts", "first_contact_s",
                                        "max_error_m", "te_s"}, {}};
   struct Case {
@@ -617,13 +631,15 @@ std::vector<Table> SuiteFlight(const BenchArgs& args) {
     cases.push_back({fmt::format("window {:.0f}", a), "window", {p}});
   }
   const std::vector<std::pair<std::string, PlannerOptions>> planners = {
-      {"needle", PlannerOptions::ForMethod(PlannerMethod::kNeedle)}, {"needle (paper's lattice)", NeedleWithPaperLattice()}};
+      {"needle", PlannerOptions::ForMethod(PlannerMethod::kNeedle)},
+      {"needle (paper's lattice)", NeedleWithPaperLattice()},
+      {"needle (paper's fixed segments)", NeedleWithFixedSegments()}};
   std::size_t total = 0;
   for (const auto& c : cases) total += c.parameters.size() * planners.size();
   Progress progress("flight", total);
   for (const auto& c : cases) {
     for (const auto& [name, options] : planners) {
-      std::size_t planned = 0, verified = 0, clean = 0, contacts = 0;
+      std::size_t planned = 0, verified = 0, flyable = 0, clean = 0, counts = 0, contacts = 0;
       std::vector<double> te, error;
       for (const ScenarioParameters& p : c.parameters) {
         const Problem problem = MakeProblem(c.scenario, p, BodyShape());
@@ -636,9 +652,11 @@ std::vector<Table> SuiteFlight(const BenchArgs& args) {
         }
         ++planned;
         verified += r.ok();
+        flyable += r.flyable();
         const FlightResult f = FlyScenario(problem.scenario, r.plan.trajectory, r.plan.start_yaw_rad);
         const bool flown = f.status == Status::kSuccess;
-        clean += flown && f.contact_free() && r.ok();
+        clean += flown && f.contact_free();
+        counts += flown && f.contact_free() && r.flyable();
         contacts += f.contact_count;
         te.push_back(r.plan.trajectory.duration());
         if (flown) error.push_back(f.tracking.position_max_m);
@@ -649,7 +667,8 @@ std::vector<Table> SuiteFlight(const BenchArgs& args) {
       }
       const std::size_t n = c.parameters.size();
       t.rows.push_back({c.label, name, fmt::format("{}/{}", planned, n), fmt::format("{}/{}", verified, n),
-                        fmt::format("{}/{}", clean, n), std::to_string(contacts), F(Median(te)),
+                        fmt::format("{}/{}", flyable, n), fmt::format("{}/{}", clean, n),
+                        fmt::format("{}/{}", counts, n), std::to_string(contacts), F(Median(te)),
                         F(Median(error), 3)});
     }
   }

@@ -201,9 +201,12 @@ TEST(Cli, PlannerConfigSetsRefineOptions) {
   EXPECT_EQ(r.exit_code, kExitInvalidInput);
   EXPECT_NE(r.out.find("finer_pieces_per_segment"), std::string::npos) << r.out;
 
-  // The paper's Eq. 25 (no limit rows) from the file: pieces beyond the limits, which the
-  // verifier rejects (exit 3), and the plan still says what it is.
-  const std::string paper = TempFile("needle_cli_refine_report.yaml", "planner:\n  refine: {limit_policy: report}\n");
+  // The paper's Eq. 25 (no limit rows) from the file, on the paper's hierarchy (the searched
+  // chain kept, nothing smoothed): pieces beyond the limits, which the verifier rejects
+  // (exit 3), and the plan still says what it is.
+  const std::string paper = TempFile("needle_cli_refine_report.yaml",
+                                     "planner:\n  refine: {limit_policy: report}\n  passage: {enabled: false}\n"
+                                     "  smooth: {enabled: false}\n");
   r = RunNeedle("plan gap --gap-width 0.65 --planner-config " + paper + " --json");
   j = nlohmann::json::parse(r.out);
   EXPECT_GT(j["refine"]["pieces_over_limits"].get<int>(), 0) << r.out;

@@ -36,13 +36,32 @@ TEST_P(GapWidths, PlansAVerifiedWholeBodyTrajectory) {
     // slot and the trajectory has an attitude-aware part.
     EXPECT_GE(r.plan.corridor.corridor.count(SegmentType::kAttitudeAware), 1u);
     EXPECT_GE(Count(r.plan.trajectory, SegmentType::kAttitudeAware), 1u);
-    // Refinement never touches the attitude-aware segments.
+    // Refinement, smoothing and the yaw never touch a passage crossing (an attitude-aware
+    // segment of `crossed` that carries its yaw): what stands for it is its part (the yaw
+    // may split a segment into parts).
     ASSERT_EQ(r.plan.source_segment.size(), r.plan.trajectory.size());
+    double part_start = 0.0;
     for (std::size_t i = 0; i < r.plan.trajectory.size(); ++i) {
-      if (r.plan.trajectory.segment(i).type() != SegmentType::kAttitudeAware) continue;
-      EXPECT_EQ(r.plan.trajectory.segment(i).coefficients(),
-                r.plan.searched.segment(r.plan.source_segment[i]).coefficients());
+      const PolynomialSegment& flown = r.plan.trajectory.segment(i);
+      if (i > 0 && r.plan.source_segment[i] != r.plan.source_segment[i - 1]) part_start = 0.0;
+      const PolynomialSegment& crossed = r.plan.crossed.segment(r.plan.source_segment[i]);
+      if (crossed.type() == SegmentType::kAttitudeAware && crossed.yaw().has_value()) {
+        EXPECT_EQ(flown.type(), SegmentType::kAttitudeAware);
+        for (double t : {0.0, 0.5 * flown.duration(), flown.duration()}) {
+          for (int d = 0; d <= 2; ++d) {
+            EXPECT_LT((flown.Evaluate(t, d) - crossed.Evaluate(part_start + t, d)).norm(), 1e-6)
+                << "segment " << i << " derivative " << d;
+          }
+        }
+      }
+      part_start += flown.duration();
     }
+    // Every passage is crossed at constant attitude and joined C2, so the plan is flyable.
+    ASSERT_TRUE(r.plan.passage.has_value());
+    EXPECT_EQ(r.plan.passage->crossings, r.plan.passage->passages) << r.plan.message;
+    EXPECT_TRUE(r.verify.flyable()) << r.verify.message;
+    EXPECT_TRUE(r.verify.starts_at_rest);
+    EXPECT_LE(r.plan.max_yaw_rate_radps, VehicleLimits{}.max_yaw_rate_radps);
   }
 }
 
