@@ -2,6 +2,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <fmt/core.h>
+
 #include <cmath>
 #include <fstream>
 #include <numbers>
@@ -97,18 +99,144 @@ void AddProblemOptions(CLI::App& app, ProblemArgs& args, const std::string& defa
   app.add_option("scenario", args.scenario,
                  "Built-in scenario (forest, office, gap, window, aggressive) or a scenario .yaml file")
       ->capture_default_str();
-  app.add_option("--map", args.map_path, "Point-cloud map (.pcd or .ply) instead of a scenario");
-  app.add_option("--start", args.start, "Start position x,y,z (m)");
-  app.add_option("--goal", args.goal, "Goal position x,y,z (m)");
-  app.add_option("--bounds", args.bounds, "Map bounds xmin,ymin,zmin,xmax,ymax,zmax (m); default: the cloud's box");
-  app.add_option("--resolution", args.resolution_m, "Voxel size of a --map cloud (m)")->capture_default_str();
-  app.add_option("--seed", args.parameters.seed, "Scenario seed")->capture_default_str();
-  app.add_option("--gap-width", args.parameters.gap_width_m, "gap: slot width (m)")->capture_default_str();
+  const std::string group = kScenarioGroup;
+  app.add_option("--map", args.map_path, "Point-cloud map (.pcd or .ply) instead of a scenario")->group(group);
+  app.add_option("--start", args.start, "Start position x,y,z (m)")->group(group);
+  app.add_option("--goal", args.goal, "Goal position x,y,z (m)")->group(group);
+  app.add_option("--bounds", args.bounds, "Map bounds xmin,ymin,zmin,xmax,ymax,zmax (m); default: the cloud's box")
+      ->group(group);
+  app.add_option("--voxel-size-m,--resolution", args.resolution_m, "Voxel edge of a --map cloud (m)")
+      ->capture_default_str()
+      ->group(group);
+  app.add_option("--seed", args.parameters.seed, "Scenario seed")->capture_default_str()->group(group);
+  app.add_option("--gap-width", args.parameters.gap_width_m, "gap: slot width (m)")->capture_default_str()->group(group);
   app.add_option("--window-angle", args.parameters.window_angle_deg, "window: rotation about the flight axis (deg)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->group(group);
   app.add_option("--forest-obstacles", args.parameters.forest_obstacles, "forest: number of obstacles")
-      ->capture_default_str();
-  app.add_option("--body", args.body, "Body cuboid half-lengths dx,dy,dz (m); default 0.35,0.35,0.075");
+      ->capture_default_str()
+      ->group(group);
+  app.add_option("--body", args.body, "Body cuboid half-lengths dx,dy,dz (m); default 0.35,0.35,0.075")->group(group);
+}
+
+nlohmann::json ProblemArgsToJson(const ProblemArgs& args) {
+  nlohmann::json j;
+  if (args.map_path.empty()) {
+    j["name"] = args.scenario;
+  } else {
+    j["map"] = args.map_path;
+    j["voxel_size_m"] = args.resolution_m;
+  }
+  j["seed"] = args.parameters.seed;
+  j["gap_width_m"] = args.parameters.gap_width_m;
+  j["window_angle_deg"] = args.parameters.window_angle_deg;
+  j["forest_obstacles"] = args.parameters.forest_obstacles;
+  if (!args.start.empty()) j["start"] = args.start;
+  if (!args.goal.empty()) j["goal"] = args.goal;
+  if (!args.bounds.empty()) j["bounds"] = args.bounds;
+  if (!args.body.empty()) j["body"] = args.body;
+  return j;
+}
+
+ProblemArgs ProblemArgsFromJson(const nlohmann::json& j, const ProblemArgs& defaults) {
+  if (!j.is_object() || (!j.contains("name") && !j.contains("map"))) {
+    throw CliError(Status::kInvalidInput, "the trajectory file's 'scenario' must be an object with 'name' or 'map'");
+  }
+  ProblemArgs args = defaults;
+  try {
+    if (j.contains("map")) {
+      args.map_path = j.at("map").get<std::string>();
+      args.resolution_m = j.value("voxel_size_m", args.resolution_m);
+    } else {
+      args.scenario = j.at("name").get<std::string>();
+    }
+    args.parameters.seed = j.value("seed", args.parameters.seed);
+    args.parameters.gap_width_m = j.value("gap_width_m", args.parameters.gap_width_m);
+    args.parameters.window_angle_deg = j.value("window_angle_deg", args.parameters.window_angle_deg);
+    args.parameters.forest_obstacles = j.value("forest_obstacles", args.parameters.forest_obstacles);
+    args.start = j.value("start", args.start);
+    args.goal = j.value("goal", args.goal);
+    args.bounds = j.value("bounds", args.bounds);
+    args.body = j.value("body", args.body);
+  } catch (const nlohmann::json::exception& e) {
+    throw CliError(Status::kInvalidInput, std::string("the trajectory file's 'scenario': ") + e.what());
+  }
+  return args;
+}
+
+std::string DescribeProblem(const ProblemArgs& args) {
+  if (!args.map_path.empty()) return args.map_path;
+  const ScenarioParameters& p = args.parameters;
+  if (args.scenario == "gap") return fmt::format("gap (width {:g} m)", p.gap_width_m);
+  if (args.scenario == "window") return fmt::format("window ({:g} deg)", p.window_angle_deg);
+  if (args.scenario == "forest") return fmt::format("forest (seed {}, {} obstacles)", p.seed, p.forest_obstacles);
+  if (args.scenario == "office") return fmt::format("office (seed {})", p.seed);
+  return args.scenario;
+}
+
+std::vector<std::string> WrapText(const std::string& text, std::size_t width) {
+  // Words are separated by one space; a longer run of spaces (a column gap) stays inside the
+  // word before it, so that it survives when the line does not break there.
+  std::vector<std::string> words;
+  for (std::size_t begin = 0; begin < text.size();) {
+    std::size_t end = text.find(' ', begin);
+    if (end == std::string::npos) end = text.size();
+    std::size_t next = end;
+    while (next + 1 < text.size() && text[next + 1] == ' ') ++next;
+    words.push_back(text.substr(begin, next - begin));
+    begin = next + 1;
+  }
+  std::vector<std::string> lines;
+  std::string line;
+  for (const std::string& word : words) {
+    if (!line.empty() && line.size() + 1 + word.size() > width) {
+      while (!line.empty() && line.back() == ' ') line.pop_back();
+      lines.push_back(line);
+      line.clear();
+    }
+    line += (line.empty() ? "" : " ") + word;
+  }
+  while (!line.empty() && line.back() == ' ') line.pop_back();
+  if (!line.empty() || lines.empty()) lines.push_back(line);
+  return lines;
+}
+
+void PrintField(const std::string& label, const std::string& text) {
+  constexpr std::size_t kLabelWidth = 12;
+  const std::vector<std::string> lines = WrapText(text, kTerminalWidth - kLabelWidth);
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    std::printf("%-*s%s\n", static_cast<int>(kLabelWidth), i == 0 ? label.c_str() : "", lines[i].c_str());
+  }
+}
+
+std::vector<std::string> SplitTopLevel(const std::string& message) {
+  std::vector<std::string> items;
+  int depth = 0;
+  std::string item;
+  for (std::size_t i = 0; i < message.size(); ++i) {
+    const char c = message[i];
+    if (c == '(' || c == '[') ++depth;
+    if ((c == ')' || c == ']') && depth > 0) --depth;
+    if (depth == 0 && c == ';' && i + 1 < message.size() && message[i + 1] == ' ') {
+      items.push_back(item);
+      item.clear();
+      ++i;
+      continue;
+    }
+    item += c;
+  }
+  if (!item.empty()) items.push_back(item);
+  return items;
+}
+
+std::string HelpFooter(const std::vector<std::string>& examples) {
+  std::string footer =
+      "Exit codes: 0 success; 1 planning failed (no path, timeout, start or goal in collision);\n"
+      "  2 invalid input (bad file, option, number or name); 3 unsafe (the trajectory failed the\n"
+      "  independent verifier, or the flown vehicle touched an obstacle).\n"
+      "Examples:\n";
+  for (const auto& e : examples) footer += "  " + e + "\n";
+  return footer + "Documentation: docs/cli.md";
 }
 
 Problem ResolveProblem(const ProblemArgs& args) {
@@ -153,11 +281,15 @@ void AddPlannerOptions(CLI::App& app, PlannerArgs& args) {
                  "(optimisation, Fast-Racing style)")
       ->check(CLI::IsMember({"needle", "base-a", "base-b"}))
       ->capture_default_str();
-  app.add_option("--res", args.time_resolution_s, "Collision-check time resolution (s); paper: 0.02 or 0.05");
+  app.add_option("--time-resolution-s,--res", args.time_resolution_s,
+                 "Collision-check time resolution (s); 0 = the method's default (0.02); paper: 0.02 or 0.05");
   app.add_flag("--no-refine", args.no_refine, "Return the searched trajectory without refinement");
   app.add_option("--time-budget-ms", args.time_budget_ms, "Time budget of the whole plan (ms); 0 = stage defaults");
   app.add_option("--planner-config", args.config_path,
                  "YAML file with a 'planner' section: any guide/corridor/search/refine option by name");
+  for (const char* name : {"--method", "--time-resolution-s", "--no-refine", "--time-budget-ms", "--planner-config"}) {
+    app.get_option(name)->group(kPlannerGroup);
+  }
 }
 
 PlannerOptions ResolvePlannerOptions(const PlannerArgs& args, const Problem& problem) {
@@ -213,6 +345,13 @@ VerifyResult VerifyPlan(const Problem& problem, const Trajectory& trajectory, do
   return VerifyTrajectory(trajectory, problem.body, VerifierGroundTruth(problem), options);
 }
 
+void AddUnitlessAliases(nlohmann::json& j) {
+  for (const auto& [key, alias] : {std::pair{"max_speed_mps", "max_speed"}, std::pair{"max_acc_mps2", "max_acc"},
+                                   std::pair{"max_jerk_mps3", "max_jerk"}, std::pair{"max_acc_jump_mps2", "max_acc_jump"}}) {
+    if (j.contains(key)) j[alias] = j[key];
+  }
+}
+
 nlohmann::json PlanSummary(const PlanResult& plan, const std::optional<VerifyResult>& verify) {
   nlohmann::json j;
   j["status"] = std::string(ToString(plan.status));
@@ -253,7 +392,8 @@ nlohmann::json PlanSummary(const PlanResult& plan, const std::optional<VerifyRes
   }
   const Trajectory& t = plan.trajectory;
   j["duration_s"] = t.empty() ? 0.0 : t.duration();
-  j["jerk_cost"] = t.empty() ? 0.0 : t.JerkCost();
+  j["jerk_cost_m2ps5"] = t.empty() ? 0.0 : t.JerkCost();
+  j["jerk_cost"] = j["jerk_cost_m2ps5"];  // alias without the unit, until 0.2.0
   j["corridors"] = {{"pos", plan.corridor.corridor.count(SegmentType::kPositionOnly)},
                     {"att", plan.corridor.corridor.count(SegmentType::kAttitudeAware)}};
   std::size_t pos = 0, att = 0;
@@ -261,22 +401,23 @@ nlohmann::json PlanSummary(const PlanResult& plan, const std::optional<VerifyRes
   j["segments"] = {{"pos", pos}, {"att", att}};
   if (verify) {
     j["max_tilt_deg"] = verify->max_tilt_rad * 180.0 / std::numbers::pi;
-    j["max_speed"] = verify->max_speed_mps;
-    j["max_acc"] = verify->max_acc_mps2;
-    j["max_jerk"] = verify->max_jerk_mps3;
-    j["max_acc_jump"] = verify->max_acceleration_jump_mps2;
+    j["max_speed_mps"] = verify->max_speed_mps;
+    j["max_acc_mps2"] = verify->max_acc_mps2;
+    j["max_jerk_mps3"] = verify->max_jerk_mps3;
+    j["max_acc_jump_mps2"] = verify->max_acceleration_jump_mps2;
     j["verify"] = {{"collision_free", verify->collision_free},
                    {"min_clearance_m", std::isfinite(verify->min_clearance_m) ? nlohmann::json(verify->min_clearance_m)
                                                                               : nlohmann::json(nullptr)},
                    {"limits_ok", verify->limits_ok}};
   } else {
     j["max_tilt_deg"] = nullptr;
-    j["max_speed"] = nullptr;
-    j["max_acc"] = nullptr;
-    j["max_jerk"] = nullptr;
-    j["max_acc_jump"] = nullptr;
+    j["max_speed_mps"] = nullptr;
+    j["max_acc_mps2"] = nullptr;
+    j["max_jerk_mps3"] = nullptr;
+    j["max_acc_jump_mps2"] = nullptr;
     j["verify"] = nullptr;
   }
+  AddUnitlessAliases(j);
   return j;
 }
 

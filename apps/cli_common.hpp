@@ -3,10 +3,12 @@
 // start/goal, vehicle), the JSON summary contract and the error channel.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <array>
 #include <functional>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "needle/core/body_shape.hpp"
 #include "needle/core/status.hpp"
@@ -54,8 +56,25 @@ struct Problem {
   std::string planner_yaml;     // planner section of a scenario file, if any
 };
 
+// Option groups of the help screen.
+inline constexpr const char* kScenarioGroup = "Scenario";
+inline constexpr const char* kPlannerGroup = "Planner";
+inline constexpr const char* kOutputGroup = "Output";
+// The options AddProblemOptions adds after the positional scenario (long names).
+inline constexpr std::array<const char*, 10> kScenarioOptionNames = {
+    "--map", "--start", "--goal", "--bounds", "--voxel-size-m", "--seed", "--gap-width", "--window-angle",
+    "--forest-obstacles", "--body"};
+
 void AddProblemOptions(CLI::App& app, ProblemArgs& args, const std::string& default_scenario);
 Problem ResolveProblem(const ProblemArgs& args);
+
+// The problem's arguments as stored in a trajectory file's `scenario` object (written by
+// `plan --trajectory-out`, read by `verify`), and back on top of `defaults`; a malformed
+// object is invalid input.
+nlohmann::json ProblemArgsToJson(const ProblemArgs& args);
+ProblemArgs ProblemArgsFromJson(const nlohmann::json& j, const ProblemArgs& defaults);
+// "gap (width 0.5 m)", "forest (seed 3, 150 obstacles)", a file name, ...
+std::string DescribeProblem(const ProblemArgs& args);
 
 // Planner options from the command line on top of the paper's defaults.
 struct PlannerArgs {
@@ -76,9 +95,23 @@ EstimateNoiseParams TypicalEstimateNoise();
 GroundTruth VerifierGroundTruth(const Problem& problem);
 VerifyResult VerifyPlan(const Problem& problem, const Trajectory& trajectory, double start_yaw_rad);
 
-// The stable JSON contract of `needle plan --json` (field names must not change).
+// The stable JSON contract of `needle plan --json` (docs/cli.md). Keys carry their unit;
+// the unit-less keys of 0.1.0 (max_speed, max_acc, max_jerk, max_acc_jump, jerk_cost) are
+// kept next to them as aliases until 0.2.0.
 nlohmann::json PlanSummary(const PlanResult& plan, const std::optional<VerifyResult>& verify);
+// Adds max_speed, max_acc, max_jerk, max_acc_jump next to the keys with units.
+void AddUnitlessAliases(nlohmann::json& j);
 nlohmann::json ErrorSummary(Status status, const std::string& message);
+
+// Text for the terminal: `text` broken at spaces into lines of at most `width` columns (a
+// longer word stays whole); a label column of 12 and the text wrapped to kTerminalWidth.
+inline constexpr std::size_t kTerminalWidth = 90;
+std::vector<std::string> WrapText(const std::string& text, std::size_t width);
+void PrintField(const std::string& label, const std::string& text);
+// A planner message split at its top-level "; " (not inside parentheses or brackets).
+std::vector<std::string> SplitTopLevel(const std::string& message);
+// The end of every --help: the exit codes and the given examples.
+std::string HelpFooter(const std::vector<std::string>& examples);
 
 // Parses "a,b,c" into exactly n finite numbers; throws CliError naming `what`.
 std::vector<double> ParseNumbers(const std::string& text, std::size_t n, const std::string& what);

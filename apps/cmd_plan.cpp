@@ -15,6 +15,7 @@ struct PlanArgs {
   ProblemArgs problem;
   PlannerArgs planner;
   bool json = false;
+  bool verbose = false;
   std::string trajectory_out;
   std::string html_out;
 };
@@ -53,28 +54,103 @@ void WriteHtml(const std::string& path, const std::string& title, const Problem&
   spdlog::info("wrote {}", path);
 }
 
-void PrintHuman(const nlohmann::json& s) {
-  std::printf("status      %s %s\n", s["status"].get<std::string>().c_str(), s["message"].get<std::string>().c_str());
-  std::printf("method      %s\n", s["method"].get<std::string>().c_str());
-  const auto& t = s["timing_ms"];
-  std::printf("time (ms)   guide %.2f  corridor %.2f  search %.2f  refine %.2f  total %.2f\n",
-              t["guide"].get<double>(), t["corridor"].get<double>(), t["search"].get<double>(),
-              t["refine"].get<double>(), t["total"].get<double>());
-  std::printf("corridors   pos %zu  att %zu\n", s["corridors"]["pos"].get<std::size_t>(),
-              s["corridors"]["att"].get<std::size_t>());
-  std::printf("segments    pos %zu  att %zu\n", s["segments"]["pos"].get<std::size_t>(),
-              s["segments"]["att"].get<std::size_t>());
-  std::printf("nodes       %zu expanded\n", s["nodes_expanded"].get<std::size_t>());
-  std::printf("trajectory  %.3f s, jerk cost %.1f m^2/s^5\n", s["duration_s"].get<double>(), s["jerk_cost"].get<double>());
+// Refinement's per-run causes ("segment 4 kept as searched: ...") are the long part of a
+// plan's message; the first screen counts them, -v lists them.
+bool IsRunDiagnostic(const std::string& item) { return item.rfind("segment", 0) == 0; }
+
+// A stage's note starts with its name; any other item continues the note before it.
+bool StartsNote(const std::string& item) {
+  for (const char* stage : {"guide:", "corridor:", "search:", "refine:", "optimizer:", "planned along", "along the"}) {
+    if (item.rfind(stage, 0) == 0) return true;
+  }
+  return false;
+}
+
+// "3 segments kept as searched (corridor 1, jerk 2; -v lists each)": the causes counted per
+// kept span, the first check its last attempt failed.
+std::string KeptSegmentsNote(const RefineResult::Stats& stats) {
+  const FailureCounts& c = stats.fallback_causes;
+  if (stats.segments_kept == 0 || c.total() == 0) return "";
+  std::string causes;
+  const std::pair<const char*, std::size_t> counts[] = {
+      {"corridor", c.corridor}, {"velocity", c.velocity}, {"acceleration", c.acceleration}, {"jerk", c.jerk},
+      {"thrust", c.thrust},     {"tilt", c.tilt},         {"diverged", c.diverged},
+      {"velocity change out of reach", c.unreachable}};
+  for (const auto& [name, n] : counts) {
+    if (n > 0) causes += fmt::format("{}{} {}", causes.empty() ? "" : ", ", name, n);
+  }
+  return fmt::format("{} {} kept as searched ({}; -v lists each)", stats.segments_kept,
+                     stats.segments_kept == 1 ? "segment" : "segments", causes);
+}
+
+// The first screen: line 1 is the status alone, then the notes wrapped, then one row per
+// quantity. A failed plan shows only what its stages produced.
+void PrintHuman(const PlanResult& plan, const nlohmann::json& s, bool verbose) {
+  std::printf("%s\n", s["status"].get<std::string>().c_str());
+  std::vector<std::string> notes, diagnostics;
+  for (const std::string& item : SplitTopLevel(plan.message)) {
+    if (IsRunDiagnostic(item)) diagnostics.push_back(item);
+    else if (notes.empty() || StartsNote(item)) notes.push_back(item);
+    else notes.back() += "; " + item;
+  }
+  if (!diagnostics.empty() && !verbose && plan.refine) {
+    const std::string kept = KeptSegmentsNote(*plan.refine);
+    if (!kept.empty()) {
+      bool appended = false;
+      for (auto& note : notes) {
+        if (note.rfind("refine:", 0) == 0) {
+          note += "; " + kept;
+          appended = true;
+        }
+      }
+      if (!appended) notes.push_back("refine: " + kept);
+    }
+  }
+  for (const auto& note : notes) PrintField("note", note);
+  if (verbose) {
+    for (const auto& d : diagnostics) PrintField("refine run", d);
+  }
+  PrintField("method", s["method"].get<std::string>());
+  const PlanResult::Timing& t = plan.timing;
+  std::string times;
+  for (const auto& [name, ms] : {std::pair{"guide", t.guide_ms}, std::pair{"corridor", t.corridor_ms},
+                                 std::pair{"search", t.search_ms}, std::pair{"refine", t.refine_ms}}) {
+    if (ms > 0.0) times += fmt::format("{} {:.2f}  ", name, ms);
+  }
+  PrintField("time (ms)", times + fmt::format("total {:.2f}", t.total_ms));
+  const std::size_t pos_sfc = s["corridors"]["pos"].get<std::size_t>();
+  const std::size_t att_sfc = s["corridors"]["att"].get<std::size_t>();
+  if (pos_sfc + att_sfc > 0) PrintField("corridors", fmt::format("pos {}  att {}", pos_sfc, att_sfc));
+  if (plan.search.nodes_expanded > 0) PrintField("nodes", fmt::format("{} expanded", plan.search.nodes_expanded));
+  if (verbose && plan.search.nodes_expanded > 0) {
+    PrintField("search", fmt::format("{} attitude-critical expansions, {} primitives checked, {} shots, "
+                                     "furthest region {} of {}",
+                                     plan.search.att_expansions, plan.search.primitives_checked,
+                                     plan.search.shots_attempted, plan.search.max_region_reached,
+                                     plan.corridor.corridor.polytopes.size()));
+  }
+  if (verbose && plan.refine) {
+    const RefineResult::Stats& r = *plan.refine;
+    PrintField("refine", fmt::format("{} runs: {} refined, {} in part, {} kept; {} retimed (largest scale {:g}); "
+                                     "{} spans in finer pieces; {:.2f} ms",
+                                     r.runs, r.runs_refined, r.runs_split, r.runs_fallback, r.runs_retimed,
+                                     r.max_retime_scale, r.spans_in_finer_pieces, r.time_ms));
+  }
+  if (plan.status != Status::kSuccess) return;
+  PrintField("segments", fmt::format("pos {}  att {}", s["segments"]["pos"].get<std::size_t>(),
+                                     s["segments"]["att"].get<std::size_t>()));
+  PrintField("trajectory", fmt::format("{:.3f} s, jerk cost {:.1f} m^2/s^5", s["duration_s"].get<double>(),
+                                       s["jerk_cost_m2ps5"].get<double>()));
   if (!s["verify"].is_null()) {
-    std::printf("peaks       speed %.2f m/s  acc %.2f m/s^2  jerk %.1f m/s^3  tilt %.1f deg\n",
-                s["max_speed"].get<double>(), s["max_acc"].get<double>(), s["max_jerk"].get<double>(),
-                s["max_tilt_deg"].get<double>());
+    PrintField("peaks", fmt::format("speed {:.2f} m/s  acc {:.2f} m/s^2  jerk {:.1f} m/s^3  tilt {:.1f} deg",
+                                    s["max_speed_mps"].get<double>(), s["max_acc_mps2"].get<double>(),
+                                    s["max_jerk_mps3"].get<double>(), s["max_tilt_deg"].get<double>()));
     const auto& v = s["verify"];
-    std::printf("verify      collision_free %s  min clearance %s m  limits_ok %s\n",
-                v["collision_free"].get<bool>() ? "yes" : "NO",
-                v["min_clearance_m"].is_null() ? "inf" : fmt::format("{:.3f}", v["min_clearance_m"].get<double>()).c_str(),
-                v["limits_ok"].get<bool>() ? "yes" : "NO");
+    PrintField("verify", fmt::format("collision_free {}  min clearance {} m  limits_ok {}",
+                                     v["collision_free"].get<bool>() ? "yes" : "NO",
+                                     v["min_clearance_m"].is_null() ? std::string("inf")
+                                                                    : fmt::format("{:.3f}", v["min_clearance_m"].get<double>()),
+                                     v["limits_ok"].get<bool>() ? "yes" : "NO"));
   }
 }
 
@@ -93,10 +169,13 @@ int RunPlan(const PlanArgs& args) {
   if (args.json) {
     std::printf("%s\n", summary.dump().c_str());
   } else {
-    PrintHuman(summary);
+    PrintHuman(plan, summary, args.verbose);
   }
   if (!args.trajectory_out.empty() && plan.status == Status::kSuccess) {
-    WriteTextFile(args.trajectory_out, TrajectoryToJson(plan.trajectory, plan.start_yaw_rad).dump(1));
+    // The file names its problem, so that `needle verify -t` checks it against the same one.
+    nlohmann::json file = TrajectoryToJson(plan.trajectory, plan.start_yaw_rad);
+    file["scenario"] = ProblemArgsToJson(args.problem);
+    WriteTextFile(args.trajectory_out, file.dump(1));
   }
   if (!args.html_out.empty()) WriteHtml(args.html_out, "needle plan " + s.name, problem, plan, summary);
   if (plan.status != Status::kSuccess) return ExitCodeFor(plan.status);
@@ -143,10 +222,15 @@ int RunCorridor(const CorridorArgs& args) {
   if (args.json) {
     std::printf("%s\n", summary.dump().c_str());
   } else {
-    std::printf("status     %s %s\n", summary["status"].get<std::string>().c_str(), plan.message.c_str());
-    std::printf("corridors  pos %zu  att %zu\n", summary["corridors"]["pos"].get<std::size_t>(),
-                summary["corridors"]["att"].get<std::size_t>());
-    std::printf("time (ms)  guide %.2f  corridor %.2f\n", plan.timing.guide_ms, plan.timing.corridor_ms);
+    std::printf("%s\n", summary["status"].get<std::string>().c_str());
+    for (const std::string& note : SplitTopLevel(plan.message)) PrintField("note", note);
+    if (plan.guide.status == Status::kSuccess) {
+      PrintField("corridors", fmt::format("pos {}  att {}", summary["corridors"]["pos"].get<std::size_t>(),
+                                          summary["corridors"]["att"].get<std::size_t>()));
+    }
+    PrintField("time (ms)", plan.guide.status == Status::kSuccess
+                                ? fmt::format("guide {:.2f}  corridor {:.2f}", plan.timing.guide_ms, plan.timing.corridor_ms)
+                                : fmt::format("guide {:.2f}", plan.timing.guide_ms));
   }
   if (!args.output.empty()) {
     nlohmann::json full = summary;
@@ -166,9 +250,16 @@ void RegisterPlanCommands(CLI::App& app, int& exit_code) {
   CLI::App* plan = app.add_subcommand("plan", "Plan a whole-body trajectory (guide, corridors, search, refinement) and verify it");
   AddProblemOptions(*plan, plan_args->problem, "gap");
   AddPlannerOptions(*plan, plan_args->planner);
-  plan->add_flag("--json", plan_args->json, "Print one JSON summary object on stdout");
-  plan->add_option("--trajectory-out", plan_args->trajectory_out, "Write the trajectory (JSON) to this file");
-  plan->add_option("--html", plan_args->html_out, "Write a self-contained 3-D viewer page to this file");
+  plan->add_flag("--json", plan_args->json, "Print one JSON summary object on stdout")->group(kOutputGroup);
+  plan->add_flag("-v,--verbose", plan_args->verbose, "Also list refinement's causes per run and the stage statistics")
+      ->group(kOutputGroup);
+  plan->add_option("--trajectory-out", plan_args->trajectory_out,
+                   "Write the trajectory (JSON, with the scenario it was planned in) to this file")
+      ->group(kOutputGroup);
+  plan->add_option("--html", plan_args->html_out, "Write a self-contained 3-D viewer page to this file")
+      ->group(kOutputGroup);
+  plan->footer(HelpFooter({"needle plan window --window-angle 35 --html window.html",
+                           "needle plan forest --seed 3 --trajectory-out forest.json && needle verify -t forest.json"}));
   plan->callback([plan_args, &exit_code] {
     exit_code = RunGuarded(plan_args->json, [&] { return RunPlan(*plan_args); });
   });
@@ -176,8 +267,10 @@ void RegisterPlanCommands(CLI::App& app, int& exit_code) {
   auto corridor_args = std::make_shared<CorridorArgs>();
   CLI::App* corridor = app.add_subcommand("corridor", "Build the guide path and the spatial-scale corridors only");
   AddProblemOptions(*corridor, corridor_args->problem, "gap");
-  corridor->add_flag("--json", corridor_args->json, "Print one JSON summary object on stdout");
-  corridor->add_option("--output", corridor_args->output, "Write the guide path and polytopes (JSON) to this file");
+  corridor->add_flag("--json", corridor_args->json, "Print one JSON summary object on stdout")->group(kOutputGroup);
+  corridor->add_option("--output", corridor_args->output, "Write the guide path and polytopes (JSON) to this file")
+      ->group(kOutputGroup);
+  corridor->footer(HelpFooter({"needle corridor gap --gap-width 0.5", "needle corridor office --output corridor.json"}));
   corridor->callback([corridor_args, &exit_code] {
     exit_code = RunGuarded(corridor_args->json, [&] { return RunCorridor(*corridor_args); });
   });

@@ -46,6 +46,7 @@ int RunExport(const ExportArgs& args) {
 void RegisterScenarioCommand(CLI::App& app, int& exit_code) {
   CLI::App* scenario = app.add_subcommand("scenario", "Built-in scenarios");
   scenario->require_subcommand(1);
+  scenario->footer(HelpFooter({"needle scenario list", "needle scenario export forest --seed 3 -o forest.pcd"}));
   CLI::App* list = scenario->add_subcommand("list", "List the built-in scenario generators");
   list->callback([&exit_code] {
     for (const auto& name : ScenarioNames()) std::printf("%s\n", name.c_str());
@@ -58,7 +59,9 @@ void RegisterScenarioCommand(CLI::App& app, int& exit_code) {
   exp->add_option("--encoding", args->encoding, "ascii, binary or binary_compressed")
       ->check(CLI::IsMember({"ascii", "binary", "binary_compressed"}))
       ->capture_default_str();
-  exp->add_flag("--json", args->json, "Print one JSON summary object on stdout");
+  exp->add_flag("--json", args->json, "Print one JSON summary object on stdout")->group(kOutputGroup);
+  exp->footer(HelpFooter({"needle scenario export forest --seed 3 -o forest.pcd",
+                          "needle scenario export gap --gap-width 0.5 -o gap.pcd --encoding ascii"}));
   exp->callback([args, &exit_code] { exit_code = RunGuarded(args->json, [&] { return RunExport(*args); }); });
 }
 

@@ -4,8 +4,27 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <memory>
 
 #include "cli_common.hpp"
+
+namespace {
+
+// CLI11's help, without the "{false}" it appends to a negatable flag's name.
+class HelpFormatter : public CLI::Formatter {
+ public:
+  std::string make_option_name(const CLI::Option* option, bool is_positional) const override {
+    std::string name = CLI::Formatter::make_option_name(option, is_positional);
+    for (std::size_t open = name.find('{'); open != std::string::npos; open = name.find('{', open)) {
+      const std::size_t close = name.find('}', open);
+      if (close == std::string::npos) break;
+      name.erase(open, close - open + 1);
+    }
+    return name;
+  }
+};
+
+}  // namespace
 
 int main(int argc, char** argv) {
   // Logs go to stderr only: stdout carries the --json summary.
@@ -13,15 +32,22 @@ int main(int argc, char** argv) {
   spdlog::set_default_logger(logger);
   spdlog::set_pattern("[%l] %v");
 
-  CLI::App app{"needle: whole-body quadrotor planning and control through gaps narrower than the vehicle"};
+  CLI::App app{"needle: whole-body quadrotor planning and control through gaps narrower than the vehicle", "needle"};
+  app.formatter(std::make_shared<HelpFormatter>());
   app.require_subcommand(1);
-  app.set_version_flag("--version", "needle 0.1.0");
+  app.set_version_flag("--version", "needle " NEEDLE_VERSION);
+  app.footer(needle::cli::HelpFooter({"needle plan gap --gap-width 0.5 --html gap.html",
+                                      "needle fly aggressive --json"}));
   int exit_code = needle::cli::kExitOk;
   needle::cli::RegisterScenarioCommand(app, exit_code);
   needle::cli::RegisterPlanCommands(app, exit_code);
   needle::cli::RegisterVerifyCommand(app, exit_code);
   needle::cli::RegisterBenchCommand(app, exit_code);
   needle::cli::RegisterFlyCommand(app, exit_code);
+  if (CLI::App* fly = app.get_subcommand("fly"); fly->get_footer().empty()) {
+    fly->footer(needle::cli::HelpFooter({"needle fly aggressive --html fly.html",
+                                         "needle fly forest --seed 3 --unknown --json"}));
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -9,7 +9,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace {
 
@@ -50,11 +53,95 @@ constexpr int kExitPlanningFailed = 1;
 constexpr int kExitInvalidInput = 2;
 constexpr int kExitUnsafe = 3;  // the verifier rejected the trajectory
 
+std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::stringstream ss(text);
+  for (std::string line; std::getline(ss, line);) lines.push_back(line);
+  return lines;
+}
+
 TEST(Cli, HelpAndVersion) {
   EXPECT_EQ(RunNeedle("--help").exit_code, 0);
   const RunResult v = RunNeedle("--version");
   EXPECT_EQ(v.exit_code, 0);
   EXPECT_NE(v.out.find("needle"), std::string::npos);
+}
+
+// Every help screen: the usage names `needle` (not the path it was run by), no CLI11 "{false}"
+// artifact, scenario flags in their own group, and the end gives the exit codes and examples.
+TEST(Cli, HelpScreensNameTheToolGroupTheScenarioFlagsAndEndWithExitCodes) {
+  for (const char* command : {"", "plan", "verify", "corridor", "bench", "fly", "scenario", "scenario export"}) {
+    const RunResult r = RunNeedle(std::string(command) + " --help");
+    ASSERT_EQ(r.exit_code, 0) << command;
+    const std::string usage = std::string("Usage: needle") + (*command ? " " : "") + command;
+    EXPECT_NE(r.out.find(usage), std::string::npos) << command << "\n" << r.out;
+    EXPECT_EQ(r.out.find(NEEDLE_BINARY_DIR), std::string::npos) << command;
+    EXPECT_EQ(r.out.find("{false}"), std::string::npos) << command;
+    EXPECT_EQ(r.out.find("{true}"), std::string::npos) << command;
+    const std::size_t codes = r.out.find("Exit codes: 0 success; 1 planning failed");
+    ASSERT_NE(codes, std::string::npos) << command;
+    const std::size_t examples = r.out.find("Examples:\n  needle ", codes);
+    ASSERT_NE(examples, std::string::npos) << command;
+    EXPECT_NE(r.out.find("\n  needle ", examples + 12), std::string::npos) << command << ": two examples";
+    EXPECT_NE(r.out.find("3 unsafe"), std::string::npos) << command;
+  }
+  const RunResult plan = RunNeedle("plan --help");
+  const std::size_t group = plan.out.find("\nScenario:\n");
+  ASSERT_NE(group, std::string::npos) << plan.out;
+  for (const char* flag : {"--map", "--start", "--goal", "--bounds", "--voxel-size-m", "--seed", "--gap-width",
+                           "--window-angle", "--forest-obstacles", "--body"}) {
+    EXPECT_GT(plan.out.find(std::string("  ") + flag), group) << flag;
+  }
+  EXPECT_NE(plan.out.find("--time-resolution-s,--res"), std::string::npos) << plan.out;
+}
+
+// --res is the short name of --time-resolution-s: both set the search's sampling.
+TEST(Cli, TimeResolutionHasItsUnitAndKeepsTheShortName) {
+  const RunResult a = RunNeedle("plan gap --gap-width 0.8 --time-resolution-s 0 --json");
+  EXPECT_EQ(a.exit_code, 0) << a.out;  // 0: the method's default
+  for (const char* flag : {"--res", "--time-resolution-s"}) {
+    const RunResult r = RunNeedle(std::string("plan gap --gap-width 0.8 --json ") + flag + " -1");
+    EXPECT_EQ(r.exit_code, kExitInvalidInput) << flag << r.out;
+    EXPECT_NE(r.out.find("time_resolution_s"), std::string::npos) << flag << r.out;
+  }
+}
+
+// The first screen of `plan`: line 1 is the status alone, the notes are wrapped, and the
+// per-run causes of refinement appear only with -v.
+TEST(Cli, PlanFirstLineIsTheStatusAndDiagnosticsWaitForVerbose) {
+  const RunResult r = RunNeedle("plan gap --gap-width 0.65");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const auto lines = Lines(r.out);
+  ASSERT_GE(lines.size(), 5u) << r.out;
+  EXPECT_EQ(lines[0], "success");
+  for (const auto& line : lines) EXPECT_LE(line.size(), 90u) << line;
+  EXPECT_EQ(r.out.find("refine run"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find(" at x1"), std::string::npos) << "per-scale causes belong to -v:\n" << r.out;
+  EXPECT_NE(r.out.find("verify      collision_free yes"), std::string::npos) << r.out;
+
+  const RunResult v = RunNeedle("plan gap --gap-width 0.65 -v");
+  ASSERT_EQ(v.exit_code, 0);
+  const auto verbose = Lines(v.out);
+  EXPECT_EQ(verbose[0], "success");
+  for (const auto& line : verbose) EXPECT_LE(line.size(), 90u) << line;
+  // The default gap plan keeps segments as searched; -v names each with its causes.
+  EXPECT_NE(v.out.find("refine run  segment"), std::string::npos) << v.out;
+  EXPECT_NE(v.out.find(" at x1"), std::string::npos) << v.out;
+  EXPECT_GT(verbose.size(), lines.size());
+}
+
+// A failed plan: the status, the reason, the time spent; no rows of zeros for what never ran.
+TEST(Cli, FailedPlanShowsNoZeroFilledRows) {
+  const RunResult r = RunNeedle("plan gap --start 1.5,4,1.5");
+  EXPECT_EQ(r.exit_code, kExitPlanningFailed);
+  const auto lines = Lines(r.out);
+  ASSERT_GE(lines.size(), 3u) << r.out;
+  EXPECT_EQ(lines[0], "start_in_collision");
+  EXPECT_NE(lines[1].find("note"), std::string::npos);
+  EXPECT_NE(lines[1].find("start"), std::string::npos);
+  for (const char* absent : {"segments", "trajectory", "peaks", "nodes", "corridors", "0.000 s", "search 0.00"}) {
+    EXPECT_EQ(r.out.find(absent), std::string::npos) << absent << "\n" << r.out;
+  }
 }
 
 TEST(Cli, ScenarioListNamesEveryGenerator) {
@@ -142,6 +229,14 @@ TEST(Cli, PlanJsonContract) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   for (const char* key : {"guide", "corridor", "search", "refine", "total"}) EXPECT_TRUE(j["timing_ms"].contains(key)) << key;
+  // Keys carry their unit; the unit-less ones stay as aliases with the same value (docs/cli.md).
+  for (const auto& [unit, alias] : {std::pair{"max_speed_mps", "max_speed"}, std::pair{"max_acc_mps2", "max_acc"},
+                                    std::pair{"max_jerk_mps3", "max_jerk"}, std::pair{"max_acc_jump_mps2", "max_acc_jump"},
+                                    std::pair{"jerk_cost_m2ps5", "jerk_cost"}}) {
+    ASSERT_TRUE(j.contains(unit)) << unit;
+    EXPECT_EQ(j[unit], j[alias]) << unit;
+  }
+  EXPECT_GT(j["max_speed_mps"].get<double>(), 1.0);
   EXPECT_EQ(j["status"], "success");
   EXPECT_EQ(j["method"], "needle");
   EXPECT_GE(j["corridors"]["att"].get<int>(), 1);
@@ -253,6 +348,60 @@ TEST(Cli, PlannedTrajectoryFileVerifiesAndTamperedOneFails) {
   r = RunNeedle("verify gap --gap-width 0.3 -t " + path + " --json");
   EXPECT_EQ(r.exit_code, kExitUnsafe) << r.out;
   EXPECT_FALSE(nlohmann::json::parse(r.out)["verify"]["collision_free"].get<bool>());
+}
+
+// `plan --trajectory-out` stores the scenario in the file; `verify -t` checks against it, an
+// explicit scenario wins, and a file without one needs one named (exit 2, said why).
+TEST(Cli, VerifyTakesTheScenarioTheTrajectoryFileNames) {
+  const std::string path = (std::filesystem::temp_directory_path() / (std::to_string(getpid()) + "_window.json")).string();
+  RunResult r = RunNeedle("plan window --window-angle 35 --trajectory-out " + path);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const auto file = nlohmann::json::parse(Slurp(path));
+  ASSERT_TRUE(file.contains("scenario")) << file.dump();
+  EXPECT_EQ(file["scenario"]["name"], "window");
+  EXPECT_DOUBLE_EQ(file["scenario"]["window_angle_deg"].get<double>(), 35.0);
+
+  r = RunNeedle("verify -t " + path + " --json");
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["scenario_source"], "trajectory file");
+  EXPECT_NE(j["scenario"].get<std::string>().find("window"), std::string::npos) << j["scenario"];
+  EXPECT_TRUE(j["verify"]["collision_free"].get<bool>());
+  EXPECT_EQ(j["verdict"], "safe");
+
+  r = RunNeedle("verify -t " + path);
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_EQ(Lines(r.out).at(0), "safe") << r.out;
+
+  // A scenario option on top of the file's: the same window turned to 90 deg blocks the path.
+  r = RunNeedle("verify -t " + path + " --window-angle 90 --json");
+  EXPECT_EQ(r.exit_code, kExitUnsafe) << r.out;
+  EXPECT_FALSE(nlohmann::json::parse(r.out)["verify"]["collision_free"].get<bool>());
+
+  // An explicit scenario is checked instead of the file's: the window plan through the wall of gap.
+  r = RunNeedle("verify gap -t " + path + " --json");
+  EXPECT_EQ(r.exit_code, kExitUnsafe) << r.out;
+  j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["scenario_source"], "command line");
+  EXPECT_FALSE(j["verify"]["collision_free"].get<bool>());
+
+  // Without the field, a scenario must be named.
+  auto bare = file;
+  bare.erase("scenario");
+  const std::string bare_path = TempFile("bare_trajectory.json", bare.dump());
+  r = RunNeedle("verify -t " + bare_path + " --json");
+  EXPECT_EQ(r.exit_code, kExitInvalidInput) << r.out;
+  j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "invalid_input");
+  EXPECT_NE(j["message"].get<std::string>().find("names no scenario"), std::string::npos) << j["message"];
+  r = RunNeedle("verify window --window-angle 35 -t " + bare_path + " --json");
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+
+  // A malformed field is invalid input too.
+  auto broken = file;
+  broken["scenario"] = nlohmann::json::array({1, 2});
+  r = RunNeedle("verify -t " + TempFile("broken_trajectory.json", broken.dump()) + " --json");
+  EXPECT_EQ(r.exit_code, kExitInvalidInput) << r.out;
 }
 
 TEST(Cli, SlotThinnerThanTheBodyIsNoPath) {
