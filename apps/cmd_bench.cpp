@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
@@ -66,7 +67,83 @@ struct Table {
     }
     if (!out) throw CliError(Status::kInvalidInput, "cannot write '" + path + "'");
   }
+
+  // A per-run listing (as opposed to a summary table); folded away in the markdown.
+  bool IsListing() const { return title.find("every run") != std::string::npos; }
+
+  // A GitHub-flavoured markdown table: a '|' inside a cell is escaped, an empty cell is " ".
+  static std::string MarkdownCell(const std::string& cell) {
+    std::string out;
+    for (char ch : cell) out += ch == '|' ? std::string("\\|") : std::string(1, ch);
+    return out.empty() ? " " : out;
+  }
+
+  // The title, the header line (date, commit, machine, command), then the table.
+  void WriteMarkdown(std::ostream& out, const std::string& header) const {
+    if (IsListing()) out << "<details><summary>" << title << "</summary>\n\n";
+    else out << "#### " << title << "\n\n";
+    out << header << "\n\n|";
+    for (const auto& c : columns) out << " " << MarkdownCell(c) << " |";
+    out << "\n|";
+    for (std::size_t c = 0; c < columns.size(); ++c) out << "---|";
+    out << "\n";
+    for (const auto& r : rows) {
+      out << "|";
+      for (const auto& cell : r) out << " " << MarkdownCell(cell) << " |";
+      out << "\n";
+    }
+    out << (IsListing() ? "\n</details>\n\n" : "\n");
+  }
 };
+
+// The output of a shell command (its first line), or "" when it fails.
+std::string FirstLineOf(const std::string& command) {
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return "";
+  std::string text;
+  char buffer[256];
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) text += buffer;
+  if (pclose(pipe) != 0) return "";
+  const std::size_t end = text.find('\n');
+  return end == std::string::npos ? text : text.substr(0, end);
+}
+
+// The commit measured: git's answer in the source tree (with "+modified" when tracked files
+// outside docs/ differ from it), else the commit found when the build was configured, else
+// "unknown".
+std::string MeasuredCommit() {
+  const std::string dir = NEEDLE_SOURCE_DIR;
+  const std::string head = FirstLineOf("git -C '" + dir + "' rev-parse --short=12 HEAD 2>/dev/null");
+  if (!head.empty()) {
+    const std::string changed = FirstLineOf("git -C '" + dir +
+                                            "' status --porcelain --untracked-files=no -- . ':(exclude)docs' "
+                                            "2>/dev/null");
+    return changed.empty() ? head : head + "+modified";
+  }
+  const std::string configured = NEEDLE_CONFIGURED_COMMIT;
+  return configured.empty() ? "unknown" : configured;
+}
+
+// "2-core Debian GNU/Linux 12 (bookworm)": the default machine description.
+std::string DescribeMachine() {
+  std::string os = "Linux";
+  std::ifstream release("/etc/os-release");
+  for (std::string line; std::getline(release, line);) {
+    if (line.rfind("PRETTY_NAME=", 0) != 0) continue;
+    os = line.substr(12);
+    if (os.size() >= 2 && os.front() == '"' && os.back() == '"') os = os.substr(1, os.size() - 2);
+  }
+  return fmt::format("{}-core {}", std::max(1L, sysconf(_SC_NPROCESSORS_ONLN)), os);
+}
+
+std::string UtcNow() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%d %H:%M UTC", &utc);
+  return text;
+}
 
 // The table as a grouped bar chart: every column whose cells are numbers (or "-") becomes
 // a panel; the other cells name the row.
@@ -237,6 +314,8 @@ std::size_t CountSegments(const Trajectory& t, SegmentType type) {
 struct BenchArgs {
   std::string suite;
   std::string csv_dir = "out/bench";
+  std::string markdown_path;  // empty: no markdown
+  std::string machine;        // empty: DescribeMachine()
   int repeats = 5;
   int forest_seeds = 20;
   int office_seeds = 1;
@@ -757,6 +836,28 @@ std::vector<Table> SuiteUnknown(const BenchArgs& args) {
   return {t, per_run};
 }
 
+// The command that reproduces a suite: its name and every option it reads, defaults included.
+std::string ReproducingCommand(const BenchArgs& args) {
+  std::string command = "needle bench " + args.suite;
+  const std::string& s = args.suite;
+  if (s == "gap" || s == "window" || s == "table1" || s == "ablation") command += fmt::format(" --repeats {}", args.repeats);
+  if (s == "forest" || s == "flight" || s == "unknown") command += fmt::format(" --seeds {}", args.forest_seeds);
+  if (s == "office") command += fmt::format(" --office-seeds {}", args.office_seeds);
+  if (s == "table1" || s == "forest" || s == "office") command += fmt::format(" --base-a-budget-ms {:g}", args.base_a_budget_ms);
+  if (s == "forest" || s == "office") command += fmt::format(" --base-b-budget-ms {:g}", args.base_b_budget_ms);
+  return command;
+}
+
+void WriteMarkdown(const BenchArgs& args, const std::vector<Table>& tables) {
+  const std::string header = fmt::format("*date {} · commit {} · machine {} · command `{}`*", UtcNow(), MeasuredCommit(),
+                                         args.machine.empty() ? DescribeMachine() : args.machine,
+                                         ReproducingCommand(args));
+  std::ofstream out(args.markdown_path);
+  for (const Table& t : tables) t.WriteMarkdown(out, header);
+  if (!out) throw CliError(Status::kInvalidInput, "cannot write '" + args.markdown_path + "'");
+  spdlog::info("wrote {}", args.markdown_path);
+}
+
 int RunBench(const BenchArgs& args) {
   std::vector<Table> tables;
   if (args.suite == "gap") tables = SuiteGap(args);
@@ -786,6 +887,7 @@ int RunBench(const BenchArgs& args) {
       }
     }
   }
+  if (!args.markdown_path.empty()) WriteMarkdown(args, tables);
   return kExitOk;
 }
 
@@ -807,6 +909,10 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   bench->add_option("--base-a-budget-ms", args->base_a_budget_ms, "Base-A's search budget in table1, forest and office (ms)")
       ->capture_default_str();
+  bench->add_option("--markdown", args->markdown_path,
+                    "Also write the tables as markdown to this file, each headed by date, commit, machine and command");
+  bench->add_option("--machine", args->machine, "Machine named in the markdown header; default: cores and OS");
+  bench->footer(HelpFooter({"needle bench gap --repeats 5", "needle bench forest --seeds 20 --markdown forest.md"}));
   bench->callback([args, &exit_code] { exit_code = RunGuarded(false, [&] { return RunBench(*args); }); });
 }
 

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -410,6 +411,59 @@ TEST(Cli, SlotThinnerThanTheBodyIsNoPath) {
   EXPECT_EQ(r.exit_code, kExitPlanningFailed) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_TRUE(j["status"] == "no_path" || j["status"] == "timeout") << j["status"];
+}
+
+std::vector<std::string> Cells(const std::string& row, char separator) {
+  std::vector<std::string> cells;
+  std::stringstream ss(row);
+  for (std::string cell; std::getline(ss, cell, separator);) cells.push_back(cell);
+  return cells;
+}
+
+std::string Trim(const std::string& s) {
+  const std::size_t begin = s.find_first_not_of(' ');
+  return begin == std::string::npos ? "" : s.substr(begin, s.find_last_not_of(' ') - begin + 1);
+}
+
+// `bench --markdown` (what scripts/benchmarks.sh pastes into docs/benchmarks.md) on a small
+// suite: the title, the header line with date, commit, machine and the reproducing command,
+// the columns, the separator row, and the same rows as the CSV of the same run.
+TEST(Cli, BenchMarkdownHasHeaderColumnsAndTheCsvRows) {
+  const auto dir = std::filesystem::temp_directory_path() / ("needle_bench_md_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string md = (dir / "window.md").string();
+  const RunResult r = RunNeedle("bench window --repeats 1 --csv-dir " + dir.string() + " --markdown " + md +
+                                " --machine 'test machine'");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const auto lines = Lines(Slurp(md));
+  ASSERT_GE(lines.size(), 9u) << Slurp(md);
+  EXPECT_EQ(lines[0], "#### Window orientations (paper Fig. 7)");
+  EXPECT_EQ(lines[1], "");
+  const std::regex header(
+      R"(\*date 20[0-9]{2}-[01][0-9]-[0-3][0-9] [0-2][0-9]:[0-5][0-9] UTC · commit ([0-9a-f]{7,40}(\+modified)?|unknown) )"
+      R"(· machine test machine · command `needle bench window --repeats 1`\*)");
+  EXPECT_TRUE(std::regex_match(lines[2], header)) << lines[2];
+  EXPECT_EQ(lines[3], "");
+
+  const auto csv = Lines(Slurp((dir / "window.csv").string()));
+  ASSERT_EQ(csv.size(), 4u);  // header and the three windows
+  const auto columns = Cells(csv[0], ',');
+  std::string expected_columns = "|";
+  for (const auto& c : columns) expected_columns += " " + c + " |";
+  EXPECT_EQ(lines[4], expected_columns);
+  std::string separator = "|";
+  for (std::size_t c = 0; c < columns.size(); ++c) separator += "---|";
+  EXPECT_EQ(lines[5], separator);
+  for (std::size_t i = 1; i < csv.size(); ++i) {
+    const std::string& row = lines.at(5 + i);
+    ASSERT_TRUE(row.size() > 2 && row.front() == '|' && row.back() == '|') << row;
+    auto cells = Cells(row.substr(1, row.size() - 2), '|');
+    for (auto& cell : cells) cell = Trim(cell);
+    EXPECT_EQ(cells, Cells(csv[i], ',')) << row;
+  }
+  EXPECT_EQ(lines.size(), 6 + csv.size() - 1 + 1);  // a blank line ends the table
+  EXPECT_EQ(lines.back(), "");
+  std::filesystem::remove_all(dir);
 }
 
 // `fly --observer` sets the disturbance observer's time constant (reported in the mpc block);
