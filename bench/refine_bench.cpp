@@ -498,10 +498,11 @@ int main(int argc, char** argv) {
   }
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
-  // "session 1": the stage as it was at the start of this work (no splitting, no limit
-  // margin, 4000 / 1000 ADMM iterations, full retiming schedule, rows within 0.05 active at
-  // first, one quintic per segment); "default": RefineOptions as they are now.
-  needle::PrintSummary(cases, {"session 1 settings", [](needle::RefineOptions& o) {
+  // "plain": refinement without the settings that make it cheaper or more successful (no
+  // splitting, no limit margin, 4000 / 1000 ADMM iterations, the full retiming schedule, rows
+  // within 0.05 active at first, one quintic per segment), next to the default RefineOptions.
+  needle::PrintSummary(cases, {"plain settings (no splitting, full retiming, one quintic per segment)",
+                               [](needle::RefineOptions& o) {
                                  o.split_failing_runs = false;
                                  o.limit_margin_fraction = 0.0;
                                  o.admm_max_iterations = 4000;
@@ -510,7 +511,7 @@ int main(int argc, char** argv) {
                                  o.activation_distance_m = 0.05;
                                  o.finer_pieces_per_segment = 1;
                                }});
-  // The same run with and without the finer pieces (session 8), for their ratio.
+  // The same run with and without the finer pieces, for their ratio.
   needle::PrintSummary(cases, {"one quintic per segment (finer_pieces_per_segment 1)",
                                [](needle::RefineOptions& o) { o.finer_pieces_per_segment = 1; }});
   needle::PrintSummary(cases, {"default settings", [](needle::RefineOptions&) {}});
