@@ -74,7 +74,8 @@ std::string Unescape(std::string s) {
 
 // One Chromium run: the DOM after the scripts ran, and a screenshot of the window.
 BrowserRun Render(const std::string& chromium, const fs::path& page, const std::string& name,
-                  const std::string& url_suffix = "") {
+                  const std::string& url_suffix = "", int width_px = kWindowWidthPx,
+                  int height_px = kWindowHeightPx) {
   BrowserRun run;
   const fs::path profile = OutputDir() / (name + "_profile");
   fs::remove_all(profile);
@@ -83,8 +84,8 @@ BrowserRun Render(const std::string& chromium, const fs::path& page, const std::
   fs::remove(png);
   const std::string command = "timeout " + std::to_string(kTimeoutS) + " '" + chromium + "' " +
                               kChromiumFlags + " --user-data-dir='" + profile.string() +
-                              "' --window-size=" + std::to_string(kWindowWidthPx) + "," +
-                              std::to_string(kWindowHeightPx) + " --screenshot='" + png.string() +
+                              "' --window-size=" + std::to_string(width_px) + "," +
+                              std::to_string(height_px) + " --screenshot='" + png.string() +
                               "' --dump-dom 'file://" + fs::absolute(page).string() + url_suffix +
                               "' 2>/dev/null";
   FILE* pipe = popen(command.c_str(), "r");
@@ -235,6 +236,118 @@ TEST_F(Browser, BrokenInputStillGivesAPageThatSaysSo) {
                      run.screenshot.rgb[i + 2] == 0xe1;
   }
   EXPECT_GT(banner_pixels, 10000u);
+}
+
+// The summary of a real plan: the message of `needle plan gap -v` (refinement's per-run
+// causes, 800 characters), every statistics block, and the unit-less aliases of the JSON
+// contract next to their keys with units.
+std::string PlanLikeSummary() {
+  const std::string message =
+      "refine: 2 of 3 position-only runs refined; segments [4, 5) kept as searched (split): velocity change out "
+      "of reach (segment 4, 0.566667) at x1, acceleration (segment 4, 20.842624) at x1.5, jerk (segment 4, "
+      "158.45) at x2.25, corridor (segment 5, 0.343493) at x3, retiming stopped (worse); segments [5, 6) kept as "
+      "searched (split): velocity change out of reach (segment 5, 0.816667) at x1, velocity change out of reach "
+      "(segment 5, 0.566667) at x1.5, acceleration (segment 5, 40.821184) at x2.25, acceleration (segment 5, "
+      "37.705756) at x3; segments [6, 7) kept as searched: velocity change out of reach (segment 6, inf) at x1, "
+      "velocity change out of reach (segment 6, inf) at x1.5, velocity change out of reach (segment 6, 0.782292) "
+      "at x2.25, velocity change out of reach (segment 6, 0.566667) at x3";
+  json j = {{"status", "success"},
+            {"message", message},
+            {"method", "needle"},
+            {"timing_ms", {{"guide", 0.7312}, {"corridor", 0.7741}, {"search", 1.6307}, {"refine", 1.2134}, {"total", 4.3671}}},
+            {"nodes_expanded", 15},
+            {"search", {{"nodes_expanded", 15}, {"att_expansions", 1}, {"primitives_checked", 1944},
+                        {"shots_attempted", 15}, {"max_region_reached", 6}, {"regions", 7}, {"shot_ms", 0.1872},
+                        {"att_ramps", false}, {"ramp_attempt_ms", 0.0}, {"acceleration_steps_bounded", false},
+                        {"step_attempt_ms", 0.0}, {"att_samples_per_side", 4}}},
+            {"refine", {{"runs", 3}, {"runs_refined", 2}, {"runs_split", 0}, {"runs_fallback", 1},
+                        {"runs_retimed", 2}, {"spans_in_finer_pieces", 0}, {"max_retime_scale", 2.25},
+                        {"pieces_over_limits", 0}, {"time_ms", 1.2113}}},
+            {"duration_s", 3.0817406912},
+            {"jerk_cost_m2ps5", 1229.0415},
+            {"jerk_cost", 1229.0415},
+            {"corridors", {{"pos", 6}, {"att", 1}}},
+            {"segments", {{"pos", 9}, {"att", 4}}},
+            {"max_tilt_deg", 77.0412},
+            {"max_speed_mps", 7.1093},
+            {"max_speed", 7.1093},
+            {"max_acc_mps2", 14.1421},
+            {"max_acc", 14.1421},
+            {"max_jerk_mps3", 59.4811},
+            {"max_jerk", 59.4811},
+            {"max_acc_jump_mps2", 15.0},
+            {"max_acc_jump", 15.0},
+            {"verify", {{"collision_free", true}, {"min_clearance_m", 0.0571}, {"limits_ok", true}}}};
+  return j.dump();
+}
+
+// The rows the panel shows: every leaf but the status and the message (shown above the
+// table), without the aliases (a key whose longer sibling key_<unit> holds the same value).
+std::size_t ExpectedSummaryRows(const json& j, bool top) {
+  std::size_t rows = 0;
+  for (const auto& [key, value] : j.items()) {
+    if (top && (key == "status" || key == "message")) continue;
+    bool alias = false;
+    for (const auto& [other, other_value] : j.items()) {
+      alias |= other != key && other.rfind(key + "_", 0) == 0 && other_value == value;
+    }
+    if (alias) continue;
+    rows += value.is_object() ? ExpectedSummaryRows(value, false) : 1;
+  }
+  return rows;
+}
+
+// At 1400 x 900 every summary value is readable: no cell is clipped or reaches past the
+// panel, the message wraps inside its own box, and the screenshot shows that box.
+TEST_F(Browser, SummaryPanelShowsEveryValueReadableAt1400x900) {
+  constexpr int kWidthPx = 1400, kHeightPx = 900;
+  VizScene scene = test::SyntheticScene();
+  scene.summary_json = PlanLikeSummary();
+  const fs::path page = OutputDir() / "summary.html";
+  ASSERT_EQ(WriteHtmlReport(scene, page.string()).status, Status::kSuccess);
+  const BrowserRun run = Render(chromium_, page, "summary", "", kWidthPx, kHeightPx);
+  ASSERT_TRUE(run.error.empty()) << run.error;
+  ASSERT_EQ(run.status["ready"], true);
+  EXPECT_TRUE(run.status["errors"].empty()) << run.status["errors"].dump();
+  const json& summary = run.status["summary"];
+  ASSERT_TRUE(summary.is_object()) << run.status.dump();
+  EXPECT_EQ(summary["rows"].get<std::size_t>(), ExpectedSummaryRows(json::parse(scene.summary_json), true));
+  EXPECT_TRUE(summary["clipped"].empty()) << "cut off: " << summary["clipped"].dump();
+  const int panel = summary["panel_width_px"].get<int>();
+  EXPECT_GE(panel, 300);
+  EXPECT_LE(panel, kWidthPx / 3);
+
+  // The message box: wrapped onto many lines inside the panel, wholly on the screen.
+  const json& box = summary["message"];
+  ASSERT_TRUE(box.is_object()) << summary.dump();
+  const int x = box["x"].get<int>(), y = box["y"].get<int>();
+  const int w = box["width"].get<int>(), h = box["height"].get<int>();
+  EXPECT_GE(box["lines"].get<int>(), 8) << "an 800-character message on one line cannot be read";
+  EXPECT_GE(x, 0);
+  EXPECT_LE(x + w, panel);
+  EXPECT_LE(y + h, kHeightPx - 40) << "the message box runs off the screen";
+
+  // The screenshot: the box's background fills most of its rectangle (text is the rest),
+  // and none of it shows right of the panel (nothing overflows into the 3-D view).
+  ASSERT_TRUE(run.screenshot.error.empty()) << run.screenshot.error;
+  ASSERT_EQ(run.screenshot.width, kWidthPx);
+  ASSERT_EQ(run.screenshot.height, kHeightPx);
+  constexpr std::array<int, 3> kBoxBackground = {0xff, 0xfb, 0xe6};
+  auto is_box = [&](int px, int py) {
+    const std::uint8_t* p = &run.screenshot.rgb[(static_cast<std::size_t>(py) * kWidthPx + px) * 3];
+    return p[0] == kBoxBackground[0] && p[1] == kBoxBackground[1] && p[2] == kBoxBackground[2];
+  };
+  std::size_t inside = 0, area = 0, beyond_panel = 0;
+  for (int py = y + 2; py < y + h - 2; ++py) {
+    for (int px = x + 2; px < x + w - 2; ++px) {
+      ++area;
+      inside += is_box(px, py);
+    }
+    for (int px = panel + 2; px < kWidthPx; ++px) beyond_panel += is_box(px, py);
+  }
+  ASSERT_GT(area, 0u);
+  EXPECT_GT(static_cast<double>(inside) / area, 0.6) << "the message box is not where the page says";
+  EXPECT_EQ(beyond_panel, 0u);
 }
 
 }  // namespace
