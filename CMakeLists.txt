@@ -31,7 +31,7 @@ set(NEEDLE_WARNINGS -Wall -Wextra -Wpedantic)
 function(needle_add_stage stage)
   cmake_parse_arguments(ARG "" "" "DEPENDS;PRIVATE_DEPENDS" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${stage}/*.cpp)
-  if(NOT sources)  # a stage still made of headers only
+  if(NOT sources)  # a stage made of headers only
     add_library(needle_${stage} INTERFACE)
     target_include_directories(needle_${stage} INTERFACE ${PROJECT_SOURCE_DIR}/include)
     target_compile_features(needle_${stage} INTERFACE cxx_std_20)

@@ -8,8 +8,8 @@
 //     corridor: {max_seed_length_m: 2.0, d_safe_m: 0.5}
 //     search:   {primitive_duration_s: 0.2, heuristic_weight: 5}
 //     optimizer: {time_budget_ms: 3000}     # Base-B
-// A few flat keys of the first format (time_resolution_s, primitive_duration_s,
-// input_samples_per_side) are still read as search fields. Unknown keys, wrong types and
+// The flat keys time_resolution_s, primitive_duration_s and input_samples_per_side at the
+// top of the section are read as search fields. Unknown keys, wrong types and
 // non-finite numbers are errors naming the key.
 #include "planner_config.hpp"
 

@@ -173,7 +173,7 @@ void GuideBodyClear(benchmark::State& state, const std::string& name, bool fresh
   per_case.Report(state);
 }
 
-// The old entry point on the VoxelGrid (padded copy and workspace built per call).
+// The entry point on a VoxelGrid (padded copy and workspace built per call).
 void GuideOnVoxelGrid(benchmark::State& state, const std::string& name) {
   const auto& cases = Cases(name);
   std::size_t i = 0, failures = 0;

@@ -1,4 +1,4 @@
-// DF-MPC solve time (issue 6 targets: median < 20 us, p99 < 200 us for N = 16).
+// DF-MPC solve time (targets: median < 20 us, p99 < 200 us for N = 16).
 // Each benchmark iteration is one 100 Hz control step of a closed loop on the exact
 // triple integrator: sample the reference, solve, apply the first jerk. Every Solve is
 // timed on its own, by steady_clock (wall: includes preemption on a shared machine) and by

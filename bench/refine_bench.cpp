@@ -8,7 +8,7 @@
 //   Forest: 32 lattice primitives of 0.1 s + shot, limits enforced with retiming (see below).
 // and on the real pipeline's output (PlanTrajectory with refinement off, once per case, then
 // RefineTrajectory timed on the searched trajectory and its corridor):
-//   Scenario/forest_<seed> (seeds 1..20, issue 5's target: median < 2 ms), gap_<w>, window_45.
+//   Scenario/forest_<seed> (seeds 1..20, target: median < 2 ms), gap_<w>, window_45.
 // After the benchmarks a summary table prints, per case and over all forest seeds, the
 // medians of the total time and of its phases (zones, QP, certificate), the runs refined /
 // fallen back by cause, and the verifier's verdict on the refined trajectory.
@@ -209,7 +209,7 @@ void BM_RefineTight(benchmark::State& s) { Run(s, Kind::kTight); }
 BENCHMARK(BM_RefineChannel)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RefineChannelFaces16)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RefineTight)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond);
-// Median over repetitions (issue 5 target: < 2 ms).
+// Median over repetitions (target: < 2 ms).
 BENCHMARK(BM_RefineForest)
     ->DenseRange(1, 6)
     ->Repetitions(5)

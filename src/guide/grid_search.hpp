@@ -324,8 +324,8 @@ inline double ClimbLowerBound(double d, double z) {
 // highest free layers of the grid: the band leaves out the top (or bottom) layers, where
 // on the body-clear slab of the forest an inflated ring's columns are still free at its
 // lateral ends. For D those columns are free, and the optimal guide climbs 9 voxels over a
-// ring and back, a cost D prices at 0: every node with f below the optimum, over the whole
-// height of the slab, was expanded (forest seeds 1..20: 10-16k expansions on 8 of them).
+// ring and back, a cost D prices at 0: without the band every node with f below the optimum,
+// over the whole height of the slab, is expanded (10-16k expansions on 8 of forest seeds 1..20).
 // No band (t <= 0) when the goal is on the lowest or highest free layer.
 // Heuristic in voxels; consistent, so both searches stay optimal.
 class Heuristic {

@@ -355,12 +355,12 @@ std::vector<std::pair<int, double>> OfficeWallPlanes(const Scenario& s) {
   return walls;
 }
 
-// The office's doorways (issue #4): the wall-hugging JPS guide made whole corridor
-// stretches attitude-aware and split the interval at a door's corner into two FIRI wedges
-// whose overlap held no body pose. With the re-centred guide every junction has room for
-// the body: Pos/Att the d_safe point, Att/Att the ball of the body's smallest half-extent,
-// which every pose covers (so CheckCorridorPassage's condition holds too), and each
-// Att-SFC's seed crosses a wall plane, i.e. bridges a doorway.
+// The office's doorways: the wall-hugging JPS guide makes whole corridor stretches
+// attitude-aware and splits the interval at a door's corner into two FIRI wedges whose
+// overlap holds no body pose (docs/design.md#guide-recentring). With the re-centred guide
+// every junction has room for the body: Pos/Att the d_safe point, Att/Att the ball of the
+// body's smallest half-extent, which every pose covers (so CheckCorridorPassage's condition
+// holds too), and each Att-SFC's seed crosses a wall plane, i.e. bridges a doorway.
 TEST(BuildCorridor, OfficeDoorwaysHaveRoomForTheBody) {
   const Scenario s = GenerateScenario("office", {});
   const ObstacleMap map(s.cloud, s.bounds, s.resolution_m);

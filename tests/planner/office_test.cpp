@@ -1,6 +1,6 @@
-// The office (issue #4): the planner's corridor through the building's doorways leaves room
-// for the body at every junction, so the search's passage check no longer ends the plan,
-// and the plan fits the shipped budgets.
+// The office: the planner's corridor through the building's doorways leaves room for the
+// body at every junction, so the search's passage check lets the plan through, and the plan
+// fits the shipped budgets.
 #include <gtest/gtest.h>
 
 #include "common/plan_scenario.hpp"
@@ -45,9 +45,9 @@ TEST(Office, CorridorThroughTheDoorwaysIsPassable) {
 // not depend on the machine's load; the expansion count, which is deterministic, is what
 // shows that the plan fits the shipped budget (1 s + 1 s per Att-SFC,
 // PlannerOptions::search_budget_per_passage_ms, 8 s for the office's seven doorways):
-// 9152 expansions, 1.8-2.4 s of search on the shared 2-core machine. Before the Att seeds
-// were laid across their doorways (CorridorOptions::att_seed_align_min_skew_deg) the same
-// plan took 59278 expansions, most of them pitching through one slanted doorway junction.
+// about 9000 expansions, 2-3 s of search on a shared 2-core machine. The Att seeds laid
+// across their doorways (CorridorOptions::att_seed_align_min_skew_deg) keep it there: a
+// slanted doorway junction makes the search pitch through it (docs/design.md#att-seed-alignment).
 TEST(Office, PlansAVerifiedTrajectoryWithTheShippedSettings) {
   constexpr double kLoadIndependentBudgetMs = 60000.0;
   constexpr std::size_t kMaxExpansions = 15000;

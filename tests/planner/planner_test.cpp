@@ -140,7 +140,7 @@ TEST(Planner, ForestSeedsAreVerified) {
     p.seed = seed;
     const Planned r = PlanScenario("forest", p, options);
     if (r.plan.status != Status::kSuccess) {
-      // Seeds 4 and 5 start in a Pos-SFC too thin for the body (issue 4).
+      // Seeds 4 and 5 start in a Pos-SFC too thin for the body.
       EXPECT_TRUE(r.plan.trajectory.empty()) << "seed " << seed;
       continue;
     }

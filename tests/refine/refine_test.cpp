@@ -219,10 +219,9 @@ TEST(RefineTrajectory, SearchLikeLatticeChainsAreRefinedWithinLimitsByRetiming) 
   }
   std::printf("[ lattice chains ] runs %zu refined %zu (retimed %zu); without retiming %zu\n",
               runs, refined, retimed, refined_fixed_time);
-  // Measured: 86 of 120 runs wholly refined (78 retimed), 17 without the retiming (session 1:
-  // 72 and 4, before the limit margin and the jerk rows at run ends at a_max). The rest fail
-  // mostly at the corridor at x3: slower runs with the same boundary velocities bulge out of
-  // these per-piece boxes.
+  // Measured: 86 of 120 runs wholly refined (78 retimed), 17 without the retiming. The rest
+  // fail mostly at the corridor at x3: slower runs with the same boundary velocities bulge
+  // out of these per-piece boxes.
   EXPECT_GE(refined, runs * 65 / 100);
   EXPECT_GT(retimed, 0u);
   EXPECT_GE(refined, 3 * refined_fixed_time);

@@ -34,25 +34,16 @@ struct HierarchicalCheckOptions {
   // d_safe of Eq. 11 for samples attributed to a Pos-SFC. The search defaults it to the
   // body's bounding radius, which makes a position-only check whole-body safe.
   double pos_safe_distance_m = 0.1;
-  // Departure from the paper (sec. 3.2.2 checks Pos-SFCs with Eq. 11 only): a Pos-SFC
-  // sample whose centre lacks the d_safe clearance is not rejected outright but checked
-  // with the body's vertices against the same Pos-SFC (Eq. 14), which is exact for a convex
-  // body in a convex polytope, so whole-body safety is unchanged. Why: with d_safe = r_s the
-  // Pos-SFC ends r_s (~0.5 m) before a wall, while a level body only needs its half-length
-  // (~0.35 m); the stretch that must be flown rolled through a narrow gap becomes the
-  // physical minimum (body length + wall thickness) instead of 2 r_s + wall. The cheap
-  // Eq. 11 test still decides every sample that has the clearance (the hierarchy).
+  // A Pos-SFC sample whose centre lacks d_safe is checked with the body's vertices (Eq. 14)
+  // against the same polytope instead of rejected; false = the paper's Eq. 11 alone
+  // (docs/design.md#pos-vertex-fallback).
   bool pos_vertex_fallback = true;
   // Yaw follows the heading (sec. 3.1); below this horizontal speed the previous yaw holds.
   double min_heading_speed_mps = 0.1;
   FlatnessOptions flatness;
-  // Eq. 14 holds at the samples; between two samples dt apart a body vertex leaves the chord
-  // of its two sampled positions (which the convex polytope holds) by at most A dt^2 / 8, A
-  // the vertex's acceleration |a + alpha x q + omega x (omega x q)|. Segment samples are
-  // tested that far inside every face, with A estimated per sample (CheckSegmentInCorridor:
-  // |a| + r_s kRotationSafetyFactor (|j| / c)^2, |j| / c the tilt rate of sec. 2.1). Without
-  // it a 0.65 m slot planned at res = 0.05 s with acceleration ramps (fast roll-in) clipped
-  // the wall by 1 cm between samples (verifier). Set: this fixed margin instead.
+  // Margin (m) inside every face for Eq. 14 between samples: unset, A dt^2 / 8 per sample
+  // with A = |a| + r_s kRotationSafetyFactor (|j| / c)^2 the vertex acceleration estimate;
+  // set, this fixed margin (docs/design.md#samples-and-seams).
   std::optional<double> vertex_margin_m;
   static constexpr double kRotationSafetyFactor = 2.0;  // for alpha and the yaw rate
   std::string Validate() const;
@@ -90,11 +81,11 @@ struct CorridorSegmentCheck {
 // Face order memory of CheckSegmentInCorridor, per corridor polytope j: the face that last
 // rejected a sample of Pos-SFC j in its one-pass centre test (the centre outside, or the
 // rotated body across a face lacking d_safe; faces[j].outside) and the one a rotated body
-// vertex last crossed in the full Eq. 14 test (faces[j].vertex) are tested first. Why: a search's candidate
-// primitives from one node mostly miss the same face, so a rejection usually costs one
-// product instead of a scan (forest seed 1: ~90% of ~125k primitives are rejected). Only
-// the order changes: a sample passes only after every face was tested, so the verdicts are
-// those without hints. Entries out of range (another corridor) fall back to face 0.
+// vertex last crossed in the full Eq. 14 test (faces[j].vertex) are tested first: a search's
+// candidate primitives from one node mostly miss the same face, so a rejection usually
+// costs one product instead of a scan. Only the order changes: a sample passes only after
+// every face was tested, so the verdicts are those without hints. Entries out of range
+// (another corridor) fall back to face 0.
 struct CorridorCheckHints {
   struct Faces {
     Eigen::Index outside = 0;

@@ -9,26 +9,15 @@
 //    r_s + sqrt(3)/2 res, then the point-to-cube distance). Consecutive chi = 1 samples
 //    form an attitude-aware interval; its entrance is the first sample with chi = 1 after
 //    chi = 0 and its exit the last one before chi = 0 again.
-// 1b. Guide re-centring (our extension, CorridorOptions::recentre_guide): the guide is
-//    centre-feasible only and hugs walls (JPS cuts corners and then runs along the wall it
-//    touched), so on the office (2 m corridors, 1.07 m doors) whole corridor stretches came
-//    out attitude-aware, and at a door the interval split at the guide's corner into two Att
-//    seeds whose FIRI wedges overlapped in a 0.13 m sliver (no body pose fits: CheckJunctions
-//    below now tests Att/Att junctions too). So every attitude-aware sample is pushed across
-//    the guide (perpendicular to its local direction), away from its nearest obstacle voxel
-//    or map face, with accepted steps only where that distance grows, until its voxel
-//    clearance reaches r_s + recentre_margin_m or it moved recentre_max_shift_m: a sample
-//    by a wall of a wide corridor moves to where the bounding sphere is clear (it becomes
-//    position-only), a sample in a doorway settles near the opening's middle. The moved
-//    samples are simplified (Douglas-Peucker, recentre_tolerance_m, split further wherever a
-//    chord is closer than recentre_clearance_m to a voxel) and the corridor is built, once,
-//    for that path (guide_samples and guide_types describe it). Any chord closer than
-//    min_seed_clearance_m keeps the guide as given. Office: Att-SFCs 19 -> 7 (one per
-//    doorway), no Att/Att junction, the passage check passes, and the search finds a
-//    verified plan in 46034 expansions (more than its default 1 s budget allows). Measured
-//    and not taken: pushing also the position-only samples within att_seed_extension_m of
-//    an interval (fewer kinks; office 25101 expansions) made the repairs of forest seed 2's
-//    centre-grid corridor run its attitude-aware region to the start.
+// 1b. Guide re-centring (CorridorOptions::recentre_guide, docs/design.md#guide-recentring):
+//    every attitude-aware sample is pushed across the guide (perpendicular to its local
+//    direction), away from its nearest obstacle voxel or map face, with accepted steps only
+//    where that distance grows, until its voxel clearance reaches r_s + recentre_margin_m or
+//    it moved recentre_max_shift_m. The moved samples are simplified (Douglas-Peucker,
+//    recentre_tolerance_m, split further wherever a chord is closer than
+//    recentre_clearance_m to a voxel) and the corridor is built, once, for that path
+//    (guide_samples and guide_types describe it). Any chord closer than
+//    min_seed_clearance_m keeps the guide as given.
 // 2. Seeds: each attitude-aware interval, extended by att_seed_extension_m on both sides,
 //    gives one Att seed (a straight chord; split at guide turning points only if the chord
 //    would not be free); the remaining position-only intervals are split at guide turning
@@ -46,10 +35,8 @@
 //      that keeps the whole voxel out and the seed in; voxels beyond it dropped) alternated
 //      with the MVIE of the polytope, until the volume grows by less than
 //      firi_min_volume_growth; then one more restrictive inflation in the MVIE's metric
-//      with its two long semi-axes stretched by firi_final_stretch (our extension), which
-//      turns faces along the passage: on a 0.1 m voxel staircase (a window rotated by 35
-//      deg) plain FIRI's faces tilt ~10 deg and leave 7 mm for the rolled body, the
-//      stretched round 2.4 cm.
+//      with its two long semi-axes stretched by firi_final_stretch, which turns faces along
+//      the passage (docs/design.md#firi-final-stretch).
 //    * Pos seeds: the ellipsoid-based decomposition of Liu et al., "Planning dynamically
 //      feasible trajectories for quadrotors using safe flight corridors in 3-D complex
 //      environments", RA-L 2017: an ellipsoid is shrunk around the seed until no obstacle
@@ -119,23 +106,14 @@ struct CorridorOptions {
   int firi_max_iterations = 8;          // FIRI rounds (RsI + MVIE) for an Att-SFC
   double firi_min_volume_growth = 0.02; // FIRI stops when the ellipsoid grows less (ratio)
   // Final RsI of an Att-SFC in the last MVIE's metric with its two long semi-axes scaled by
-  // this (see FiriOptions::final_stretch); 1 = plain FIRI.
+  // this (FiriOptions::final_stretch); 1 = plain FIRI (docs/design.md#firi-final-stretch).
   double firi_final_stretch = 3.0;
-  // Att seeds across the passage (our extension): when an Att seed's chord is more than
-  // this off the plane normal to its polytope's thin axis (the shortest axis of the MVIE,
-  // CorridorPolytope::thin_axis), the seed is laid again through the MVIE's centre, in that
-  // plane (its ends the old ones projected onto the new line), and the polytope grown again
-  // from it. Why: JPS crosses a doorway diagonally (office: 45 deg through the doorway from
-  // corridor 1 into the middle room); FIRI's ellipsoid follows the chord and its tangent
-  // plane at the door jamb comes out slanted, cutting into the opening: a level body fitted
-  // the Pos-SFC before it up to 15.6 m and the Att-SFC from 16.3 m on, so the search had to
-  // find a steep pitch through the junction (42k of its 59k expansions). 180: off.
+  // An Att seed whose chord is more than this (deg) off the plane normal to its polytope's
+  // thin axis is laid again across the passage and its polytope grown again; 180 = off
+  // (docs/design.md#att-seed-alignment).
   double att_seed_align_min_skew_deg = 3.0;
-  // Guide re-centring (step 1b in the header): attitude-aware samples are pushed across the
-  // guide, away from their nearest obstacle, until their clearance reaches r_s +
-  // recentre_margin_m (or they moved recentre_max_shift_m); the new path (simplified within
-  // recentre_tolerance_m, every chord >= recentre_clearance_m from the voxels) replaces the
-  // guide. false: the guide as given.
+  // Guide re-centring (step 1b above; docs/design.md#guide-recentring); false: the guide as
+  // given. Margin, largest shift, simplification tolerance and chord clearance, m.
   bool recentre_guide = true;
   double recentre_margin_m = 0.05;
   double recentre_max_shift_m = 1.0;

@@ -38,9 +38,8 @@
 //   and then brakes to rest within the sensing range less the body's bounding radius.
 //
 // The flown reference (ExploreResult::reference) is what a test or benchmark hands to the
-// independent verifier, against the ground truth the planner never saw whole. Measured
-// (`needle bench unknown --seeds 20`, forest): 16 of 20 flown safely (reference verified, no
-// contact) at the defaults, 19 of 20 with the map known; see the README.
+// independent verifier, against the ground truth the planner never saw whole (`needle bench
+// unknown`, docs/design.md#unknown-environments).
 #include <Eigen/Core>
 #include <cstddef>
 #include <string>
@@ -83,9 +82,6 @@ struct ExploreOptions {
   double sensing_range_m = 6.0;
   // false: every voxel within range (a local map cropped from the world, the usual sensing
   // model of planning benchmarks); true: only those in line of sight (a ray-cast lidar).
-  // Measured on forest seeds 1..10 (`needle bench unknown`): see the README; with occlusion
-  // a trunk hidden behind another shows up only as the vehicle passes it, often inside the
-  // planner's clearance, and the flights are much worse.
   bool occlusion = false;
   double sensing_period_s = 0.1;  // a 10 Hz sensor
   double replan_period_s = 0.3;

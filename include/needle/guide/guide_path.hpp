@@ -67,13 +67,9 @@ struct GuideOptions {
   // adds the voxel circumradius sqrt(3)/2 * resolution to this clearance, because an
   // obstacle point stands for a whole voxel.
   double centre_clearance_m = 0.1;
-  // The planner's second guide (our addition): when nothing is found along the centre-only
-  // guide, PlanTrajectory plans once more along a guide that keeps this clearance
-  // (PlanningMap builds its grid), i.e. one that avoids openings narrower than about twice
-  // it plus a voxel. 0.3 m is the half width of the default body (0.70 x 0.15 m across)
-  // rolled by 45 deg; the shortest, centre-only guide takes the office's narrow doors (0.3 -
-  // 0.4 m of free voxels, passable only rolled past ~78 deg) where ordinary doors are a
-  // little longer, and the search then fails there. 0 (or <= centre_clearance_m): no retry.
+  // Clearance (m) of the guide PlanTrajectory retries along when nothing is found along the
+  // centre-only one: 0.3, the default body's half width rolled by 45 deg; 0 (or <=
+  // centre_clearance_m) = no retry (docs/design.md#guide-clearance).
   double retry_clearance_m = 0.3;
   double time_budget_ms = 1000.0;  // wall-clock limit of the search; 0 times out at once
   std::string Validate() const;

@@ -23,10 +23,8 @@ namespace needle {
 
 enum class SimIntegrator {
   // Classic 4th-order Runge-Kutta (MuJoCo "RK4"), the default: free flight is smooth, so
-  // RK4's own error is negligible at 1 ms (free fall is exact, hover drifts 1e-11 m in 5 s).
-  // What remains when the step is halved comes from holding the drag and rotor forces over
-  // a step (first order in h): 0.44 mm over a 5 s, 2 m/s circle, against 1.5 mm for Euler.
-  // It costs 4 force evaluations per step and still runs ~55x real time (bench/sim_bench).
+  // its own error is negligible at 1 ms; what remains comes from holding the drag and rotor
+  // forces over a step (first order in h). 4 force evaluations per step (bench/sim_bench).
   kRungeKutta4,
   // MuJoCo's semi-implicit Euler: ~3x faster, first order.
   kSemiImplicitEuler,
