@@ -109,15 +109,15 @@ std::string FirstLineOf(const std::string& command) {
 }
 
 // The commit measured: git's answer in the source tree (with "+modified" when tracked files
-// outside docs/ differ from it), else the commit found when the build was configured, else
-// "unknown".
+// other than the documentation, docs/ and *.md, differ from it), else the commit found when
+// the build was configured, else "unknown".
 std::string MeasuredCommit() {
   const std::string dir = NEEDLE_SOURCE_DIR;
   const std::string head = FirstLineOf("git -C '" + dir + "' rev-parse --short=12 HEAD 2>/dev/null");
   if (!head.empty()) {
     const std::string changed = FirstLineOf("git -C '" + dir +
                                             "' status --porcelain --untracked-files=no -- . ':(exclude)docs' "
-                                            "2>/dev/null");
+                                            "':(exclude)*.md' 2>/dev/null");
     return changed.empty() ? head : head + "+modified";
   }
   const std::string configured = NEEDLE_CONFIGURED_COMMIT;
