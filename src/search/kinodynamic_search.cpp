@@ -258,7 +258,7 @@ SearchOptions BaseAOptions() {
   // lattice is a = 6 m/s^2 k, v = 0.6 m/s k, p = p0 + 0.04 m k: the velocity cell 0.5 and
   // the acceleration cell 1 (SearchOptions' default) hold one lattice value each, as there;
   // the 0.1 m position cell merges ~2.5 lattice positions per axis, coarser than there (in
-  // Base-A's favour: fewer nodes), kept as before.
+  // Base-A's favour: fewer nodes).
   o.position_cell_m = 0.1;
   o.velocity_cell_mps = 0.5;
   // Node budget: Liu et al.'s implementation has no expansion limit (planner_base.h:
