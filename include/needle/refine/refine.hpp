@@ -9,75 +9,22 @@
 // goal and the fixed segments (25b-d), C2 continuity inside the run (25e), the searched
 // durations (Eq. 20-21), and every piece inside its Pos-SFC with clearance d_safe (25f).
 //
-// How it is solved, and why
-// - Pieces are quintics parametrised by their end-point states (p, v, a) (quintic Hermite).
-//   The free variables are the states at the run's interior junctions, so 25b-e hold by
-//   construction, and the jerk cost (25a) is a quadratic form whose Hessian is
-//   block-tridiagonal (each piece couples only its two junctions). This is the structure that
-//   MINCO exploits for s = 3 (Wang et al., "Geometrically constrained trajectory optimization
-//   for multicopters", IEEE T-RO 2022): the unconstrained optimum is one banded solve.
-//   With free interior junctions and only C2 required, that optimum is the single quintic of
-//   the whole run (the junctions carry no information), so the corridor is what pins the
-//   interior.
-// - Eq. 25f is imposed at dense samples as linear inequalities in the junction states
-//   (A_i p(t_k) <= b_i - d_safe - solver_margin), together with the per-axis v, a, j limits.
-//   With the durations fixed this is a convex QP, solved by ADMM in the form of OSQP
-//   (Stellato et al., "OSQP: an operator splitting solver for quadratic programs", Math. Prog.
-//   Comp. 2020): every iteration is one solve with (P + sigma I + rho A^T A), which keeps the
-//   block-tridiagonal structure, so it costs O(junctions) after one banded factorisation.
-//   We chose the QP over a penalty + L-BFGS formulation (as in GCOPTER) because the QP's
-//   optimum is the optimum of Eq. 25 with the sampled constraints (convex: no local minima,
-//   no penalty weight to tune, constraints met to solver tolerance rather than traded against
-//   the cost), and ADMM needs no feasible start. Sampled rows are generated lazily: the QP
-//   starts with the rows that are nearly active at the searched trajectory and adds the rows
-//   its solution violates until none is (constraint generation), which keeps the row count,
-//   hence the time, small.
-// - Hard guarantee, checked after the solve: for every refined piece and every face,
-//   a^T p(t) - b + d_safe is a quintic in t; its exact maximum over [0, T] (from the real roots
-//   of its derivative, polynomial_bounds.hpp) must be <= 0, and the exact per-axis maxima of
-//   |v|, |a|, |j|, the thrust range and the tilt must be within the limits (kEnforce). Most
-//   faces and axes are settled without roots by an upper bound (the Bernstein coefficients
-//   on the interval); the decision stays exact. Whatever the solver returns (converged,
-//   stopped at its iteration cap, or flagged infeasible at the samples) is certified, and only
-//   the certificate decides. A run that fails is re-solved with twice the samples (up to
-//   max_sample_doublings times), then retimed (below), then split (below); what still fails
-//   keeps its searched segments, counted by cause (Stats::fallback_causes: the first failing
-//   check, in the order corridor, v, a, j, thrust, tilt) and named with its cause per scale in
-//   the message. No unsafe refined piece is returned.
-// - Limits in the QP. The sampled v, a, j rows are tightened by limit_margin_fraction (the
-//   exact check holds the limits themselves), and at a fixed run end whose acceleration sits
-//   at +-a_max (the search's lattice reaches it) the end jerk must point back inside; without
-//   that row the quintic leaves the limit by ~1e-3 just after the junction and fails.
-// - Retiming. The search joins its primitives with acceleration jumps (up to 2 a_max), so the
-//   searched durations often admit no C2 path within j_max. The durations are only the
-//   initial time allocation: a failing run is solved again with its durations scaled up
-//   uniformly (RefineOptions::retime_*), the boundary states unchanged. This helps when the
-//   run lacks time to ramp its acceleration; it cannot help when the boundary states
-//   themselves are incompatible with the limits at any duration (e.g. a short run between
-//   two fixed segments that must gain speed at a_max while its acceleration ramps between
-//   theirs). Retiming stops once a larger scale violates the same limit by more (such a span
-//   swings wider the slower it is made), which saves QPs that cannot succeed.
-// - Finer pieces. One quintic per searched segment has no freedom inside the segment: a span
-//   whose quintics need more than j_max at the searched timing (a single segment between two
-//   fixed ones has exactly one candidate; for it, at every retiming scale) is solved once
-//   more with every segment split into RefineOptions::finer_pieces_per_segment equal pieces,
-//   C2-joined, whose free interior states let the jerk spread out.
-// - Splitting. A run that fails at every scale keeps the segment that failed at the searched
-//   timing as searched, and the parts on either side are refined as runs of their own,
-//   joined C2 to that segment's searched boundary states (Stats::runs_split). One junction the
-//   limits cannot smooth then costs one segment, not the whole run.
-// - What remains (measured on the planner's output, bench/refine_bench): most fallbacks are
-//   single searched segments between two attitude-aware ones, whose accelerations differ from
-//   the segment's own by up to 2 a_max. The only C2 piece between fixed (p, v, a) at both ends
-//   over a duration T must average the segment's acceleration while starting and ending at
-//   its neighbours'; with |j| <= j_max it can move its acceleration by j_max T / 2 from either
-//   end, which at T = 0.1 s is 3 m/s^2, while the measured differences are 5-20 m/s^2; and
-//   retiming keeps v at both ends, so the slower piece swings wider (its violation grows with
-//   the scale). Such a segment has no refinement within j_max near its searched duration; the
-//   cure is in the search (attitude-aware segments whose end accelerations meet their
-//   neighbours'). bridge_feasibility.hpp proves it where it holds: `needle bench ablation`
-//   counts the runs left discontinuous for which no jerk profile within the limits joins the
-//   fixed boundary states at any scale of the retiming range (forced_jump_runs).
+// How it is solved (docs/design.md#refinement-solver): quintic Hermite pieces whose free
+// variables are the interior junction states, so 25b-e hold by construction and the jerk
+// cost has a block-tridiagonal Hessian; Eq. 25f and the per-axis v, a, j limits as sampled
+// linear rows, generated lazily (constraint generation); the QP solved by ADMM in the form
+// of OSQP (Stellato et al., Math. Prog. Comp. 2020), one banded solve per iteration.
+// Hard guarantee, checked after the solve: for every refined piece and every face,
+// a^T p(t) - b + d_safe is a quintic whose exact maximum over [0, T] (polynomial_bounds.hpp)
+// must be <= 0, and the exact per-axis maxima of |v|, |a|, |j|, the thrust range and the tilt
+// must be within the limits (kEnforce); whatever the solver returns, only this certificate
+// decides, and no unsafe refined piece is returned. A run that fails is re-solved with twice
+// the samples (max_sample_doublings), then retimed, in finer pieces, then split (the options
+// below); what still fails keeps its searched segments, counted by cause
+// (Stats::fallback_causes: the first failing check, in the order corridor, v, a, j, thrust,
+// tilt) and named with its cause per scale in the message. At a fixed run end whose
+// acceleration sits at +-a_max the end jerk must point back inside (a QP row), or the
+// quintic leaves the limit just after the junction.
 #include <cmath>
 #include <cstddef>
 #include <string>
@@ -103,31 +50,24 @@ enum class BoundaryAcceleration {
   kGiven,
 };
 
-// Whether the per-axis v, a, j limits bind the refined pieces. The paper imposes none in
-// Eq. 25 and leaves them to the tracking MPC (sec. 4); with tau = 0.2 s a single piece between
-// two fixed segments often cannot bridge their acceleration difference within j_max.
+// Whether the per-axis v, a, j limits bind the refined pieces; the paper's Eq. 25 has none
+// (docs/design.md#refinement-limits).
 enum class LimitPolicy {
   kEnforce,  // rows in the QP, exact check after; a run that cannot meet them falls back
   kReport,   // not imposed; Stats reports the exact maxima and the pieces beyond the limits
 };
 
 struct RefineOptions {
-  // Clearance from every Pos-SFC face (Eq. 11, 25f). It must match the one the corridor and
-  // the search used for their position-only checks; their default, and this one, is the
-  // bounding radius r_s of the default body, which makes the position-only guarantee a
-  // whole-body one at any attitude.
+  // Clearance from every Pos-SFC face (Eq. 11, 25f), m; must match the corridor's and the
+  // search's. Default: the default body's bounding radius r_s.
   double d_safe_m = std::sqrt(BodyShape::kDefaultHalfLengthX * BodyShape::kDefaultHalfLengthX +
                               BodyShape::kDefaultHalfLengthY * BodyShape::kDefaultHalfLengthY +
                               BodyShape::kDefaultHalfLengthZ * BodyShape::kDefaultHalfLengthZ);
   VehicleLimits limits;  // per-axis v, a, j of the refined pieces (paper sec. 5.2)
   LimitPolicy limit_policy = LimitPolicy::kEnforce;
 
-  // Default kGiven at both ends, with the planner's start and goal accelerations: zero when
-  // the vehicle starts and ends at rest, hovering; the reference state's own when a replan
-  // starts in flight (explore/). Not the search's: its start acceleration is its first
-  // primitive's input (up to a_max while at rest), which the vehicle does not have, and its
-  // goal acceleration is whatever the shot ends with. kSearched reproduces the search's own
-  // boundary instead.
+  // Acceleration at the global start / goal (Eq. 25b): kGiven, the planner's start and goal
+  // accelerations (zero at rest) by default (docs/design.md#boundary-acceleration).
   BoundaryAcceleration start_acceleration = BoundaryAcceleration::kGiven;
   BoundaryAcceleration goal_acceleration = BoundaryAcceleration::kGiven;
   Eigen::Vector3d given_start_acceleration_mps2 = Eigen::Vector3d::Zero();
@@ -149,10 +89,7 @@ struct RefineOptions {
 
   // Constraint generation: the first QP holds the rows within this distance (m, or the same
   // scaled unit for the derivative rows: v T_ref, a T_ref^2, j T_ref^3 with T_ref the shortest
-  // piece) of being active at the searched trajectory. 5 mm: at 0.05 (session 1) every
-  // sample with |a| > 5 m/s^2 (T_ref = 0.1 s) entered the first QP, most never active, and
-  // the ADMM's per-iteration cost is linear in the rows; the forest median fell from 2.0 to
-  // 1.5 ms CPU with the same runs refined (bench/refine_bench).
+  // piece) of being active at the searched trajectory (docs/design.md#refinement-solver).
   double activation_distance_m = 0.005;
   int max_constraint_rounds = 12;
 
@@ -164,36 +101,24 @@ struct RefineOptions {
   double admm_alpha = 1.6;       // over-relaxation, in (0, 2)
   int admm_check_interval = 25;
 
-  // Retiming (Eq. 20-21 give "a natural initial time allocation", not a constraint). A run
-  // whose QP is infeasible or whose solution fails the exact check is solved again with all
-  // its durations scaled by 1, g, g^2, ... (g = retime_scale_growth) and finally
-  // max_retime_scale, the first scale that certifies winning; its boundary states (those of
-  // the fixed segments or of the start/goal) are unchanged. Off: the searched durations only.
-  // A retimed attempt gets at most retime_admm_max_iterations ADMM iterations per round: a
-  // failing attempt mostly fails by not converging, and this bounds what it costs.
+  // Retiming: a failing run is solved again with its durations scaled by 1, g, g^2, ... and
+  // finally max_retime_scale (g = retime_scale_growth), at most retime_admm_max_iterations
+  // ADMM iterations per attempt; off: the searched durations (docs/design.md#refinement-retiming).
   bool retime_enabled = true;
   double retime_scale_growth = 1.5;  // scales 1, 1.5, 2.25, 3
   double max_retime_scale = 3.0;
   int retime_admm_max_iterations = 300;
-  // Stop retiming a span once a larger scale violated the same limit (v, a, j, thrust, tilt)
-  // by more than the previous one, or left its corridor at a scale above 1: slowing down
-  // between fixed boundary velocities makes it swing wider, so larger scales are not tried
-  // (they cost a QP each and do not succeed).
+  // Stop retiming a span once a larger scale violates the same limit by more, or leaves its
+  // corridor above scale 1.
   bool retime_stop_when_worse = true;
 
-  // Splitting. A run that fails at every scale keeps the segment that failed (at the
-  // searched timing) as searched and the parts on either side are refined on their own,
-  // joined C2 to its searched boundary states, so one bad junction does not cost the whole
-  // run its refinement. A part may be split again, up to max_run_splits times.
+  // A run that fails at every scale keeps its failing segment as searched and refines the
+  // parts on either side, up to max_run_splits times (docs/design.md#refinement-splitting).
   bool split_failing_runs = true;
   int max_run_splits = 4;
 
-  // A span whose quintics (one per segment) need more than j_max at the searched timing (a
-  // span of one segment: at any retiming scale) is solved once more with each segment split
-  // into this many equal pieces, C2-joined: the free states inside a segment let the jerk
-  // spread out (forest seeds 1..20, bench/refine_bench: 35 -> 46 of 120 runs refined, the
-  // same median time). The refined trajectory then has more segments than the searched one
-  // (RefineResult::source_segment). 1 = off.
+  // A span whose quintics need more than j_max is solved once more with each segment split
+  // into this many equal pieces; 1 = off (docs/design.md#refinement-finer-pieces).
   int finer_pieces_per_segment = 2;
   std::string Validate() const;
 };
