@@ -44,26 +44,13 @@ struct PlannerOptions {
   RefineOptions refine;
   WholeBodyOptimizerOptions optimizer;  // kBaseB
   bool refine_enabled = true;  // needle only: false returns the searched trajectory
-  // Look for a guide path that keeps the body's bounding sphere clear first, and only when
-  // there is none fall back to the centre-only guide of sec. 3.2.1. The shortest
-  // centre-feasible path hugs every obstacle, which makes the bounding-sphere test (Eq. 23)
-  // flag spacious regions as narrow; a sphere-clear path leaves the attitude-aware search
-  // to the passages that really need it.
+  // Try a guide that keeps the body's bounding sphere clear first, then the centre-only
+  // guide of sec. 3.2.1 (docs/design.md#guide-clearance).
   bool guide_prefers_body_clearance = true;
   // Time for the whole plan; each stage gets what is left of it (0 = stages' own budgets).
   double time_budget_ms = 0.0;
-  // With time_budget_ms 0, the search's own budget (search.time_budget_ms) grows by this for
-  // every Att-SFC of the corridor. Departure from the paper (which states no budgets). Why:
-  // an expansion in the attitude-aware lattice tries ~880 inputs with whole-body checks, and
-  // a corridor with more passages needs more of them; the office's seven doorways took 20 to
-  // 1450 of them each, 9152 expansions (7156 attitude-critical) and 1.8-2.4 s of search on
-  // the shared 2-core machine, beyond the 1 s default (forest seed 1, no Att-SFC: 1352
-  // expansions in 78 ms). Other office seeds, planned along the retry guide
-  // (GuideOptions::retry_clearance_m) with 2-4 Att-SFCs, took 1.7-4.7 s of search: with 500
-  // (session 6) seeds 2 and 5 passed or timed out from run to run and 7 timed out; with 1000
-  // seeds 1, 2, 4, 5, 7, 8 of 1..10 plan (4 of 10 with 500, same run). The forest (no
-  // Att-SFC) and the gap / window scenes (one each, planned in under 20 ms) see a different
-  // budget only when they fail. 0: the search's budget as given.
+  // With time_budget_ms 0, the search's budget grows by this (ms) per Att-SFC of the
+  // corridor; 0: search.time_budget_ms as given (docs/design.md#search-budget).
   double search_budget_per_passage_ms = 1000.0;
 
   // Defaults of the paper for the method (Base-A: jerk control, u_max = 60 m/s^3).
