@@ -2,7 +2,8 @@
 // The independent safety verifier: the oracle every test and benchmark trusts. It shares
 // no code with the planner's collision checks (no HPolytope, corridor, collision/ or map/
 // code): the body is an fcl::Convex, the world the scenario's ground-truth primitives in
-// an FCL broadphase, and the attitude comes from the vehicle model of core/flatness.hpp.
+// an FCL broadphase, and the attitude comes from the vehicle model of core/flatness.hpp
+// (docs/design.md#verifier).
 //
 // Collision and clearance (sampling in time, with a proven bound on body motion)
 // ---------------------------------------------------------------------------------
