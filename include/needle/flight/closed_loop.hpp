@@ -29,12 +29,8 @@ namespace needle {
 
 class SimModel;  // needle/sim/sim_model.hpp
 
-// Which acceleration is the MPC's initial state a_0 (p_0 and v_0 are always the estimate's).
-// Measured on the sec. 5.3 reference (tests/flight), drag fed forward: kPredicted tracks to
-// 6 cm position RMSE, the other two to ~0.4 m. Feeding a measured a_0 back puts the
-// unmodelled lag between the jerk command and the acceleration (rotor time constant 30 ms,
-// rate loop) inside the MPC's loop, which its triple-integrator model cannot account for;
-// with kPredicted the acceleration is closed by the attitude feedback below instead.
+// Which acceleration is the MPC's initial state a_0 (p_0 and v_0 are always the estimate's;
+// docs/design.md#mpc-acceleration-feedback).
 enum class AccelerationFeedback {
   // The MPC's own prediction for this instant, a_0 = a_prev + j_prev T (default).
   kPredicted,
@@ -47,36 +43,20 @@ enum class AccelerationFeedback {
 };
 
 struct FlightOptions {
-  double control_rate_hz = 100.0;  // MPC rate (issue 6: e.g. 100 Hz)
+  double control_rate_hz = 100.0;  // MPC rate, Hz; must divide the 1 kHz rate loop
   double settle_s = 2.0;           // flown after the reference ends, holding its final state
   MpcOptions mpc;                  // N = 16, dt = 0.15 s (paper sec. 5.3)
   ReferenceOptions reference;      // must use the MPC's N and dt
   AccelerationFeedback acceleration_feedback = AccelerationFeedback::kPredicted;
-  // Feed the vehicle's drag (the rotor drag and body drag of its VehicleParams) forward:
-  // the thrust is asked for a - F_drag(v) / m instead of a, the first-order drag-aware
-  // flatness of Faessler, Franchi and Scaramuzza, RA-L 2018 (as FlatInputReplay does).
+  // Thrust asked for a - F_drag(v) / m (rotor and body drag of the VehicleParams; Faessler et
+  // al., RA-L 2018) instead of a (docs/design.md#drag-feedforward).
   bool drag_feedforward = true;
-  // Attitude feedback on top of the flatness body rates (per body axis, 1/s): the rates of
-  // Eq. 33 are feed-forward for the attitude of the commanded acceleration and reference yaw,
-  // R_d; the vehicle flies its own attitude R, so the command is R^T R_d omega_ff + K e_R with
-  // e_R the rotation vector of R^T R_d. Without it (K = 0, the paper's scheme, attitude closed
-  // only through the acceleration a_0) a yaw error would turn the roll and pitch rates about
-  // the wrong axes. Well below the rate loop's bandwidth (20 1/s in vehicles/default.yaml).
+  // K of the rate command R^T R_d omega_ff + K e_R, per body axis, 1/s; 0 = the paper's
+  // flatness rates alone (docs/design.md#attitude-feedback).
   Eigen::Vector3d attitude_gain_per_s{8.0, 8.0, 4.0};
-  // Acceleration-disturbance observer (our addition; the paper's MPC has none): the MPC's
-  // model is a perfect triple integrator, so whatever the vehicle model leaves out (drag not
-  // cancelled by the feed-forward, thrust lag, wind) is a persistent acceleration error the
-  // MPC only sees once it has become a position error. The observer low-pass filters
-  // d = a_measured - a_expected (the estimate's acceleration, i.e. the accelerometer in the
-  // estimated attitude, against the acceleration the MPC planned for this instant) with
-  // this time constant, and the thrust is asked for a - d: a disturbance estimate cancelled
-  // in the command, as offset-free MPC does with its disturbance model (Pannocchia and
-  // Rawlings, AIChE J. 2003), here on the acceleration. Measured with `needle fly` on the default vehicle, off -> on: aggressive
-  // position RMSE 0.061 -> 0.032 m (max 0.097 -> 0.050 m), with 3 m/s mean wind 0.173 ->
-  // 0.090 m, with gusts of 2 m/s 0.174 -> 0.091 m; gap 0.80 m 0.027 -> 0.016 m. 0.1 s
-  // tracks as well but makes the paper's lattice's forest plans (acceleration steps of up to
-  // 28 m/s^2) worse to fly (5 of 20 without contact instead of 7); 0.2 s keeps 7 of 20 and
-  // cuts their contacts from 184 to 55. 0 = off (the paper's scheme).
+  // Time constant (s) of the acceleration-disturbance observer: d = a_measured - a_expected
+  // low-pass filtered, the thrust asked for a - d; 0 = off, the paper's MPC
+  // (docs/design.md#disturbance-observer).
   double disturbance_observer_time_constant_s = 0.2;
   // The flight is aborted (status kNoPath, "diverged") when the position error exceeds this.
   double divergence_error_m = 20.0;
