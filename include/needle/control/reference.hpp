@@ -25,7 +25,8 @@ struct ReferenceOptions {
   // body is a cuboid, which occupies the same space after a half turn about its z axis, so
   // the heading yaw psi and psi + pi are equally safe, and a velocity that reverses (its
   // heading turns by pi, e.g. a refined run that backs up before it leaves) does not ask
-  // the vehicle for a half turn. 2 pi: the heading itself. Must divide 2 pi.
+  // the vehicle for a half turn. 2 pi: the heading itself. Must divide 2 pi
+  // (docs/design.md#yaw-symmetry).
   double yaw_symmetry_period_rad = std::numbers::pi;
 
   std::string Validate() const;
