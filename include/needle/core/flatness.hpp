@@ -14,7 +14,7 @@
 // Eq. 33's omega_z (psi' c x_c^T x_b + (y_c^T z_b)(x_b^T j)) / (c |y_c x z_b|) belongs to
 // the other construction, x_b = N(y_c x z_b); it disagrees with sec. 2.1's attitude
 // whenever roll and pitch are both non-zero. tests/core/flatness_test.cpp proves the
-// formulas above against numerical differentiation of R(t).
+// formulas above against numerical differentiation of R(t) (docs/design.md#body-rates).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <optional>

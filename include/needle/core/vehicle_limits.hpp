@@ -9,7 +9,8 @@ struct VehicleLimits {
   double max_acceleration_mps2 = 10.0;   // per axis, without gravity
   double max_jerk_mps3 = 60.0;           // per axis
   // Mass-normalised collective thrust |a + g e3| must stay in [min, max]; the lower bound
-  // also keeps (a + g e3) pointing upward: a quadrotor cannot pull negative thrust.
+  // also keeps (a + g e3) pointing upward: a quadrotor cannot pull negative thrust (m/s^2;
+  // docs/design.md#thrust-limit).
   double min_thrust_acc_mps2 = 2.0;
   double max_thrust_acc_mps2 = 30.0;
   double max_tilt_rad = 1.4;  // angle between body z and world z (about 80 deg)
