@@ -9,9 +9,10 @@
 //     search:   {primitive_duration_s: 0.2, heuristic_weight: 5}
 //     passage:  {margin_m: 0.05, connection: {time_weight: 1024}}   # or false
 //     smooth:   {window_margin_s: 0.4, window: {max_iterations: 400}} # or false
+//     yaw:      {rate_limit_fraction: 0.66}   # or false: follow the heading (the paper's model)
 //     optimizer: {time_budget_ms: 3000}     # Base-B
-// A few flat keys of the first format (time_resolution_s, primitive_duration_s,
-// input_samples_per_side) are still read as search fields. Unknown keys, wrong types and
+// The flat keys time_resolution_s, primitive_duration_s and input_samples_per_side at the
+// top of the section are read as search fields. Unknown keys, wrong types and
 // non-finite numbers are errors naming the key.
 #include "planner_config.hpp"
 
@@ -196,6 +197,17 @@ std::vector<Field<WholeBodyWindowOptions>> WindowFields() {
   };
 }
 
+std::vector<Field<YawOptions>> YawFields() {
+  using Y = YawOptions;
+  return {
+      {"enabled", &Y::enabled},
+      {"rate_limit_fraction", &Y::rate_limit_fraction},
+      {"max_knot_interval_s", &Y::max_knot_interval_s},
+      {"min_heading_speed_mps", &Y::min_heading_speed_mps},
+      {"symmetry_period_rad", &Y::symmetry_period_rad},
+  };
+}
+
 std::vector<Field<SmoothOptions>> SmoothFields() {
   using S = SmoothOptions;
   return {
@@ -354,6 +366,12 @@ void ApplyPlannerConfig(const std::string& yaml_text, const std::string& origin,
         } else {
           ApplyWithNested(entry.second, origin + ": planner.passage", PassageFields(), &options->passage, "connection",
                           WindowFields(), &options->passage.connection);
+        }
+      } else if (key == "yaw") {
+        if (entry.second.IsScalar()) {
+          options->yaw.enabled = entry.second.as<bool>();
+        } else {
+          Apply(entry.second, origin + ": planner.yaw", YawFields(), &options->yaw);
         }
       } else if (key == "guide") {
         Apply(entry.second, origin + ": planner.guide", GuideFields(), &options->guide);

@@ -373,7 +373,7 @@ namespace {
 // flight (a re-plan) it starts with the vehicle's yaw and yaw rate, so that the re-planned
 // reference continues the flown one.
 PlanResult WithYaw(PlanResult plan, const State& start, const VehicleLimits& limits, const PlannerOptions& options) {
-  if (plan.status != Status::kSuccess) return plan;
+  if (plan.status != Status::kSuccess || !options.yaw.enabled) return plan;
   const auto t0 = Clock::now();
   const bool in_flight = InFlight(start);
   if (in_flight) plan.start_yaw_rad = start.yaw;

@@ -3,18 +3,12 @@
 // no code with the planner's collision checks (no HPolytope, corridor, collision/ or map/
 // code): the body is an fcl::Convex, the world the scenario's ground-truth primitives in
 // an FCL broadphase, and the attitude comes from the vehicle model of core/flatness.hpp with
-// the yaw the trajectory carries (PolynomialSegment::yaw; a trajectory without any is taken
-// to follow its heading, VerifyOptions::yaw_fallback_rad below heading_min_speed_mps).
+// the yaw the trajectory carries (docs/design.md#verifier).
 //
-// Continuity (a plan is flown, so it must be continuous)
-// ------------------------------------------------------
-// At every junction p, v, a and the yaw and its rate must agree to continuity_tolerance;
-// the first junction that does not is named. A jump in p or v is no motion at all: ok()
-// fails; a jump in a or the yaw is not flyable (flyable() fails). Where the attitude jumps at
-// a junction, the rotation
-// between the two poses is swept (the shortest rotation, in steps of max_step_m of vertex
-// motion) and checked for collision like any other pose, so a flip that would hit the wall
-// is a collision, not an instantaneous event.
+// Continuity: at every junction p, v, a and the yaw and its rate must agree to
+// continuity_tolerance; the first junction that does not is named. A jump in p or v fails
+// ok(); a jump in a or the yaw fails flyable(). Where the attitude jumps, the rotation
+// between the two poses is swept and checked for collision like any other pose.
 //
 // Collision and clearance (sampling in time, with a proven bound on body motion)
 // ---------------------------------------------------------------------------------
