@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "needle/map/cloud_voxels.hpp"
 #include "needle/map/obstacle_map.hpp"
 
 namespace needle {
@@ -25,6 +26,17 @@ constexpr double kRadiusTolerance = 1e-9;
 constexpr double kMaxIndexMagnitude = static_cast<double>(1 << 30);
 
 }  // namespace
+
+double VoxelCount(const Eigen::AlignedBox3d& bounds, double resolution_m) {
+  if (!std::isfinite(resolution_m) || resolution_m <= 0.0 || !bounds.min().allFinite() ||
+      !bounds.max().allFinite()) {
+    return std::numeric_limits<double>::infinity();
+  }
+  const Eigen::Vector3d counts = (bounds.sizes() / resolution_m).array() - kVoxelCountTolerance;
+  double total = 1.0;
+  for (int a = 0; a < 3; ++a) total *= std::max(1.0, std::ceil(counts(a)));
+  return total;
+}
 
 VoxelGrid::VoxelGrid(const Eigen::AlignedBox3d& bounds, double resolution_m) {
   if (!std::isfinite(resolution_m) || resolution_m <= 0.0) {
@@ -106,15 +118,28 @@ VoxelGrid VoxelGrid::Inflated(double radius_m, bool bounds_are_walls) const {
   const double r2 = r_vox * r_vox + kRadiusTolerance;
   const int reach = static_cast<int>(std::floor(std::sqrt(r2)));
   const int nx = dims_.x(), ny = dims_.y(), nz = dims_.z();
+  if (bounds_are_walls) {
+    // The voxel farthest from every face is (n + 1) / 2 voxels from the outside on each axis
+    // (see the walls below): a radius reaching that far from the nearest face fills the grid,
+    // and stamping a kernel of that size (a 100 m body) would take minutes.
+    int deepest = std::numeric_limits<int>::max();
+    for (int a = 0; a < 3; ++a) deepest = std::min(deepest, (dims_(a) + 1) / 2);
+    if (static_cast<double>(deepest) * deepest <= r2) {
+      std::fill(out.cells_.begin(), out.cells_.end(), std::uint8_t{1});
+      return out;
+    }
+  }
 
   // The sphere kernel as rows along x: for each (dy, dz) offset the half-length of the run
-  // of x offsets inside the sphere. Stamping a row is one contiguous fill.
+  // of x offsets inside the sphere. Stamping a row is one contiguous fill. Offsets that leave
+  // the grid on y or z whatever the voxel are left out.
   struct Row {
     int dy, dz, half;
   };
   std::vector<Row> kernel;
-  for (int dz = -reach; dz <= reach; ++dz) {
-    for (int dy = -reach; dy <= reach; ++dy) {
+  const int reach_y = std::min(reach, ny - 1), reach_z = std::min(reach, nz - 1);
+  for (int dz = -reach_z; dz <= reach_z; ++dz) {
+    for (int dy = -reach_y; dy <= reach_y; ++dy) {
       const double rest = r2 - static_cast<double>(dy * dy + dz * dz);
       if (rest < 0.0) continue;
       kernel.push_back({dy, dz, static_cast<int>(std::floor(std::sqrt(rest)))});
