@@ -18,6 +18,7 @@
 #include <stdexcept>
 
 #include "needle/core/flatness.hpp"
+#include "needle/scenario/voxel_boxes.hpp"
 #include "verify/convex_hull.hpp"
 #include "verify/limit_checks.hpp"
 
@@ -477,13 +478,17 @@ GroundTruth GroundTruthFromCloud(const std::vector<Eigen::Vector3d>& points, dou
   if (!FinitePositive(resolution_m)) {
     throw std::invalid_argument("GroundTruthFromCloud: resolution_m must be finite and > 0");
   }
-  GroundTruth truth;
-  truth.boxes.reserve(points.size());
-  const Eigen::Vector3d half = Eigen::Vector3d::Constant(0.5 * resolution_m);
-  for (const auto& p : points) {
-    if (!p.allFinite()) throw std::invalid_argument("GroundTruthFromCloud: non-finite point");
-    truth.boxes.push_back({p, Eigen::Matrix3d::Identity(), half});
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!points[i].allFinite()) throw std::invalid_argument("GroundTruthFromCloud: non-finite point");
+    if ((points[i].array().abs() > kMaxVoxelCoordinateM).any()) {
+      // FCL squares coordinates: far beyond this its distances overflow (and crash).
+      throw std::invalid_argument("GroundTruthFromCloud: point " + std::to_string(i) +
+                                  " has a coordinate beyond +-1e9 m");
+    }
   }
+  // One box per run of voxels, not per point: the union is the same, FCL's tree far smaller.
+  GroundTruth truth;
+  truth.boxes = MergeVoxels(points, resolution_m).boxes;
   return truth;
 }
 

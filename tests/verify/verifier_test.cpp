@@ -334,6 +334,21 @@ TEST(VerifierTest, BadInputsGiveClearAnswers) {
   options.max_violations_per_quantity = 0;
   EXPECT_NE(VerifyOptions{}.Validate(), options.Validate());
   EXPECT_THROW(GroundTruthFromCloud({}, 0.0), std::invalid_argument);
+  // FCL squares coordinates: a point beyond +-1e9 m is refused, not handed to it.
+  EXPECT_THROW(GroundTruthFromCloud({Eigen::Vector3d(2e154, 0, 0)}, 0.1), std::invalid_argument);
+  EXPECT_THROW(GroundTruthFromCloud({Eigen::Vector3d(0, -1.1e9, 0)}, 0.1), std::invalid_argument);
+}
+
+// Duplicated points make no extra boxes, and a far point does not disturb the verdict.
+TEST(VerifierTest, CloudGroundTruthDeduplicatesPoints) {
+  std::vector<Eigen::Vector3d> cloud;
+  for (int copy = 0; copy < 50; ++copy) {
+    for (int k = 0; k < 20; ++k) cloud.emplace_back(1.05, 0.05, 0.05 + 0.1 * k);
+  }
+  const GroundTruth truth = GroundTruthFromCloud(cloud, 0.1);
+  ASSERT_EQ(truth.boxes.size(), 1u);
+  EXPECT_NEAR(truth.boxes[0].half_extents.z(), 1.0, 1e-6);
+  EXPECT_NEAR(truth.boxes[0].center.z(), 1.0, 1e-12);
 }
 
 // A solid 1.0 x 0.6 x 2.0 box as 1200 voxels of 0.1 m agrees with the box itself.
@@ -346,7 +361,7 @@ TEST(VerifierTest, CloudGroundTruthAgreesWithEquivalentBox) {
     }
   }
   const GroundTruth voxels = GroundTruthFromCloud(cloud, res);
-  ASSERT_EQ(voxels.boxes.size(), cloud.size());
+  ASSERT_EQ(voxels.boxes.size(), 1u);  // a solid's voxels merge into one box
   GroundTruth box;
   box.boxes.push_back(Box({0, 0, 1}, {0.5, 0.3, 1.0}));
   const VerifyOptions options = GeometryOnly();

@@ -34,8 +34,8 @@
 // own GJK (distance) and EPA (penetration depth, negative) in GJKSolver_indep; libccd is
 // avoided (its distance overestimates for face-aligned boxes, its EPA can hang). The EPA
 // depth is exact for shallow penetrations and may understate deep ones. For a voxel map
-// (GroundTruthFromCloud) a negative value is the depth into one voxel, a lower bound on
-// the depth into the union. Touching (d <= 0) counts as a collision.
+// (GroundTruthFromCloud) a negative value is the depth into one box of merged voxels, a
+// lower bound on the depth into the union. Touching (d <= 0) counts as a collision.
 //
 // Limits (exact at polynomial extrema, not sampled)
 // --------------------------------------------------
@@ -151,8 +151,10 @@ VerifyResult VerifyTrajectory(const Trajectory& trajectory, const BodyShape& bod
                               const GroundTruth& ground_truth, const VerifyOptions& options);
 
 // A ground truth for maps that only have a point cloud: each point is the centre of an
-// occupied voxel, an axis-aligned box of edge resolution_m. Throws std::invalid_argument
-// for a non-positive or non-finite resolution or a non-finite point.
+// occupied voxel, an axis-aligned box of edge resolution_m; the voxels are deduplicated and
+// merged into larger boxes of the same union (MergeVoxels, scenario/voxel_boxes.hpp). Throws
+// std::invalid_argument for a non-positive or non-finite resolution, a non-finite point or a
+// coordinate beyond +-kMaxVoxelCoordinateM (1e9 m).
 GroundTruth GroundTruthFromCloud(const std::vector<Eigen::Vector3d>& points, double resolution_m);
 
 }  // namespace needle
