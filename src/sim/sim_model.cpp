@@ -5,13 +5,17 @@
 #include <Eigen/Geometry>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <mutex>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <unordered_map>
 
 #include "needle/core/constants.hpp"
+#include "needle/scenario/voxel_boxes.hpp"
 
 namespace needle {
 namespace {
@@ -39,6 +43,24 @@ std::int64_t CellKey(const Eigen::Vector3d& p, double cell) {
   const auto iy = static_cast<std::int64_t>(std::floor(p.y() / cell)) & kMask;
   const auto iz = static_cast<std::int64_t>(std::floor(p.z() / cell)) & kMask;
   return (ix << 42) | (iy << 21) | iz;
+}
+
+// MuJoCo reports through process-wide callbacks; without them a warning ("Pre-allocated
+// contact buffer is full") is printed on stdout, which carries the CLI's JSON, and appended to
+// MUJOCO_LOG.TXT in the working directory, and an error waits for Enter on stdin before it
+// exits. Warnings go to stderr; an error (an engine invariant broken, e.g. its stack
+// exhausted) is reported there too, then aborts: MuJoCo cannot continue after one.
+void MujocoWarning(const char* message) { std::fprintf(stderr, "[warning] MuJoCo: %s\n", message); }
+[[noreturn]] void MujocoError(const char* message) {
+  std::fprintf(stderr, "[error] MuJoCo: %s\n", message);
+  std::abort();
+}
+void InstallMujocoCallbacks() {
+  static std::once_flag installed;  // MuJoCo's callbacks are process-wide by its API
+  std::call_once(installed, [] {
+    mju_user_warning = MujocoWarning;
+    mju_user_error = MujocoError;
+  });
 }
 
 }  // namespace
@@ -150,10 +172,12 @@ std::string SimModelXml(const VehicleParams& vehicle, const SimObstacles& obstac
         << ' ' << cyl.base_z + 0.5 * cyl.height << "\" size=\"" << cyl.radius << ' '
         << 0.5 * cyl.height << "\"/>\n";
   }
-  const double half_voxel = 0.5 * obstacles.voxel_size_m;
-  for (const Eigen::Vector3d& c : obstacles.voxel_centers) {
+  // The voxels merged into boxes of the same union: a room's 18 501 voxels are a few hundred
+  // geoms, which keeps MuJoCo's collision pass (and the contact buffer) small.
+  for (const GroundTruthBox& box : MergeVoxels(obstacles.voxel_centers, obstacles.voxel_size_m).boxes) {
     xml << "    <geom type=\"box\" pos=\"";
-    Vec(xml, c) << "\" size=\"" << half_voxel << ' ' << half_voxel << ' ' << half_voxel << "\"/>\n";
+    Vec(xml, box.center) << "\" size=\"";
+    Vec(xml, box.half_extents) << "\"/>\n";
   }
   if (options.ground_z_m) {
     xml << "    <geom type=\"plane\" pos=\"0 0 " << *options.ground_z_m << "\" size=\""
@@ -188,6 +212,7 @@ struct SimModelBuilder {
   static SimModelResult Build(const VehicleParams& vehicle, const SimObstacles& obstacles,
                               const SimOptions& options) {
     const auto start = std::chrono::steady_clock::now();
+    InstallMujocoCallbacks();
     SimModelResult result;
     if (std::string error = vehicle.Validate(); !error.empty()) {
       result.message = "vehicle: " + error;
@@ -210,7 +235,13 @@ struct SimModelBuilder {
       return result;
     }
 
-    const std::string xml = SimModelXml(vehicle, obstacles, options);
+    std::string xml;
+    try {
+      xml = SimModelXml(vehicle, obstacles, options);
+    } catch (const std::invalid_argument& e) {
+      result.message = std::string("obstacles: ") + e.what();
+      return result;
+    }
     // mjVFS holds 2000 file slots (about 2 MB): on the heap.
     auto vfs = std::make_unique<mjVFS>();
     mj_defaultVFS(vfs.get());
@@ -240,9 +271,8 @@ struct SimModelBuilder {
     for (std::size_t i = 0; i < obstacles.ground_truth.cylinders.size(); ++i) {
       model->obstacles_.push_back({ObstacleKind::kCylinder, i});
     }
-    for (std::size_t i = 0; i < obstacles.voxel_centers.size(); ++i) {
-      model->obstacles_.push_back({ObstacleKind::kVoxel, i});
-    }
+    const std::size_t voxel_boxes = MergeVoxels(obstacles.voxel_centers, obstacles.voxel_size_m).boxes.size();
+    for (std::size_t i = 0; i < voxel_boxes; ++i) model->obstacles_.push_back({ObstacleKind::kVoxel, i});
     if (options.ground_z_m) model->obstacles_.push_back({ObstacleKind::kGround, 0});
     // Invariant of the generated XML: obstacle geoms come first, all on the world body.
     const auto n = static_cast<int>(model->obstacles_.size());

@@ -46,7 +46,8 @@ struct SimOptions {
 };
 
 // Obstacles to put in the world: the scenario's exact solids, and/or occupied voxels
-// modelled as axis-aligned cubes of edge voxel_size_m centred on the given points.
+// modelled as axis-aligned cubes of edge voxel_size_m centred on the given points (merged
+// into boxes of the same union by MergeVoxels, scenario/voxel_boxes.hpp, one geom each).
 struct SimObstacles {
   GroundTruth ground_truth;
   std::vector<Eigen::Vector3d> voxel_centers;
@@ -67,7 +68,7 @@ SimObstacles ObstaclesFromScenario(const Scenario& scenario, const Trajectory& r
 
 enum class ObstacleKind { kBox, kCylinder, kVoxel, kGround };
 // Which obstacle a MuJoCo geom stands for: index into ground_truth.boxes, .cylinders or
-// voxel_centers (0 for the ground).
+// the boxes MergeVoxels(voxel_centers, voxel_size_m) makes (0 for the ground).
 struct SimObstacleRef {
   ObstacleKind kind = ObstacleKind::kBox;
   std::size_t index = 0;
