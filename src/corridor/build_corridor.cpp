@@ -6,6 +6,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <sstream>
@@ -223,7 +224,8 @@ void SimplifyPolyline(const ObstacleMap& map, const std::vector<Eigen::Vector3d>
 std::vector<Eigen::Vector3d> RecentredGuide(const ObstacleMap& map,
                                             const std::vector<Eigen::Vector3d>& samples,
                                             const std::vector<SegmentType>& types, double target,
-                                            const CorridorOptions& options, std::size_t* moved) {
+                                            const CorridorOptions& options, std::size_t* moved,
+                                            const std::function<bool()>& deadline_passed) {
   *moved = 0;
   const double circumradius = kHalfSqrt3 * map.resolution();
   const double goal = target + circumradius;  // centre distance with `target` voxel clearance
@@ -231,6 +233,9 @@ std::vector<Eigen::Vector3d> RecentredGuide(const ObstacleMap& map,
   std::vector<Eigen::Vector3d> points = samples, scratch;
   for (std::size_t k = 1; k + 1 < samples.size(); ++k) {
     if (types[k] != SegmentType::kAttitudeAware) continue;
+    // Each sample's queries gather the voxels within the target clearance: for a large body
+    // thousands, so the budget is held here too (the caller then reports the timeout).
+    if (deadline_passed()) return {};
     const Eigen::Vector3d chord = samples[k + 1] - samples[k - 1];
     if (chord.norm() < kArcEpsilon) continue;  // no direction to push across
     const Eigen::Vector3d tangent = chord.normalized();
@@ -394,6 +399,7 @@ CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Ve
   {
     std::size_t k = 0;
     while (k < n_samples) {
+      if (deadline_passed()) return fail(Status::kTimeout, "corridor exceeded time_budget_ms");
       const SphereTest test = BoundingSphereTest(map, result.guide_samples[k], r_s, &scratch);
       const SegmentType type = test.hit ? SegmentType::kAttitudeAware : SegmentType::kPositionOnly;
       result.guide_types[k] = type;
@@ -434,7 +440,8 @@ CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Ve
     std::size_t moved = 0;
     const auto recentre_t0 = std::chrono::steady_clock::now();
     const std::vector<Eigen::Vector3d> recentred = RecentredGuide(
-        map, result.guide_samples, result.guide_types, r_s + options.recentre_margin_m, options, &moved);
+        map, result.guide_samples, result.guide_types, r_s + options.recentre_margin_m, options, &moved,
+        deadline_passed);
     if (!recentred.empty()) {
       CorridorOptions again = options;
       again.recentre_guide = false;
@@ -447,6 +454,8 @@ CorridorResult BuildCorridor(const ObstacleMap& map, const std::vector<Eigen::Ve
       return out;
     }
   }
+
+  if (deadline_passed()) return fail(Status::kTimeout, "corridor exceeded time_budget_ms");
 
   // --- 2-3. seeds and polytopes, repaired until every Pos/Att junction has body room -----
   const auto polytope_t0 = std::chrono::steady_clock::now();

@@ -147,7 +147,10 @@ GuideResult PlanGuidePathOnGrid(const GuideGrid& guide_grid, const Eigen::Vector
   problem.heuristic = options.heuristic;
   problem.start = start_cell;
   problem.goal = goal_cell;
-  problem.unlimited_time = std::isinf(options.time_budget_ms);
+  // A deadline is steady_clock's int64 nanoseconds: a budget of 9.2e12 ms or more would
+  // overflow it into the past. Budgets of centuries and infinity are the same: unlimited.
+  constexpr double kUnlimitedBudgetMs = 1e12;  // 31 years
+  problem.unlimited_time = !(options.time_budget_ms < kUnlimitedBudgetMs);
   if (!problem.unlimited_time) {
     problem.deadline = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                 std::chrono::duration<double, std::milli>(options.time_budget_ms));

@@ -2,6 +2,7 @@
 
 #include "needle/core/flatness.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -10,6 +11,10 @@ namespace needle {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// Share of Base-A's search budget the reachability test (BaseACentreReach) may take before it
+// gives up and the search runs without it.
+constexpr double kBaseAReachBudgetFraction = 0.25;
 
 // PlanResult::source_segment of a trajectory that is its own source: 0, 1, 2, ...
 std::vector<std::size_t> EachItsOwnSource(const Trajectory& trajectory) {
@@ -22,15 +27,37 @@ double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
-// What is left of the plan's budget for the next stage; a stage budget of 0 would time
-// out at once, so an exhausted plan budget reports the timeout itself.
+// What is left of the plan's budget for the next stage (0 when it is spent; the caller then
+// reports the timeout itself, see BudgetSpent, since the search and Base-B reject a budget
+// of 0 as invalid options). With no plan budget, the stage's own.
 double RemainingBudgetMs(double total_budget_ms, Clock::time_point start, double stage_default_ms) {
   if (total_budget_ms <= 0.0) return stage_default_ms;
   return std::max(0.0, total_budget_ms - MillisecondsSince(start));
 }
 
+// The plan's budget is spent before `stage`: a timeout, not the stage's invalid budget.
+bool BudgetSpent(const PlannerOptions& options, Clock::time_point start) {
+  return options.time_budget_ms > 0.0 && MillisecondsSince(start) >= options.time_budget_ms;
+}
+std::string BudgetSpentMessage(const PlannerOptions& options, Clock::time_point start, const char* stage) {
+  std::ostringstream m;
+  m << "time budget exhausted before the " << stage << " (" << MillisecondsSince(start) << " of time_budget_ms "
+    << options.time_budget_ms << " spent)";
+  return m.str();
+}
+
 bool InsideMap(const ObstacleMap& map, const Eigen::Vector3d& p) {
   return p.allFinite() && map.bounds().contains(p);
+}
+
+std::string Describe(const Eigen::Vector3d& p) {
+  std::ostringstream out;
+  out << "(" << p.x() << ", " << p.y() << ", " << p.z() << ")";
+  return out.str();
+}
+
+std::string Describe(const Eigen::AlignedBox3d& b) {
+  return Describe(b.min()) + " to " + Describe(b.max());
 }
 
 bool StateFinite(const State& s) {
@@ -85,6 +112,71 @@ std::vector<std::uint32_t> LabelFreeRegions(const GuideGrid& grid) {
   return label;
 }
 
+// Can Base-A's centre get from start to goal at all? Its body is an ellipsoid whose smallest
+// semi-axis a holds a ball of radius a about the centre, and each obstacle point is a ball of
+// radius r_p: along any Base-A trajectory the centre keeps >= c = a + r_p from every obstacle
+// point, at every attitude. Such a path of centres runs through a chain of 26-adjacent
+// voxels, each holding one of its points; in such a voxel the octant (a cube of half the
+// voxel's edge, half-diagonal q = sqrt(3)/4 res) holding that point has its centre >= c - q
+// from every obstacle point. A voxel without such an octant is on no path: when start and goal
+// are not joined through the others (a best-first search over them), Base-A cannot succeed
+// whatever its budget, and its search would spend all of it. kUnknown when the search ran out
+// of `budget_ms` (then Base-A is searched as usual).
+enum class Reach { kConnected, kDisconnected, kUnknown };
+Reach BaseACentreReach(const ObstacleMap& map, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
+                       double clearance_m, double budget_ms) {
+  const VoxelGrid& grid = map.occupancy();
+  const double res = grid.resolution();
+  const double half_diagonal = 0.5 * std::sqrt(3.0) * res;
+  const double octant_half_diagonal = 0.25 * std::sqrt(3.0) * res;
+  const Eigen::Vector3i s = grid.ToIndex(start), g = grid.ToIndex(goal);
+  if (!grid.InBounds(s) || !grid.InBounds(g)) return Reach::kUnknown;
+  const Eigen::Vector3i& dims = grid.dims();
+  const auto linear = [&](const Eigen::Vector3i& v) {
+    return static_cast<std::size_t>(v.x()) +
+           static_cast<std::size_t>(dims.x()) * (static_cast<std::size_t>(v.y()) + static_cast<std::size_t>(dims.y()) * v.z());
+  };
+  const auto passable = [&](const Eigen::Vector3i& v) {
+    if (grid.Occupied(v)) return false;
+    const Eigen::Vector3d centre = grid.ToCenter(v);
+    const double d = map.DistanceToNearestPoint(centre);
+    if (d >= clearance_m) return true;
+    if (d + half_diagonal < clearance_m) return false;
+    for (int k = 0; k < 8; ++k) {
+      const Eigen::Vector3d octant = centre + 0.25 * res * Eigen::Vector3d(k & 1 ? 1 : -1, k & 2 ? 1 : -1, k & 4 ? 1 : -1);
+      if (map.DistanceToNearestPoint(octant) >= clearance_m - octant_half_diagonal) return true;
+    }
+    return false;
+  };
+  // The start's and goal's own voxels hold path points by definition.
+  std::vector<std::uint8_t> seen(static_cast<std::size_t>(dims.cast<std::size_t>().prod()), 0);
+  using Entry = std::pair<double, Eigen::Vector3i>;
+  const auto later = [](const Entry& a, const Entry& b) { return a.first > b.first; };
+  std::vector<Entry> open = {{0.0, s}};
+  seen[linear(s)] = 1;
+  const auto t0 = Clock::now();
+  std::size_t pops = 0;
+  constexpr std::size_t kClockEvery = 1024;
+  while (!open.empty()) {
+    std::pop_heap(open.begin(), open.end(), later);
+    const Eigen::Vector3i v = open.back().second;
+    open.pop_back();
+    if (v == g) return Reach::kConnected;
+    if (++pops % kClockEvery == 0 && MillisecondsSince(t0) > budget_ms) return Reach::kUnknown;
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const Eigen::Vector3i n = v + Eigen::Vector3i(dx, dy, dz);
+          if (!grid.InBounds(n) || seen[linear(n)]) continue;
+          seen[linear(n)] = 1;
+          if (n != g && !passable(n)) continue;
+          open.push_back({(n - g).cast<double>().norm(), n});
+          std::push_heap(open.begin(), open.end(), later);
+        }
+  }
+  return Reach::kDisconnected;
+}
+
 PlanResult Fail(PlanResult result, Status status, std::string message) {
   result.status = status;
   result.message = std::move(message);
@@ -125,6 +217,15 @@ std::string PlannerOptions::Validate() const {
   }
   if (!(std::isfinite(search_budget_per_passage_ms) && search_budget_per_passage_ms >= 0.0)) {
     return "search_budget_per_passage_ms must be finite and >= 0";
+  }
+  // The whole-body checks sample every time_resolution_s along every primitive and shot; far
+  // below the paper's 0.02-0.05 s one check holds more samples than a budget can wait for
+  // (1e-9 s: 2e8 per 0.2 s primitive, none of them interruptible).
+  if (std::isfinite(search.time_resolution_s) && search.time_resolution_s < kMinTimeResolutionS) {
+    std::ostringstream m;
+    m << "search.time_resolution_s must be >= " << kMinTimeResolutionS << " s (got " << search.time_resolution_s
+      << ")";
+    return m.str();
   }
   if (auto m = guide.Validate(); !m.empty()) return "guide." + m;
   if (auto m = corridor.Validate(); !m.empty()) return "corridor." + m;
@@ -192,10 +293,20 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
   if (!StateFinite(start)) return Fail(result, Status::kInvalidInput, "start state is not finite");
   if (!StateFinite(goal)) return Fail(result, Status::kInvalidInput, "goal state is not finite");
   if (!InsideMap(map, start.position)) {
-    return Fail(result, Status::kInvalidInput, "start is outside the map bounds");
+    return Fail(result, Status::kInvalidInput, "start " + Describe(start.position) + " is outside the map bounds " +
+                                                   Describe(map.bounds()));
   }
   if (!InsideMap(map, goal.position)) {
-    return Fail(result, Status::kInvalidInput, "goal is outside the map bounds");
+    return Fail(result, Status::kInvalidInput, "goal " + Describe(goal.position) + " is outside the map bounds " +
+                                                   Describe(map.bounds()));
+  }
+  // The map faces are walls: a body whose inner ball is wider than the map fits nowhere (and
+  // the stages would spend their budgets finding that out on huge neighbourhoods).
+  if (2.0 * body.inner_radius() > map.bounds().sizes().minCoeff()) {
+    std::ostringstream m;
+    m << "the body does not fit in the map at any attitude: its inner ball (radius " << body.inner_radius()
+      << " m) is wider than the map's smallest extent (" << map.bounds().sizes().minCoeff() << " m)";
+    return Fail(result, Status::kStartInCollision, m.str());
   }
 
   State start_state = start;
@@ -206,7 +317,29 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
     result.start_yaw_rad = start_state.yaw;
     SearchOptions search_options = options.search;
     search_options.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, search_options.time_budget_ms);
+    if (BudgetSpent(options, t0) || !(search_options.time_budget_ms > 0.0)) {
+      result.timing.total_ms = MillisecondsSince(t0);
+      return Fail(result, Status::kTimeout, BudgetSpentMessage(options, t0, "search"));
+    }
     const auto ts = Clock::now();
+    // As SearchBaseA models the obstacle points (the voxel half-diagonal unless set).
+    const double point_radius = options.search.obstacle_point_radius_m.value_or(0.5 * std::sqrt(3.0) * map.resolution());
+    const double reach_budget_ms = kBaseAReachBudgetFraction * search_options.time_budget_ms;
+    if (BaseACentreReach(map, start.position, goal.position, body.half_extents().minCoeff() + point_radius,
+                         reach_budget_ms) == Reach::kDisconnected) {
+      result.timing.search_ms = MillisecondsSince(ts);
+      result.timing.total_ms = MillisecondsSince(t0);
+      std::ostringstream m;
+      m << "search: no path: Base-A's centre, which keeps " << body.half_extents().minCoeff() + point_radius
+        << " m from every obstacle point (the ellipsoid's smallest semi-axis plus the point radius), cannot get "
+           "from start to goal";
+      return Fail(result, Status::kNoPath, m.str());
+    }
+    search_options.time_budget_ms = std::max(0.0, search_options.time_budget_ms - MillisecondsSince(ts));
+    if (!(search_options.time_budget_ms > 0.0)) {
+      result.timing.total_ms = MillisecondsSince(t0);
+      return Fail(result, Status::kTimeout, BudgetSpentMessage(options, t0, "search"));
+    }
     SearchResult search = SearchBaseA(map, start_state, goal_state, body, limits, search_options,
                                       workspace ? &workspace->search : nullptr);
     result.timing.search_ms = MillisecondsSince(ts);
@@ -236,9 +369,18 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
     return Fail(result, result.guide.status, "guide: " + result.guide.message);
   }
 
-  // 2. Spatial-scale corridors (sec. 3.2.1, Eq. 23).
+  // 2. Spatial-scale corridors (sec. 3.2.1, Eq. 23), within what is left of the plan's budget.
+  if (BudgetSpent(options, t0)) {
+    result.timing.total_ms = MillisecondsSince(t0);
+    return Fail(result, Status::kTimeout, BudgetSpentMessage(options, t0, "corridor"));
+  }
+  CorridorOptions corridor_options = options.corridor;
+  if (options.time_budget_ms > 0.0) {
+    corridor_options.time_budget_ms =
+        std::min(corridor_options.time_budget_ms, RemainingBudgetMs(options.time_budget_ms, t0, 0.0));
+  }
   const auto tc = Clock::now();
-  result.corridor = BuildCorridor(map, result.guide.path, body, options.corridor);
+  result.corridor = BuildCorridor(map, result.guide.path, body, corridor_options);
   result.timing.corridor_ms = MillisecondsSince(tc);
   if (result.corridor.status != Status::kSuccess) {
     result.timing.total_ms = MillisecondsSince(t0);
@@ -252,6 +394,10 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
   if (options.method == PlannerMethod::kBaseB) {
     WholeBodyOptimizerOptions optimizer = options.optimizer;
     optimizer.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, optimizer.time_budget_ms);
+    if (BudgetSpent(options, t0) || !(optimizer.time_budget_ms > 0.0)) {
+      result.timing.total_ms = MillisecondsSince(t0);
+      return Fail(result, Status::kTimeout, BudgetSpentMessage(options, t0, "optimizer"));
+    }
     const auto to = Clock::now();
     WholeBodyOptimizerResult optimized =
         OptimizeWholeBody(result.corridor.corridor, start_state, goal_state, body, limits, optimizer);
@@ -275,6 +421,10 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
   search_options.time_budget_ms = RemainingBudgetMs(
       options.time_budget_ms, t0,
       search_options.time_budget_ms + passages * options.search_budget_per_passage_ms);
+  if (BudgetSpent(options, t0) || !(search_options.time_budget_ms > 0.0)) {
+    result.timing.total_ms = MillisecondsSince(t0);
+    return Fail(result, Status::kTimeout, BudgetSpentMessage(options, t0, "search"));
+  }
   const auto ts = Clock::now();
   SearchResult search = SearchHierarchical(result.corridor.corridor, start_state, goal_state, body,
                                            limits, search_options, workspace ? &workspace->search : nullptr);

@@ -618,6 +618,12 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
           continue;
         }
       }
+      // The budget holds between primitives too: an expansion checks up to ~900 of them, and
+      // with a fine time_resolution_s or a large body one expansion outlasts the budget.
+      if (ElapsedMs(t0) > options.time_budget_ms) {
+        return Fail(std::move(result), Status::kTimeout, "time budget exhausted" + Progress(result.stats, validator) +
+                    "; raise search.time_budget_ms (and the plan's time_budget_ms)", t0);
+      }
       ++stats.primitives_checked;
       const PrimitiveVerdict verdict =
           validator.Check(primitive, current.region, fallback_yaw, SegmentRole::kPrimitive);

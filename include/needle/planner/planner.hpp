@@ -66,6 +66,9 @@ struct PlannerOptions {
   // budget only when they fail. 0: the search's budget as given.
   double search_budget_per_passage_ms = 1000.0;
 
+  // Smallest search.time_resolution_s Validate accepts (the paper uses 0.02 and 0.05 s).
+  static constexpr double kMinTimeResolutionS = 1e-4;
+
   // Defaults of the paper for the method (Base-A: jerk control, u_max = 60 m/s^3).
   static PlannerOptions ForMethod(PlannerMethod method);
   std::string Validate() const;
