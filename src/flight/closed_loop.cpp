@@ -115,7 +115,9 @@ std::string FlightOptions::Validate() const {
   if (!std::isfinite(control_rate_hz) || control_rate_hz <= 0.0) {
     return "control_rate_hz must be positive and finite";
   }
-  if (!std::isfinite(settle_s) || settle_s < 0.0) return "settle_s must be finite and >= 0";
+  if (!std::isfinite(settle_s) || settle_s < 0.0 || settle_s > kMaxSettleS) {
+    return "settle_s must be finite, >= 0 and <= " + std::to_string(static_cast<int>(kMaxSettleS)) + " s";
+  }
   if (!attitude_gain_per_s.allFinite() || (attitude_gain_per_s.array() < 0.0).any()) {
     return "attitude_gain_per_s must be finite and >= 0";
   }
@@ -194,7 +196,9 @@ FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajecto
 
   double duration = reference.duration();
   auto steps = static_cast<std::size_t>(std::ceil((duration + options.settle_s) / period_s));
-  result.log.reserve(steps);
+  // The log grows as it is flown; reserved up front only up to a bound (a long reference must
+  // not ask for all its memory before the first step).
+  result.log.reserve(std::min(steps, FlightOptions::kMaxReservedLogSamples));
   double commanded_thrust = sim.state().rotor_thrusts_n.sum() / vehicle.mass_kg;
   Eigen::Vector3d predicted_acceleration = initial.acceleration;
   Eigen::Vector3d disturbance = Eigen::Vector3d::Zero();  // the observer's estimate (m/s^2)

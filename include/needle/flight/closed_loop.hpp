@@ -49,6 +49,10 @@ enum class AccelerationFeedback {
 struct FlightOptions {
   double control_rate_hz = 100.0;  // MPC rate (issue 6: e.g. 100 Hz)
   double settle_s = 2.0;           // flown after the reference ends, holding its final state
+  // Validate's bound on settle_s: ten minutes of hover (60 000 log samples at 100 Hz).
+  static constexpr double kMaxSettleS = 600.0;
+  // FlyTrajectory reserves the log for at most this many samples up front (~30 MB).
+  static constexpr std::size_t kMaxReservedLogSamples = 100000;
   MpcOptions mpc;                  // N = 16, dt = 0.15 s (paper sec. 5.3)
   ReferenceOptions reference;      // must use the MPC's N and dt
   AccelerationFeedback acceleration_feedback = AccelerationFeedback::kPredicted;
