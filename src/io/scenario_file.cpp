@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "needle/io/point_cloud_io.hpp"
+#include "needle/map/cloud_voxels.hpp"
 
 namespace needle {
 namespace {
@@ -27,8 +28,13 @@ class Checker {
 
   void Keys(const YAML::Node& node, const std::string& key, std::initializer_list<const char*> allowed) const {
     if (!node.IsMap()) Fail(key, node, "expected a mapping");
+    std::vector<std::string> seen;
     for (const auto& kv : node) {
       const std::string name = kv.first.as<std::string>();
+      // yaml-cpp keeps both entries of a key given twice and node[key] finds the first: which
+      // one was meant is a guess, so it is an error.
+      if (std::find(seen.begin(), seen.end(), name) != seen.end()) Fail(Join(key, name), kv.first, "duplicate key");
+      seen.push_back(name);
       if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return name == a; })) {
         std::string list;
         for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
@@ -235,11 +241,7 @@ Scenario MaterialiseScenario(const ScenarioSpec& spec) {
       s.bounds = *cloud.bounds;
     } else {
       if (s.cloud.empty()) throw IoError(file + ": cloud.bounds: required for the empty cloud " + cloud.path);
-      Eigen::AlignedBox3d box(*spec.start);
-      box.extend(*spec.goal);
-      for (const Eigen::Vector3d& p : s.cloud) box.extend(p);
-      const Eigen::Vector3d voxel = Eigen::Vector3d::Constant(cloud.resolution_m);
-      s.bounds = Eigen::AlignedBox3d(box.min() - voxel, box.max() + voxel);
+      s.bounds = CloudBounds(s.cloud, {*spec.start, *spec.goal}, cloud.resolution_m);
     }
   }
   s.name = spec.name;

@@ -63,21 +63,21 @@ class MapReader {
     try {
       return child.as<double>();
     } catch (const YAML::Exception&) {
-      throw std::runtime_error("vehicle file: key '" + Key(key) + "' must be a number");
+      throw std::runtime_error("vehicle file: key '" + Key(key) + "' must be a number" + Line(child));
     }
   }
 
   Eigen::Vector3d Vector3(std::string_view key) {
     const YAML::Node child = Get(key);
     if (!child.IsSequence() || child.size() != 3) {
-      throw std::runtime_error("vehicle file: key '" + Key(key) + "' must be a list of 3 numbers");
+      throw std::runtime_error("vehicle file: key '" + Key(key) + "' must be a list of 3 numbers" + Line(child));
     }
     Eigen::Vector3d v;
     for (int i = 0; i < 3; ++i) {
       try {
         v(i) = child[i].as<double>();
       } catch (const YAML::Exception&) {
-        throw std::runtime_error("vehicle file: key '" + Key(key) + "' must be a list of 3 numbers");
+        throw std::runtime_error("vehicle file: key '" + Key(key) + "' must be a list of 3 numbers" + Line(child));
       }
     }
     return v;
@@ -85,13 +85,24 @@ class MapReader {
 
   MapReader Section(std::string_view key) { return MapReader(Get(key), Key(key)); }
 
+  // Rejects the keys nobody asked for and keys given twice (yaml-cpp keeps both entries and
+  // node[key] finds the first, so either reading would be a guess).
   void Finish() const {
+    std::vector<std::string> seen;
     for (const auto& entry : node_) {
       const std::string name = entry.first.as<std::string>();
       bool found = false;
       for (const auto& k : known_) found = found || (k == name);
-      if (!found) throw std::runtime_error("vehicle file: unknown key '" + Key(name) + "'");
+      if (!found) throw std::runtime_error("vehicle file: unknown key '" + Key(name) + "'" + Line(entry.first));
+      for (const auto& k : seen) {
+        if (k == name) throw std::runtime_error("vehicle file: duplicate key '" + Key(name) + "'" + Line(entry.first));
+      }
+      seen.push_back(name);
     }
+  }
+
+  static std::string Line(const YAML::Node& node) {
+    return node.Mark().line >= 0 ? " (line " + std::to_string(node.Mark().line + 1) + ")" : "";
   }
 
  private:

@@ -86,9 +86,11 @@ TEST(ScenarioFile, CloudFilesMaterialiseWithDerivedOrGivenBounds) {
   EXPECT_EQ(s.cloud, pts);
   EXPECT_TRUE(s.ground_truth.empty());
   EXPECT_EQ(s.resolution_m, 0.05);
-  // Bounding box of the cloud, start and goal, one voxel larger on every side.
-  EXPECT_TRUE(s.bounds.min().isApprox(Eigen::Vector3d(-0.05, -1.05, 0.45)));
-  EXPECT_TRUE(s.bounds.max().isApprox(Eigen::Vector3d(4.05, 2.05, 2.05)));
+  // CloudBounds: the cloud's voxels and one more, grown by whole voxels to give start and
+  // goal a metre of room (x: 29 voxels below, 39 above; z: 9 below), so that the points
+  // stay at voxel centres.
+  EXPECT_TRUE(s.bounds.min().isApprox(Eigen::Vector3d(-1.025, -1.075, -0.025))) << s.bounds.min().transpose();
+  EXPECT_TRUE(s.bounds.max().isApprox(Eigen::Vector3d(5.025, 2.075, 2.075))) << s.bounds.max().transpose();
   EXPECT_EQ(s.start, Eigen::Vector3d(0, 0, 1));
 
   const std::string given = WriteFile("g.yaml",

@@ -44,7 +44,8 @@ struct CloudSource {
   static constexpr double kDefaultResolutionM = 0.1;
   std::string path;  // resolved against the scenario file's folder when relative
   double resolution_m = kDefaultResolutionM;
-  // When absent: the cloud's bounding box grown to hold start and goal, expanded by one voxel.
+  // When absent: CloudBounds (map/cloud_voxels.hpp), the cloud's voxels with one free voxel
+  // around them, grown by whole voxels to hold start and goal.
   std::optional<Eigen::AlignedBox3d> bounds;
 };
 
