@@ -403,7 +403,7 @@ HtmlReport RenderHtmlReport(const VizScene& scene, const HtmlReportOptions& opti
   // '<' only occurs inside JSON strings, where \u003c is the same character; this keeps
   // "</script>" and "<!--" in a title or summary from ending the data block early.
   std::string data_text;
-  for (char c : data.dump()) {
+  for (char c : data.dump(-1, ' ', false, json::error_handler_t::replace)) {  // a title is a file name: any bytes
     if (c == '<') {
       data_text += "\\u003c";
     } else {
