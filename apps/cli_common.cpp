@@ -1,5 +1,7 @@
 #include "cli_common.hpp"
 
+#include <fmt/core.h>
+#include <spdlog/spdlog.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -9,6 +11,7 @@
 
 #include "needle/core/flatness.hpp"
 #include "needle/io/point_cloud_io.hpp"
+#include "needle/map/cloud_voxels.hpp"
 #include "needle/io/scenario_file.hpp"
 #include "planner_config.hpp"
 
@@ -24,14 +27,38 @@ Eigen::Vector3d ParseVector3(const std::string& text, const std::string& what) {
   return {v[0], v[1], v[2]};
 }
 
+std::string Describe(const Eigen::Vector3d& p) { return fmt::format("({:g}, {:g}, {:g})", p.x(), p.y(), p.z()); }
+
+std::string Describe(const Eigen::AlignedBox3d& b) {
+  return fmt::format("[{:g}, {:g}] x [{:g}, {:g}] x [{:g}, {:g}]", b.min().x(), b.max().x(), b.min().y(),
+                     b.max().y(), b.min().z(), b.max().z());
+}
+
+// Refuses a map too large to plan in before anything is allocated for it.
+// `derived`: the bounds are the cloud's box (no bounds were given).
+void CheckMapSize(const Eigen::AlignedBox3d& bounds, double resolution_m, const std::string& bounds_name,
+                  const std::string& resolution_name, bool derived) {
+  const double voxels = VoxelCount(bounds, resolution_m);
+  if (voxels > kMaxMapVoxels) {
+    throw CliError(Status::kInvalidInput,
+                   fmt::format("the map would have {:.3g} voxels ({} {}{} at {} {:g} m), more than the {:.0e} "
+                               "needle plans in (~13 bytes each): give smaller {} or a coarser {}",
+                               voxels, bounds_name, Describe(bounds),
+                               derived ? ", the cloud's box with start and goal" : "", resolution_name, resolution_m,
+                               kMaxMapVoxels, bounds_name, resolution_name));
+  }
+}
+
 Scenario ScenarioFromCloudFile(const ProblemArgs& args) {
   if (args.start.empty() || args.goal.empty()) {
     throw CliError(Status::kInvalidInput, "--map needs --start and --goal");
   }
   Scenario s;
   s.name = args.map_path;
-  s.resolution_m = args.resolution_m;
-  s.cloud = ReadPointCloud(args.map_path);
+  s.resolution_m = args.resolution_m.value_or(kDefaultCloudResolutionM);
+  if (!std::isfinite(s.resolution_m) || s.resolution_m <= 0.0) {
+    throw CliError(Status::kInvalidInput, fmt::format("--resolution must be finite and > 0, got {:g}", s.resolution_m));
+  }
   s.start = ParseVector3(args.start, "--start");
   s.goal = ParseVector3(args.goal, "--goal");
   if (!args.bounds.empty()) {
@@ -40,20 +67,31 @@ Scenario ScenarioFromCloudFile(const ProblemArgs& args) {
     if (!(s.bounds.min().array() < s.bounds.max().array()).all()) {
       throw CliError(Status::kInvalidInput, "--bounds: each min must be below its max");
     }
-  } else {
+    CheckMapSize(s.bounds, s.resolution_m, "--bounds", "--resolution", false);
+  }
+  s.cloud = ReadPointCloud(args.map_path);
+  if (args.bounds.empty()) {
     if (s.cloud.empty()) {
       throw CliError(Status::kInvalidInput, "the point cloud '" + args.map_path +
                                                 "' is empty: give --bounds for an empty map");
     }
-    // The cloud's bounding box (voxels included), grown to hold start and goal.
-    Eigen::AlignedBox3d box;
-    for (const auto& p : s.cloud) box.extend(p);
-    box.extend(s.start);
-    box.extend(s.goal);
-    const Eigen::Vector3d pad = Eigen::Vector3d::Constant(s.resolution_m);
-    s.bounds = Eigen::AlignedBox3d(box.min() - pad, box.max() + pad);
+    s.bounds = CloudBounds(s.cloud, {s.start, s.goal}, s.resolution_m);
+    CheckMapSize(s.bounds, s.resolution_m, "--bounds", "--resolution", true);
   }
   return s;
+}
+
+// A cloud as the planner, the verifier and the simulator use it: one point per occupied voxel
+// inside the bounds (CloudVoxels), so that memory and time go with the voxels, not the points.
+void ReduceToVoxels(Scenario* s) {
+  CloudVoxels v = VoxelizeCloud(s->cloud, s->bounds, s->resolution_m);
+  if (v.outside_bounds > 0) {
+    spdlog::warn("map: {} of {} points lie outside the bounds {} and are dropped", v.outside_bounds, v.input_points,
+                 Describe(s->bounds));
+  }
+  spdlog::info("map: {} points, {} occupied voxels of {:g} m ({} points in an occupied voxel merged)", v.input_points,
+               v.centers.size(), s->resolution_m, v.duplicates);
+  s->cloud = std::move(v.centers);
 }
 
 }  // namespace
@@ -100,9 +138,18 @@ void AddProblemOptions(CLI::App& app, ProblemArgs& args, const std::string& defa
   app.add_option("--map", args.map_path, "Point-cloud map (.pcd or .ply) instead of a scenario");
   app.add_option("--start", args.start, "Start position x,y,z (m)");
   app.add_option("--goal", args.goal, "Goal position x,y,z (m)");
-  app.add_option("--bounds", args.bounds, "Map bounds xmin,ymin,zmin,xmax,ymax,zmax (m); default: the cloud's box");
-  app.add_option("--resolution", args.resolution_m, "Voxel size of a --map cloud (m)")->capture_default_str();
-  app.add_option("--seed", args.parameters.seed, "Scenario seed")->capture_default_str();
+  app.add_option("--bounds", args.bounds,
+                 "--map: bounds xmin,ymin,zmin,xmax,ymax,zmax (m); default: the cloud's box with start and goal");
+  app.add_option("--resolution", args.resolution_m, "--map: voxel size of the cloud (m); default 0.1");
+  app.add_option("--seed", args.parameters.seed, "Scenario seed (a non-negative integer)")
+      ->check(CLI::Validator(
+          [](const std::string& text) {
+            return text.empty() || text.find_first_not_of("0123456789") != std::string::npos
+                       ? std::string("must be a non-negative integer, got '") + text + "'"
+                       : std::string();
+          },
+          "UINT", "non-negative integer"))
+      ->capture_default_str();
   app.add_option("--gap-width", args.parameters.gap_width_m, "gap: slot width (m)")->capture_default_str();
   app.add_option("--window-angle", args.parameters.window_angle_deg, "window: rotation about the flight axis (deg)")
       ->capture_default_str();
@@ -113,21 +160,37 @@ void AddProblemOptions(CLI::App& app, ProblemArgs& args, const std::string& defa
 
 Problem ResolveProblem(const ProblemArgs& args) {
   Problem problem;
+  if (args.map_path.empty() && (args.resolution_m || !args.bounds.empty())) {
+    throw CliError(Status::kInvalidInput, std::string(args.resolution_m ? "--resolution" : "--bounds") +
+                                              " applies to a --map cloud only: scenario '" + args.scenario +
+                                              "' has its own (a scenario file sets generator.resolution_m or "
+                                              "cloud.resolution_m and cloud.bounds)");
+  }
   try {
     if (!args.map_path.empty()) {
       problem.scenario = ScenarioFromCloudFile(args);
       problem.ground_truth_from_cloud = true;
     } else if (EndsWith(args.scenario, ".yaml") || EndsWith(args.scenario, ".yml")) {
       const ScenarioSpec spec = LoadScenarioFile(args.scenario);
-      problem.scenario = MaterialiseScenario(spec);
       problem.ground_truth_from_cloud = std::holds_alternative<CloudSource>(spec.source);
+      if (const auto* cloud = std::get_if<CloudSource>(&spec.source); cloud && cloud->bounds) {
+        CheckMapSize(*cloud->bounds, cloud->resolution_m, args.scenario + ": cloud.bounds", "cloud.resolution_m",
+                     false);
+      }
+      problem.scenario = MaterialiseScenario(spec);
+      if (problem.ground_truth_from_cloud) {
+        CheckMapSize(problem.scenario.bounds, problem.scenario.resolution_m, args.scenario + ": cloud.bounds",
+                     "cloud.resolution_m", !std::get<CloudSource>(spec.source).bounds.has_value());
+      }
       problem.body = spec.body;
       problem.limits = spec.limits;
       problem.planner_yaml = spec.planner_yaml;
+      problem.planner_file = spec.file;
     } else {
       if (auto m = args.parameters.Validate(); !m.empty()) throw CliError(Status::kInvalidInput, m);
       problem.scenario = GenerateScenario(args.scenario, args.parameters);
     }
+    if (problem.ground_truth_from_cloud) ReduceToVoxels(&problem.scenario);
   } catch (const IoError& e) {
     throw CliError(Status::kInvalidInput, e.what());
   } catch (const std::invalid_argument& e) {
@@ -135,6 +198,15 @@ Problem ResolveProblem(const ProblemArgs& args) {
   }
   if (!args.start.empty()) problem.scenario.start = ParseVector3(args.start, "--start");
   if (!args.goal.empty()) problem.scenario.goal = ParseVector3(args.goal, "--goal");
+  // Before any map is built: a point outside the bounds is a wrong input, not a search.
+  const Eigen::AlignedBox3d& bounds = problem.scenario.bounds;
+  for (const auto& [name, p] : {std::pair<const char*, Eigen::Vector3d>{"start", problem.scenario.start},
+                                std::pair<const char*, Eigen::Vector3d>{"goal", problem.scenario.goal}}) {
+    if (!bounds.contains(p)) {
+      throw CliError(Status::kInvalidInput,
+                     fmt::format("{} {} is outside the map bounds {}", name, Describe(p), Describe(bounds)));
+    }
+  }
   if (!args.body.empty()) {
     const auto d = ParseNumbers(args.body, 3, "--body");
     try {
@@ -153,7 +225,8 @@ void AddPlannerOptions(CLI::App& app, PlannerArgs& args) {
                  "(optimisation, Fast-Racing style)")
       ->check(CLI::IsMember({"needle", "base-a", "base-b"}))
       ->capture_default_str();
-  app.add_option("--res", args.time_resolution_s, "Collision-check time resolution (s); paper: 0.02 or 0.05");
+  app.add_option("--res", args.time_resolution_s,
+                 "Collision-check time resolution (s), >= 1e-4; paper: 0.02 or 0.05; default: the method's");
   app.add_flag("--no-refine", args.no_refine, "Return the searched trajectory without refinement");
   app.add_option("--time-budget-ms", args.time_budget_ms, "Time budget of the whole plan (ms); 0 = stage defaults");
   app.add_option("--planner-config", args.config_path,
@@ -165,24 +238,19 @@ PlannerOptions ResolvePlannerOptions(const PlannerArgs& args, const Problem& pro
   if (!method) throw CliError(Status::kInvalidInput, "--method: unknown method '" + args.method + "'");
   PlannerOptions options = PlannerOptions::ForMethod(*method);
   // The scenario file's planner section, then --planner-config, then the flags.
-  if (!problem.planner_yaml.empty()) ApplyPlannerConfig(problem.planner_yaml, "scenario file", &options);
+  if (!problem.planner_file.empty()) {
+    ApplyPlannerConfigFile(ReadTextFile(problem.planner_file), problem.planner_file, false, &options);
+  } else if (!problem.planner_yaml.empty()) {
+    ApplyPlannerConfig(problem.planner_yaml, "scenario file", &options);
+  }
   if (!args.config_path.empty()) {
     std::ifstream file(args.config_path);
     if (!file) throw CliError(Status::kInvalidInput, "--planner-config: cannot read " + args.config_path);
     std::stringstream text;
     text << file.rdbuf();
-    YAML::Node root;
-    try {
-      root = YAML::Load(text.str());
-    } catch (const YAML::Exception& e) {
-      throw CliError(Status::kInvalidInput, args.config_path + ": " + e.what());
-    }
-    if (!root.IsMap() || !root["planner"]) {
-      throw CliError(Status::kInvalidInput, args.config_path + ": needs a top-level 'planner' map");
-    }
-    ApplyPlannerConfig(YAML::Dump(root["planner"]), args.config_path, &options);
+    ApplyPlannerConfigFile(text.str(), args.config_path, true, &options);
   }
-  if (args.time_resolution_s != 0.0) options.search.time_resolution_s = args.time_resolution_s;
+  if (args.time_resolution_s) options.search.time_resolution_s = *args.time_resolution_s;
   if (args.no_refine) options.refine_enabled = false;
   if (args.time_budget_ms != 0.0) options.time_budget_ms = args.time_budget_ms;
   if (auto m = options.Validate(); !m.empty()) throw CliError(Status::kInvalidInput, m);
@@ -283,8 +351,45 @@ nlohmann::json PlanSummary(const PlanResult& plan, const std::optional<VerifyRes
 nlohmann::json ErrorSummary(Status status, const std::string& message) {
   nlohmann::json j;
   j["status"] = std::string(ToString(status));
-  j["message"] = message;
+  j["message"] = ValidUtf8(message);
   return j;
+}
+
+std::string ValidUtf8(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(text[i]); };
+  const auto continuation = [&](std::size_t i) { return i < text.size() && (byte(i) & 0xC0) == 0x80; };
+  for (std::size_t i = 0; i < text.size();) {
+    const unsigned char c = byte(i);
+    // Length of the sequence c starts and the range of its second byte (RFC 3629: no
+    // overlong forms, no surrogates, nothing above U+10FFFF).
+    std::size_t length = 0;
+    unsigned char lo = 0x80, hi = 0xBF;
+    if (c < 0x80) length = 1;
+    else if (c >= 0xC2 && c <= 0xDF) length = 2;
+    else if (c == 0xE0) length = 3, lo = 0xA0;
+    else if (c == 0xED) length = 3, hi = 0x9F;
+    else if (c >= 0xE1 && c <= 0xEF) length = 3;
+    else if (c == 0xF0) length = 4, lo = 0x90;
+    else if (c == 0xF4) length = 4, hi = 0x8F;
+    else if (c >= 0xF1 && c <= 0xF3) length = 4;
+    bool valid = length > 0 && i + length <= text.size();
+    if (valid && length > 1) valid = byte(i + 1) >= lo && byte(i + 1) <= hi;
+    for (std::size_t k = 2; valid && k < length; ++k) valid = continuation(i + k);
+    if (valid) {
+      out.append(text.substr(i, length));
+      i += length;
+    } else {
+      out += fmt::format("\\x{:02X}", c);
+      ++i;
+    }
+  }
+  return out;
+}
+
+std::string JsonText(const nlohmann::json& j, int indent) {
+  return j.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 }  // namespace needle::cli

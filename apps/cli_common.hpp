@@ -7,6 +7,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include "needle/core/body_shape.hpp"
 #include "needle/core/status.hpp"
@@ -40,8 +41,8 @@ struct ProblemArgs {
   std::string map_path;  // .pcd or .ply
   std::string start;     // "x,y,z"
   std::string goal;
-  std::string bounds;    // "xmin,ymin,zmin,xmax,ymax,zmax"
-  double resolution_m = 0.1;
+  std::string bounds;    // "xmin,ymin,zmin,xmax,ymax,zmax"; --map only
+  std::optional<double> resolution_m;  // --map only; unset: kDefaultCloudResolutionM
   ScenarioParameters parameters;
   std::string body;      // "dx,dy,dz" cuboid half-lengths
 };
@@ -52,7 +53,14 @@ struct Problem {
   BodyShape body;
   VehicleLimits limits;
   std::string planner_yaml;     // planner section of a scenario file, if any
+  std::string planner_file;     // that scenario file (its planner section is read from it)
 };
+
+inline constexpr double kDefaultCloudResolutionM = 0.1;
+// Largest map (voxels of its bounds at its resolution) the CLI plans in: the planning map
+// costs ~13 bytes per voxel (occupancy, inflated guide grids, region labels; 5.4e8 voxels
+// took 6.9 GB and 105 s to build), so 1e8 is ~1.3 GB.
+inline constexpr double kMaxMapVoxels = 1e8;
 
 void AddProblemOptions(CLI::App& app, ProblemArgs& args, const std::string& default_scenario);
 Problem ResolveProblem(const ProblemArgs& args);
@@ -60,7 +68,7 @@ Problem ResolveProblem(const ProblemArgs& args);
 // Planner options from the command line on top of the paper's defaults.
 struct PlannerArgs {
   std::string method = "needle";
-  double time_resolution_s = 0.0;  // 0 = the method's default
+  std::optional<double> time_resolution_s;  // unset: the method's default
   bool no_refine = false;
   double time_budget_ms = 0.0;
   std::string config_path;  // YAML with a `planner` section (see planner_config.cpp)
@@ -79,6 +87,13 @@ VerifyResult VerifyPlan(const Problem& problem, const Trajectory& trajectory, do
 // The stable JSON contract of `needle plan --json` (field names must not change).
 nlohmann::json PlanSummary(const PlanResult& plan, const std::optional<VerifyResult>& verify);
 nlohmann::json ErrorSummary(Status status, const std::string& message);
+
+// `text` with every byte that is not part of a valid UTF-8 sequence written as \xNN: messages
+// quote file names, header keywords and YAML scalars, and the JSON writer accepts UTF-8 only.
+std::string ValidUtf8(std::string_view text);
+// The one way JSON reaches stdout or a file: compact (indent < 0) or indented, never throwing
+// on a string that is not UTF-8 (such bytes become U+FFFD).
+std::string JsonText(const nlohmann::json& j, int indent = -1);
 
 // Parses "a,b,c" into exactly n finite numbers; throws CliError naming `what`.
 std::vector<double> ParseNumbers(const std::string& text, std::size_t n, const std::string& what);

@@ -1,8 +1,11 @@
 // Error channel and trajectory files of the CLI.
+#include <fmt/core.h>
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <new>
 #include <sstream>
 
 #include "cli_common.hpp"
@@ -24,11 +27,15 @@ int RunGuarded(bool json, const std::function<int()>& body) {
     message = e.what();
   } catch (const nlohmann::json::exception& e) {
     message = std::string("malformed JSON: ") + e.what();
+  } catch (const std::bad_alloc&) {
+    message = "out of memory: the input asks for more memory than this machine has "
+              "(a map's --bounds / --resolution, a trajectory's duration or a flight's --settle)";
   } catch (const std::exception& e) {
     message = std::string("internal error: ") + e.what();
   }
+  message = ValidUtf8(message);
   spdlog::error("{}", message);
-  if (json) std::printf("%s\n", ErrorSummary(status, message).dump().c_str());
+  if (json) std::printf("%s\n", JsonText(ErrorSummary(status, message)).c_str());
   return ExitCodeFor(status);
 }
 
@@ -50,34 +57,94 @@ nlohmann::json TrajectoryToJson(const Trajectory& trajectory, double start_yaw_r
   return {{"format", "needle-trajectory-1"}, {"start_yaw_rad", start_yaw_rad}, {"segments", segments}};
 }
 
+namespace {
+
+// What a loaded trajectory may hold: beyond these a file is not a flight plan, and the
+// verifier's sampling (which grows with duration and speed) or the flight's log could not
+// finish in any useful time.
+constexpr double kMaxCoefficient = 1e6;     // |c| of any monomial coefficient
+constexpr double kMaxSegmentDurationS = 1e4;
+constexpr double kMaxTrajectoryDurationS = 1e4;
+constexpr std::size_t kMaxCoefficientsPerAxis = 16;  // degree 15; the planners write <= 6
+
+// A finite number at `where`, or a CliError naming it.
+double Number(const nlohmann::json& value, const std::string& where) {
+  if (!value.is_number()) {
+    throw CliError(Status::kInvalidInput, where + " must be a number, got " + std::string(value.type_name()));
+  }
+  const double v = value.get<double>();
+  if (!std::isfinite(v)) throw CliError(Status::kInvalidInput, where + " must be finite");
+  return v;
+}
+
+}  // namespace
+
 Trajectory TrajectoryFromJson(const nlohmann::json& j, double* start_yaw_rad) {
-  if (!j.is_object() || j.value("format", "") != "needle-trajectory-1") {
+  if (!j.is_object() || !j.contains("format") || j["format"] != "needle-trajectory-1") {
     throw CliError(Status::kInvalidInput, "not a needle trajectory file (format must be needle-trajectory-1)");
   }
-  *start_yaw_rad = j.value("start_yaw_rad", 0.0);
+  *start_yaw_rad = j.contains("start_yaw_rad") ? Number(j["start_yaw_rad"], "start_yaw_rad") : 0.0;
   Trajectory trajectory;
-  const auto& segments = j.at("segments");
-  if (!segments.is_array() || segments.empty()) throw CliError(Status::kInvalidInput, "trajectory has no segments");
+  if (!j.contains("segments") || !j["segments"].is_array() || j["segments"].empty()) {
+    throw CliError(Status::kInvalidInput, "trajectory has no segments (segments must be a non-empty array)");
+  }
+  const auto& segments = j["segments"];
+  double total_s = 0.0;
   for (std::size_t i = 0; i < segments.size(); ++i) {
+    const std::string where = "segment " + std::to_string(i);
     const auto& seg = segments[i];
-    const auto& rows = seg.at("coefficients");
-    if (!rows.is_array() || rows.size() != 3 || !rows[0].is_array() || rows[0].empty() ||
-        rows[1].size() != rows[0].size() || rows[2].size() != rows[0].size()) {
-      throw CliError(Status::kInvalidInput, "segment " + std::to_string(i) + ": coefficients must be 3 equal rows");
+    if (!seg.is_object()) throw CliError(Status::kInvalidInput, where + " must be an object");
+    if (!seg.contains("coefficients")) throw CliError(Status::kInvalidInput, where + ": coefficients missing");
+    const auto& rows = seg["coefficients"];
+    if (!rows.is_array() || rows.size() != 3 || !rows[0].is_array() || rows[0].empty() || !rows[1].is_array() ||
+        !rows[2].is_array() || rows[1].size() != rows[0].size() || rows[2].size() != rows[0].size()) {
+      throw CliError(Status::kInvalidInput, where + ": coefficients must be 3 equal rows");
+    }
+    if (rows[0].size() > kMaxCoefficientsPerAxis) {
+      throw CliError(Status::kInvalidInput, where + ": coefficients: " + std::to_string(rows[0].size()) +
+                                                " per axis, at most " + std::to_string(kMaxCoefficientsPerAxis));
     }
     Eigen::Matrix3Xd c(3, rows[0].size());
-    for (int axis = 0; axis < 3; ++axis)
-      for (std::size_t k = 0; k < rows[0].size(); ++k) c(axis, static_cast<Eigen::Index>(k)) = rows[axis][k].get<double>();
-    const std::string type = seg.value("type", "pos");
-    if (type != "pos" && type != "att") throw CliError(Status::kInvalidInput, "segment " + std::to_string(i) + ": type must be pos or att");
+    for (int axis = 0; axis < 3; ++axis) {
+      for (std::size_t k = 0; k < rows[0].size(); ++k) {
+        const std::string field = where + ": coefficients[" + std::to_string(axis) + "][" + std::to_string(k) + "]";
+        const double v = Number(rows[axis][k], field);
+        if (std::abs(v) > kMaxCoefficient) {
+          throw CliError(Status::kInvalidInput, fmt::format("{} = {:g} is beyond +-{:g}", field, v, kMaxCoefficient));
+        }
+        c(axis, static_cast<Eigen::Index>(k)) = v;
+      }
+    }
+    if (!seg.contains("duration_s")) throw CliError(Status::kInvalidInput, where + ": duration_s missing");
+    const double duration = Number(seg["duration_s"], where + ": duration_s");
+    if (!(duration > 0.0) || duration > kMaxSegmentDurationS) {
+      throw CliError(Status::kInvalidInput,
+                     fmt::format("{}: duration_s = {:g} must be > 0 and <= {:g} s", where, duration, kMaxSegmentDurationS));
+    }
+    total_s += duration;
+    if (total_s > kMaxTrajectoryDurationS) {
+      throw CliError(Status::kInvalidInput, fmt::format("the trajectory lasts more than {:g} s (segments 0..{})",
+                                                        kMaxTrajectoryDurationS, i));
+    }
+    std::string type = "pos";
+    if (seg.contains("type")) {
+      if (!seg["type"].is_string()) throw CliError(Status::kInvalidInput, where + ": type must be \"pos\" or \"att\"");
+      type = seg["type"].get<std::string>();
+    }
+    if (type != "pos" && type != "att") throw CliError(Status::kInvalidInput, where + ": type must be pos or att");
     std::optional<std::size_t> corridor;
-    if (seg.contains("corridor_index")) corridor = seg["corridor_index"].get<std::size_t>();
+    if (seg.contains("corridor_index")) {
+      if (!seg["corridor_index"].is_number_unsigned()) {
+        throw CliError(Status::kInvalidInput, where + ": corridor_index must be a non-negative integer");
+      }
+      corridor = seg["corridor_index"].get<std::size_t>();
+    }
     try {
-      trajectory.Append(PolynomialSegment(c, seg.at("duration_s").get<double>(),
+      trajectory.Append(PolynomialSegment(c, duration,
                                           type == "att" ? SegmentType::kAttitudeAware : SegmentType::kPositionOnly,
                                           corridor));
     } catch (const std::invalid_argument& e) {
-      throw CliError(Status::kInvalidInput, "segment " + std::to_string(i) + ": " + e.what());
+      throw CliError(Status::kInvalidInput, where + ": " + e.what());
     }
   }
   return trajectory;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 
 #include "cli_common.hpp"
 #include "needle/explore/explore.hpp"
@@ -74,7 +75,7 @@ Reference MakeReference(const FlyArgs& args, const Problem& problem) {
     r.source = "waypoints";
   } else {
     const PlannerOptions options = ResolvePlannerOptions(args.planner, problem);
-    PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide);
+    PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide, problem.body);
     State start, goal;
     start.position = s.start;
     goal.position = s.goal;
@@ -128,6 +129,14 @@ nlohmann::json FlightJson(const FlightResult& f, const ScenarioFlightOptions& o,
               {"rate_hz", o.flight.control_rate_hz},
               {"observer_time_constant_s", o.flight.disturbance_observer_time_constant_s},
               {"steps", f.log.size()}};
+  // Over the whole log, settle time included (tracking covers the reference's duration only).
+  double max_m = 0.0, max_time_s = 0.0;
+  for (const FlightSample& sample : f.log) {
+    const double e = (sample.position_m - sample.reference_position_m).norm();
+    if (e > max_m) max_m = e, max_time_s = sample.time_s;
+  }
+  j["deviation"] = {{"max_m", max_m}, {"max_time_s", max_time_s}, {"final_m", f.tracking.final_position_error_m}};
+  j["exit_code_judges"] = "reference verified, flown to the end without diverging, no contact (not tracking)";
   j["contacts"] = {{"count", f.contact_count},
                    {"first_time_s", f.first_contact_time_s ? nlohmann::json(*f.first_contact_time_s) : nlohmann::json(nullptr)},
                    {"max_penetration_m", f.max_penetration_m}};
@@ -184,7 +193,7 @@ void WriteHtml(const FlyArgs& args, const Problem& problem, const Reference& ref
   scene.body = problem.body;
   scene.start = problem.scenario.start;
   scene.goal = problem.scenario.goal;
-  scene.summary_json = summary.dump();
+  scene.summary_json = JsonText(summary);
   VizFlight flight;
   TrackingLog tracking;
   std::vector<double> solve_ms;
@@ -220,18 +229,33 @@ void WriteHtml(const FlyArgs& args, const Problem& problem, const Reference& ref
   spdlog::info("wrote {}", args.html_out);
 }
 
-// The end of both kinds of `needle fly`: the log and the page, then the verdict as the exit
-// code (the verifier on the reference, the flight, MuJoCo's contacts).
+// The end of both kinds of `needle fly`: the log and the page, then the summary (after the
+// files, so that a file that cannot be written gives the one error object instead), then the
+// verdict as the exit code. The exit code judges the verifier on the reference, the flight
+// reaching its end without diverging, and MuJoCo's contacts; not the tracking error, which
+// the summary reports (tracking, deviation).
 int FinishFly(const FlyArgs& args, const Problem& problem, const Reference& ref, const FlightResult& flight,
-              const VerifyResult& verify, const nlohmann::json& summary) {
+              const VerifyResult& verify, const nlohmann::json& summary, const std::function<void()>& print_human) {
   if (!args.log_path.empty()) {
     const WriteFlightCsvResult w = WriteFlightCsv(flight, args.log_path);
     if (w.status != Status::kSuccess) throw CliError(w.status, "--log: " + w.message);
     spdlog::info("wrote {} ({} rows)", args.log_path, w.rows);
   }
   if (!args.html_out.empty()) WriteHtml(args, problem, ref, flight, summary);
+  if (args.json) {
+    std::printf("%s\n", JsonText(summary).c_str());
+  } else {
+    print_human();
+  }
 
   if (!verify.ok()) spdlog::warn("the reference failed the independent verifier: {}", verify.message);
+  const double off_m = summary["deviation"]["final_m"].get<double>();
+  if (off_m > problem.body.bounding_radius()) {
+    spdlog::warn("the flight ends {:.2f} m off its reference, more than the body's bounding radius ({:.2f} m): "
+                 "the verifier's verdict on the reference does not cover where the body went (the exit code "
+                 "judges contacts, not tracking)",
+                 off_m, problem.body.bounding_radius());
+  }
   if (flight.status != Status::kSuccess) {
     spdlog::error("flight: {}", flight.message);
     return kExitUnsafe;
@@ -247,7 +271,7 @@ int FinishFly(const FlyArgs& args, const Problem& problem, const Reference& ref,
 // No reference to fly: the summary, and the failure's exit code.
 int ReportNoReference(const FlyArgs& args, const nlohmann::json& summary, const std::string& message, Status status) {
   if (args.json) {
-    std::printf("%s\n", summary.dump().c_str());
+    std::printf("%s\n", JsonText(summary).c_str());
   } else {
     std::printf("status      %s %s\n", summary["status"].get<std::string>().c_str(), message.c_str());
   }
@@ -307,9 +331,7 @@ int RunFlyUnknown(const FlyArgs& args, const Problem& problem, const ScenarioFli
   nlohmann::json plan_summary = PlanSummary(ref.plan, verify);
   plan_summary.update(summary);
   plan_summary.update(FlightJson(e.flight, flight, "replanned"));
-  if (args.json) {
-    std::printf("%s\n", plan_summary.dump().c_str());
-  } else {
+  const auto print_human = [&] {
     const nlohmann::json& x = plan_summary["explore"];
     std::printf("explore     sensing %.1f m%s, v_max %.2f m/s per axis, replan every %.2f s (commit %.2f s): "
                 "%zu of %zu replans succeeded, %zu late, %zu emergency stops; plan median %.1f ms, max %.1f ms; "
@@ -319,8 +341,14 @@ int RunFlyUnknown(const FlyArgs& args, const Problem& problem, const ScenarioFli
                 x["replans_attempted"].get<std::size_t>(), x["replans_late"].get<std::size_t>(), e.emergency_stops,
                 x["plan_ms_median"].get<double>(), x["plan_ms_max"].get<double>(), e.known_points, e.world_points);
     PrintHuman(plan_summary, e.flight);
+  };
+  const int code = FinishFly(args, problem, ref, e.flight, verify, plan_summary, print_human);
+  // Stopped short of the goal (no replan got through): a failed plan even when flown safely.
+  if (code == kExitOk && e.status != Status::kSuccess) {
+    spdlog::error("fly --unknown: {}", e.message);
+    return ExitCodeFor(e.status);
   }
-  return FinishFly(args, problem, ref, e.flight, verify, plan_summary);
+  return code;
 }
 
 int RunFly(const FlyArgs& args) {
@@ -340,12 +368,7 @@ int RunFly(const FlyArgs& args) {
   nlohmann::json summary = PlanSummary(ref.plan, verify);
   if (ref.source != "plan") summary["method"] = ref.source;
   summary.update(FlightJson(flight, options, ref.source));
-  if (args.json) {
-    std::printf("%s\n", summary.dump().c_str());
-  } else {
-    PrintHuman(summary, flight);
-  }
-  return FinishFly(args, problem, ref, flight, verify, summary);
+  return FinishFly(args, problem, ref, flight, verify, summary, [&] { PrintHuman(summary, flight); });
 }
 
 }  // namespace
@@ -353,7 +376,9 @@ int RunFly(const FlyArgs& args) {
 void RegisterFlyCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<FlyArgs>();
   CLI::App* fly = app.add_subcommand(
-      "fly", "Plan (or load) a trajectory and fly it closed loop: DF-MPC on a MuJoCo quadrotor simulation");
+      "fly", "Plan (or load) a trajectory and fly it closed loop: DF-MPC on a MuJoCo quadrotor simulation. "
+             "Exit 0 when the reference passes the verifier and is flown to its end without contact; the "
+             "tracking error is reported (tracking, deviation), not judged");
   AddProblemOptions(*fly, args->problem, "gap");
   AddPlannerOptions(*fly, args->planner);
   fly->add_flag("--json", args->json, "Print one JSON summary object on stdout");

@@ -47,7 +47,7 @@ void WriteHtml(const std::string& path, const std::string& title, const Problem&
   scene.body = problem.body;
   scene.start = problem.scenario.start;
   scene.goal = problem.scenario.goal;
-  scene.summary_json = summary.dump();
+  scene.summary_json = JsonText(summary);
   const HtmlReportResult r = WriteHtmlReport(scene, path, HtmlReportOptions{});
   if (r.status != Status::kSuccess) throw CliError(r.status, "--html: " + r.message);
   spdlog::info("wrote {}", path);
@@ -90,15 +90,17 @@ int RunPlan(const PlanArgs& args) {
   std::optional<VerifyResult> verify;
   if (plan.status == Status::kSuccess) verify = VerifyPlan(problem, plan.trajectory, plan.start_yaw_rad);
   const nlohmann::json summary = PlanSummary(plan, verify);
+  // The files first: a file that cannot be written is the error summary, the only object on
+  // stdout, not a second one after the plan's.
+  if (!args.trajectory_out.empty() && plan.status == Status::kSuccess) {
+    WriteTextFile(args.trajectory_out, JsonText(TrajectoryToJson(plan.trajectory, plan.start_yaw_rad), 1));
+  }
+  if (!args.html_out.empty()) WriteHtml(args.html_out, "needle plan " + s.name, problem, plan, summary);
   if (args.json) {
-    std::printf("%s\n", summary.dump().c_str());
+    std::printf("%s\n", JsonText(summary).c_str());
   } else {
     PrintHuman(summary);
   }
-  if (!args.trajectory_out.empty() && plan.status == Status::kSuccess) {
-    WriteTextFile(args.trajectory_out, TrajectoryToJson(plan.trajectory, plan.start_yaw_rad).dump(1));
-  }
-  if (!args.html_out.empty()) WriteHtml(args.html_out, "needle plan " + s.name, problem, plan, summary);
   if (plan.status != Status::kSuccess) return ExitCodeFor(plan.status);
   if (!verify->ok()) {
     spdlog::error("the planned trajectory failed the independent verifier: {}", verify->message);
@@ -140,21 +142,21 @@ int RunCorridor(const CorridorArgs& args) {
                             {"corridors", {{"pos", plan.corridor.corridor.count(SegmentType::kPositionOnly)},
                                            {"att", plan.corridor.corridor.count(SegmentType::kAttitudeAware)}}},
                             {"guide_points", plan.guide.path.size()}};
-  if (args.json) {
-    std::printf("%s\n", summary.dump().c_str());
-  } else {
-    std::printf("status     %s %s\n", summary["status"].get<std::string>().c_str(), plan.message.c_str());
-    std::printf("corridors  pos %zu  att %zu\n", summary["corridors"]["pos"].get<std::size_t>(),
-                summary["corridors"]["att"].get<std::size_t>());
-    std::printf("time (ms)  guide %.2f  corridor %.2f\n", plan.timing.guide_ms, plan.timing.corridor_ms);
-  }
-  if (!args.output.empty()) {
+  if (!args.output.empty()) {  // before the summary, as in RunPlan
     nlohmann::json full = summary;
     nlohmann::json guide = nlohmann::json::array();
     for (const auto& p : plan.guide.path) guide.push_back({p.x(), p.y(), p.z()});
     full["guide_path"] = guide;
     full["polytopes"] = CorridorJson(plan.corridor.corridor);
-    WriteTextFile(args.output, full.dump(1));
+    WriteTextFile(args.output, JsonText(full, 1));
+  }
+  if (args.json) {
+    std::printf("%s\n", JsonText(summary).c_str());
+  } else {
+    std::printf("status     %s %s\n", summary["status"].get<std::string>().c_str(), plan.message.c_str());
+    std::printf("corridors  pos %zu  att %zu\n", summary["corridors"]["pos"].get<std::size_t>(),
+                summary["corridors"]["att"].get<std::size_t>());
+    std::printf("time (ms)  guide %.2f  corridor %.2f\n", plan.timing.guide_ms, plan.timing.corridor_ms);
   }
   return ExitCodeFor(plan.status);
 }

@@ -30,7 +30,7 @@ int RunExport(const ExportArgs& args) {
                               {"goal", {s.goal.x(), s.goal.y(), s.goal.z()}},
                               {"bounds", {s.bounds.min().x(), s.bounds.min().y(), s.bounds.min().z(),
                                           s.bounds.max().x(), s.bounds.max().y(), s.bounds.max().z()}}};
-    std::printf("%s\n", j.dump().c_str());
+    std::printf("%s\n", JsonText(j).c_str());
   } else {
     std::printf("wrote %zu points of '%s' to %s\n", s.cloud.size(), s.name.c_str(), args.output.c_str());
     std::printf("plan it with: needle plan --map %s --start %g,%g,%g --goal %g,%g,%g --bounds %g,%g,%g,%g,%g,%g\n",

@@ -43,7 +43,7 @@ int RunVerify(const VerifyArgs& args) {
       {"max_jerk", v.max_jerk_mps3},
       {"max_tilt_deg", v.max_tilt_rad * 180.0 / std::numbers::pi}};
   if (args.json) {
-    std::printf("%s\n", j.dump().c_str());
+    std::printf("%s\n", JsonText(j).c_str());
   } else {
     std::printf("collision_free %s  min clearance %.4f m at t = %.3f s  limits_ok %s  (%zu samples)\n",
                 v.collision_free ? "yes" : "NO", v.min_clearance_m, v.min_clearance_time_s,

@@ -3,7 +3,10 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
+#include <cstring>
+#include <string>
 
 #include "cli_common.hpp"
 
@@ -25,8 +28,14 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : needle::cli::kExitInvalidInput;
+    const int code = app.exit(e);  // help and version (code 0) on stdout, errors on stderr
+    if (code == 0) return 0;
+    // Under --json stdout carries one JSON object, whatever went wrong.
+    if (std::any_of(argv + 1, argv + argc, [](const char* a) { return std::strcmp(a, "--json") == 0; })) {
+      const std::string message = needle::cli::ValidUtf8(e.what());
+      std::printf("%s\n", needle::cli::JsonText(needle::cli::ErrorSummary(needle::Status::kInvalidInput, message)).c_str());
+    }
+    return needle::cli::kExitInvalidInput;
   }
   return exit_code;
 }

@@ -15,6 +15,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -33,24 +34,48 @@ struct Field {
   std::variant<double T::*, int T::*, bool T::*, std::size_t T::*, std::optional<double> T::*> member;
 };
 
+// "key (line N)": where a node is in its file (the mark of a node parsed from the file itself).
+std::string At(const std::string& key, const YAML::Node& node) {
+  const YAML::Mark mark = node.Mark();
+  return mark.line >= 0 ? key + " (line " + std::to_string(mark.line + 1) + ")" : key;
+}
+
+// yaml-cpp keeps both entries of a key given twice (node[key] finds the first): an error here,
+// since either reading of the file would be a guess.
+void RejectDuplicate(std::vector<std::string>* seen, const std::string& name, const std::string& key,
+                     const YAML::Node& node) {
+  if (std::find(seen->begin(), seen->end(), name) != seen->end()) {
+    throw CliError(Status::kInvalidInput, At(key, node) + ": duplicate key");
+  }
+  seen->push_back(name);
+}
+
 double FiniteDouble(const YAML::Node& node, const std::string& key) {
-  const double value = node.as<double>();
-  if (!std::isfinite(value)) throw CliError(Status::kInvalidInput, key + ": must be finite");
+  if (!node.IsScalar()) throw CliError(Status::kInvalidInput, At(key, node) + ": expected a number");
+  double value = 0.0;
+  try {
+    value = node.as<double>();
+  } catch (const YAML::Exception&) {
+    throw CliError(Status::kInvalidInput, At(key, node) + ": expected a number, got '" + node.Scalar() + "'");
+  }
+  if (!std::isfinite(value)) throw CliError(Status::kInvalidInput, At(key, node) + ": must be finite");
   return value;
 }
 
 template <class T>
 void Apply(const YAML::Node& section, const std::string& prefix, const std::vector<Field<T>>& fields,
            T* options) {
-  if (!section.IsMap()) throw CliError(Status::kInvalidInput, prefix + ": must be a map");
+  if (!section.IsMap()) throw CliError(Status::kInvalidInput, At(prefix, section) + ": must be a map");
+  std::vector<std::string> seen;
   for (const auto& entry : section) {
     const std::string name = entry.first.as<std::string>();
     const std::string key = prefix + "." + name;
+    RejectDuplicate(&seen, name, key, entry.first);
     const Field<T>* field = nullptr;
     for (const auto& f : fields) {
       if (name == f.name) field = &f;
     }
-    if (field == nullptr) throw CliError(Status::kInvalidInput, key + ": unknown key");
+    if (field == nullptr) throw CliError(Status::kInvalidInput, At(key, entry.first) + ": unknown key");
     try {
       std::visit(
           [&](auto member) {
@@ -59,7 +84,7 @@ void Apply(const YAML::Node& section, const std::string& prefix, const std::vect
               options->*member = FiniteDouble(entry.second, key);
             } else if constexpr (std::is_same_v<Member, std::size_t>) {
               const long long value = entry.second.as<long long>();
-              if (value < 0) throw CliError(Status::kInvalidInput, key + ": must be >= 0");
+              if (value < 0) throw CliError(Status::kInvalidInput, At(key, entry.second) + ": must be >= 0");
               options->*member = static_cast<std::size_t>(value);
             } else {
               options->*member = entry.second.as<Member>();
@@ -67,7 +92,7 @@ void Apply(const YAML::Node& section, const std::string& prefix, const std::vect
           },
           field->member);
     } catch (const YAML::Exception& e) {
-      throw CliError(Status::kInvalidInput, key + ": " + e.what());
+      throw CliError(Status::kInvalidInput, At(key, entry.second) + ": " + e.msg);
     }
   }
 }
@@ -201,7 +226,7 @@ E ParseNamed(const YAML::Node& node, const std::string& key, const std::vector<s
     if (text == name) return value;
     known += (known.empty() ? "" : ", ") + std::string(name);
   }
-  throw CliError(Status::kInvalidInput, key + ": '" + text + "' is not one of " + known);
+  throw CliError(Status::kInvalidInput, At(key, node) + ": '" + text + "' is not one of " + known);
 }
 
 // `refine: true|false`, or a map: `enabled`, the two enumerations and any RefineFields() name.
@@ -212,11 +237,13 @@ void ApplyRefine(const YAML::Node& node, const std::string& prefix, PlannerOptio
     options->refine_enabled = node.as<bool>();
     return;
   }
-  if (!node.IsMap()) throw CliError(Status::kInvalidInput, prefix + ": must be a bool or a map");
+  if (!node.IsMap()) throw CliError(Status::kInvalidInput, At(prefix, node) + ": must be a bool or a map");
   YAML::Node fields(YAML::NodeType::Map);
+  std::vector<std::string> seen;
   for (const auto& entry : node) {
     const std::string name = entry.first.as<std::string>();
     const std::string key = prefix + "." + name;
+    RejectDuplicate(&seen, name, key, entry.first);
     if (name == "enabled") {
       options->refine_enabled = entry.second.as<bool>();
     } else if (name == "limit_policy") {
@@ -237,19 +264,16 @@ void ApplyRefine(const YAML::Node& node, const std::string& prefix, PlannerOptio
 
 }  // namespace
 
-void ApplyPlannerConfig(const std::string& yaml_text, const std::string& origin,
-                        PlannerOptions* options) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw CliError(Status::kInvalidInput, origin + ": " + e.what());
-  }
+namespace {
+
+void ApplyPlannerNode(const YAML::Node& root, const std::string& origin, PlannerOptions* options) {
   if (root.IsNull()) return;
-  if (!root.IsMap()) throw CliError(Status::kInvalidInput, origin + ": planner section must be a map");
+  if (!root.IsMap()) throw CliError(Status::kInvalidInput, At(origin + ": planner", root) + ": must be a map");
+  std::vector<std::string> seen;
   for (const auto& entry : root) {
     const std::string key = entry.first.as<std::string>();
     const std::string where = origin + ": planner." + key;
+    RejectDuplicate(&seen, key, where, entry.first);
     try {
       if (key == "search") {
         Apply(entry.second, origin + ": planner.search", SearchFields(), &options->search);
@@ -273,12 +297,42 @@ void ApplyPlannerConfig(const std::string& yaml_text, const std::string& origin,
         flat[key] = entry.second;
         Apply(flat, origin + ": planner", SearchFields(), &options->search);
       } else {
-        throw CliError(Status::kInvalidInput, where + ": unknown key");
+        throw CliError(Status::kInvalidInput, At(where, entry.first) + ": unknown key");
       }
     } catch (const YAML::Exception& e) {
-      throw CliError(Status::kInvalidInput, where + ": " + e.what());
+      throw CliError(Status::kInvalidInput, At(where, entry.second) + ": " + e.msg);
     }
   }
+}
+
+YAML::Node LoadYaml(const std::string& text, const std::string& origin) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw CliError(Status::kInvalidInput, origin + ":" + std::to_string(e.mark.line + 1) + ":" +
+                                              std::to_string(e.mark.column + 1) + ": malformed YAML: " + e.msg);
+  } catch (const YAML::Exception& e) {
+    throw CliError(Status::kInvalidInput, origin + ": " + e.what());
+  }
+}
+
+}  // namespace
+
+void ApplyPlannerConfig(const std::string& yaml_text, const std::string& origin,
+                        PlannerOptions* options) {
+  ApplyPlannerNode(LoadYaml(yaml_text, origin), origin, options);
+}
+
+void ApplyPlannerConfigFile(const std::string& file_text, const std::string& file, bool planner_required,
+                            PlannerOptions* options) {
+  const YAML::Node root = LoadYaml(file_text, file);
+  if (!root.IsMap() || (planner_required && !root["planner"])) {
+    throw CliError(Status::kInvalidInput, file + ": needs a top-level 'planner' map");
+  }
+  std::size_t planners = 0;
+  for (const auto& entry : root) planners += entry.first.as<std::string>() == "planner";
+  if (planners > 1) throw CliError(Status::kInvalidInput, file + ": planner: duplicate key");
+  if (root["planner"]) ApplyPlannerNode(root["planner"], file, options);
 }
 
 }  // namespace needle::cli

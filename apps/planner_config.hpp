@@ -11,4 +11,10 @@ namespace needle::cli {
 void ApplyPlannerConfig(const std::string& yaml_text, const std::string& origin,
                         PlannerOptions* options);
 
+// The same for the `planner` map of a whole file (a --planner-config file, or a scenario file,
+// where it is optional): messages give the key's line in that file. Keys given twice are
+// errors too.
+void ApplyPlannerConfigFile(const std::string& file_text, const std::string& file, bool planner_required,
+                            PlannerOptions* options);
+
 }  // namespace needle::cli

@@ -2,53 +2,20 @@
 // non-zero exit, never a crash; the JSON contract holds its field names.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <string>
+
+#include "cli/run_needle.hpp"
 
 namespace {
 
-struct RunResult {
-  int exit_code = -1;
-  std::string out;  // stdout
-  std::string err;  // stderr
-};
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-RunResult RunNeedle(const std::string& args) {
-  // CTest runs the cases in parallel processes: every file name carries the process id.
-  const auto dir = std::filesystem::temp_directory_path();
-  const std::string tag = std::to_string(getpid());
-  const std::string out_path = (dir / ("needle_cli_test_out_" + tag + ".txt")).string();
-  const std::string err_path = (dir / ("needle_cli_test_err_" + tag + ".txt")).string();
-  const std::string cmd = std::string(NEEDLE_BINARY_DIR) + "/needle " + args + " >" + out_path + " 2>" + err_path +
-                          " </dev/null";
-  const int status = std::system(cmd.c_str());
-  RunResult r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  r.out = Slurp(out_path);
-  r.err = Slurp(err_path);
-  return r;
-}
-
-std::string TempFile(const std::string& name, const std::string& content) {
-  const auto path = std::filesystem::temp_directory_path() / (std::to_string(getpid()) + "_" + name);
-  std::ofstream(path) << content;
-  return path.string();
-}
-
-constexpr int kExitPlanningFailed = 1;
-constexpr int kExitInvalidInput = 2;
-constexpr int kExitUnsafe = 3;  // the verifier rejected the trajectory
+using needle::test::kExitInvalidInput;
+using needle::test::kExitPlanningFailed;
+using needle::test::kExitUnsafe;
+using needle::test::RunNeedle;
+using needle::test::RunResult;
+using needle::test::TempFile;
 
 TEST(Cli, HelpAndVersion) {
   EXPECT_EQ(RunNeedle("--help").exit_code, 0);
