@@ -9,6 +9,18 @@
 
 namespace needle::testing_support {
 
+// The guide's and the corridor's budgets raised to a minute, so that they end by their own
+// logic and not by the machine's load (a sanitizer build runs ~3x slower; the corridor's
+// 200 ms default is within reach of the office on a loaded machine). The search's budget
+// stays the test's own: its share between the bounded and the unbounded search is part of
+// what some tests check.
+inline constexpr double kLoadIndependentStageBudgetMs = 60000.0;
+inline PlannerOptions WithLoadIndependentGuideAndCorridor(PlannerOptions options) {
+  options.guide.time_budget_ms = kLoadIndependentStageBudgetMs;
+  options.corridor.time_budget_ms = kLoadIndependentStageBudgetMs;
+  return options;
+}
+
 struct Planned {
   Scenario scenario;
   PlanResult plan;

@@ -1,7 +1,8 @@
 #pragma once
 // Counts heap allocations of the whole test binary: allocation_counter_test.cpp replaces
-// glibc's malloc family (forwarding to __libc_*), which Eigen, operator new and the
-// standard containers all go through. Read the count before and after a call.
+// glibc's malloc family (forwarding to __libc_*), or under AddressSanitizer hooks into its
+// allocator; Eigen, operator new and the standard containers all go through malloc. Read the
+// count before and after a call.
 #include <cstdint>
 
 namespace needle::test {

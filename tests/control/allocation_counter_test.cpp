@@ -1,6 +1,7 @@
 // Replacement of the malloc family (glibc manual, "Replacing malloc": malloc, free, calloc
-// and realloc, plus the aligned variants), counting every allocation. The counter is a
-// process-wide atomic: test-only state, never used by the library.
+// and realloc, plus the aligned variants), counting every allocation; under AddressSanitizer
+// the sanitizer allocator's hooks count instead. The counter is a process-wide atomic:
+// test-only state, never used by the library.
 #include "control/allocation_counter.hpp"
 
 #include <gtest/gtest.h>
@@ -11,16 +12,34 @@
 #include <cstddef>
 #include <vector>
 
+#if defined(__SANITIZE_ADDRESS__)
+#define NEEDLE_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define NEEDLE_UNDER_ASAN 1
+#endif
+#endif
+
+namespace {
+std::atomic<std::uint64_t> g_allocations{0};
+}
+
+#if defined(NEEDLE_UNDER_ASAN)
+// Under AddressSanitizer malloc is the sanitizer's and must stay so (a replacement would hand
+// it memory it did not allocate): its allocator calls these hooks on every allocation.
+#include <sanitizer/allocator_interface.h>
+namespace {
+void OnMalloc(const volatile void*, std::size_t) { g_allocations.fetch_add(1, std::memory_order_relaxed); }
+void OnFree(const volatile void*) {}
+[[maybe_unused]] const int g_hooks_installed = __sanitizer_install_malloc_and_free_hooks(OnMalloc, OnFree);
+}  // namespace
+#else
 extern "C" {
 void* __libc_malloc(std::size_t size);
 void* __libc_calloc(std::size_t count, std::size_t size);
 void* __libc_realloc(void* pointer, std::size_t size);
 void* __libc_memalign(std::size_t alignment, std::size_t size);
 void __libc_free(void* pointer);
-}
-
-namespace {
-std::atomic<std::uint64_t> g_allocations{0};
 }
 
 extern "C" {
@@ -53,6 +72,7 @@ int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
 }
 void free(void* pointer) { __libc_free(pointer); }
 }
+#endif
 
 namespace needle::test {
 std::uint64_t AllocationCount() { return g_allocations.load(std::memory_order_relaxed); }

@@ -129,6 +129,7 @@ TEST(ClosedLoopTest, DisturbanceObserverCutsTrackingErrorInStillAirAndWind) {
 TEST(ClosedLoopTest, PlannedForestFliesWithoutContact) {
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
   options.search.time_budget_ms = 5000.0;  // independent of the machine's load
+  options = testing_support::WithLoadIndependentGuideAndCorridor(options);
   for (unsigned seed = 1; seed <= 5; ++seed) {
     ScenarioParameters p;
     p.seed = seed;

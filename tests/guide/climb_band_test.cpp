@@ -96,7 +96,8 @@ std::vector<double> CostToGo(const VoxelGrid& grid, const Eigen::Vector3i& goal)
   dist[index(goal)] = 0.0;
   open.push({0.0, index(goal)});
   while (!open.empty()) {
-    const auto [d, i] = open.top();
+    const double d = open.top().first;  // not a structured binding: the lambda below uses d
+    const int i = open.top().second;
     open.pop();
     if (d > dist[i]) continue;
     const Eigen::Vector3i v(i % n.x(), (i / n.x()) % n.y(), i / (n.x() * n.y()));

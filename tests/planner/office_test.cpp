@@ -53,6 +53,7 @@ TEST(Office, PlansAVerifiedTrajectoryWithTheShippedSettings) {
   constexpr std::size_t kMaxExpansions = 15000;
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
   options.search.time_budget_ms = kLoadIndependentBudgetMs;
+  options = testing_support::WithLoadIndependentGuideAndCorridor(options);
   const testing_support::Planned r = testing_support::PlanScenario("office", {}, options);
   ASSERT_EQ(r.plan.status, Status::kSuccess) << r.plan.message;
   EXPECT_TRUE(r.verify.ok()) << r.verify.message << " clearance " << r.verify.min_clearance_m;
@@ -73,6 +74,7 @@ TEST(Office, NarrowDoorsAreAvoidedByTheRetryGuide) {
   seed5.seed = 5;
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
   options.search.time_budget_ms = kLoadIndependentBudgetMs;
+  options = testing_support::WithLoadIndependentGuideAndCorridor(options);
   const testing_support::Planned r = testing_support::PlanScenario("office", seed5, options);
   ASSERT_EQ(r.plan.status, Status::kSuccess) << r.plan.message;
   EXPECT_TRUE(r.verify.ok()) << r.verify.message << " clearance " << r.verify.min_clearance_m;

@@ -120,6 +120,7 @@ TEST_P(WindowAngles, PlannedVerifiedAndRolled) {
   p.window_angle_deg = GetParam();
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
   options.search.time_budget_ms = 10000.0;
+  options = testing_support::WithLoadIndependentGuideAndCorridor(options);
   const Planned r = PlanScenario("window", p, options);
   EXPECT_GE(r.plan.corridor.corridor.count(SegmentType::kAttitudeAware), 1u);
   ASSERT_EQ(r.plan.status, Status::kSuccess) << r.plan.message;
@@ -134,6 +135,7 @@ TEST(Planner, ForestSeedsAreVerified) {
   // A generous search budget so that the outcome does not depend on the machine's load.
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
   options.search.time_budget_ms = 5000.0;
+  options = testing_support::WithLoadIndependentGuideAndCorridor(options);
   int success = 0;
   for (int seed = 1; seed <= 5; ++seed) {
     ScenarioParameters p;
@@ -155,6 +157,7 @@ TEST(Planner, ForestSeedsAreVerified) {
 TEST(Planner, AMovingStartIsPlannedFromItsVelocityAndAcceleration) {
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
   options.search.time_budget_ms = 5000.0;
+  options = testing_support::WithLoadIndependentGuideAndCorridor(options);
   ScenarioParameters p;
   p.seed = 1;
   const Scenario s = GenerateScenario("forest", p);
@@ -194,6 +197,7 @@ TEST(Planner, AMovingStartIsPlannedFromItsVelocityAndAcceleration) {
 TEST(Planner, StrictPosChecksGiveOnlyPositionOnlySegmentsInTheForest) {
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
   options.search.time_budget_ms = 5000.0;  // independent of the machine's load
+  options = testing_support::WithLoadIndependentGuideAndCorridor(options);
   ScenarioParameters p;
   p.seed = 20;  // a seed the strict search plans (8 of seeds 1..20 within 1 s)
   const Planned fallback = PlanScenario("forest", p, options);
@@ -240,6 +244,7 @@ double LargestPrimitiveStep(const Trajectory& searched) {
 // Forest seed 2 with the given options (a budget independent of the machine's load).
 Planned PlanForestSeed2(PlannerOptions options) {
   options.search.time_budget_ms = 5000.0;
+  options = testing_support::WithLoadIndependentGuideAndCorridor(options);
   ScenarioParameters p;
   p.seed = 2;
   return PlanScenario("forest", p, options);
@@ -332,6 +337,7 @@ TEST(Planner, BaseARunsThroughTheSameFacade) {
   p.gap_width_m = 0.80;
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kBaseA);
   options.search.time_budget_ms = 5000.0;
+  options = testing_support::WithLoadIndependentGuideAndCorridor(options);
   const Planned r = PlanScenario("gap", p, options);
   EXPECT_EQ(r.plan.method, PlannerMethod::kBaseA);
   EXPECT_EQ(r.plan.corridor.corridor.polytopes.size(), 0u);  // no corridor, no hierarchy

@@ -2,24 +2,9 @@
 // query allocates only for its result (the trajectory), never per expansion.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
+#include "common/counting_operator_new.hpp"
 #include "needle/search/kinodynamic_search.hpp"
 #include "slot_scene.hpp"
-
-namespace {
-std::atomic<std::size_t> g_allocations{0};  // test-only instrumentation
-}  // namespace
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace needle {
 namespace {
@@ -38,10 +23,10 @@ TEST(SearchWorkspace, NoAllocationPerExpansionAfterWarmUp) {
   const SearchResult warm = SearchHierarchical(scene.corridor, start, goal, BodyShape(),
                                                VehicleLimits(), options, &workspace);
   ASSERT_EQ(warm.status, Status::kSuccess);
-  const std::size_t before = g_allocations.load();
+  const std::uint64_t before = test::OperatorNewCount();
   const SearchResult r = SearchHierarchical(scene.corridor, start, goal, BodyShape(),
                                             VehicleLimits(), options, &workspace);
-  const std::size_t allocations = g_allocations.load() - before;
+  const std::uint64_t allocations = test::OperatorNewCount() - before;
   ASSERT_EQ(r.status, Status::kSuccess);
   // The result: one vector of segments plus one coefficient matrix per segment, and a
   // few for the validator; nothing that scales with the expansions.
@@ -59,10 +44,10 @@ TEST(SearchWorkspace, NoAllocationPerExpansionAfterWarmUp) {
   ASSERT_EQ(SearchBaseA(map, start, goal, BodyShape(), VehicleLimits(), BaseAOptions(), &base_ws)
                 .status,
             Status::kSuccess);
-  const std::size_t before_a = g_allocations.load();
+  const std::uint64_t before_a = test::OperatorNewCount();
   const SearchResult a =
       SearchBaseA(map, start, goal, BodyShape(), VehicleLimits(), BaseAOptions(), &base_ws);
-  const std::size_t allocations_a = g_allocations.load() - before_a;
+  const std::uint64_t allocations_a = test::OperatorNewCount() - before_a;
   ASSERT_EQ(a.status, Status::kSuccess);
   EXPECT_LE(allocations_a, a.trajectory.size() + 8) << "expanded " << a.stats.nodes_expanded;
 }

@@ -1,29 +1,14 @@
 // The simulation loop allocates nothing once warmed up (style rule: hot loops do not
-// allocate). Counts every operator new in this binary while the flag is raised.
+// allocate). Counts every operator new of this binary (common/counting_operator_new.hpp).
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
 #include <memory>
-#include <new>
 #include <vector>
 
+#include "common/counting_operator_new.hpp"
 #include "needle/sim/flat_input_replay.hpp"
 #include "needle/sim/quadrotor_sim.hpp"
 #include "sim/sim_test_util.hpp"
-
-namespace {
-std::atomic<bool> counting{false};
-std::atomic<long> allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace needle {
 namespace {
@@ -49,16 +34,12 @@ TEST(QuadrotorSimAllocation, StepAllocatesNothingAfterWarmUp) {
   sim.Reset(replay.TrimStateAt(0.0), replay.YawRateAt(0.0));
   for (int k = 0; k < 100; ++k) sim.Step(commands[k], 0.01);
   // The counter works: one allocation is seen.
-  allocations = 0;
-  counting = true;
+  std::uint64_t before = test::OperatorNewCount();
   auto probe = std::make_unique<std::vector<int>>(10);
-  counting = false;
-  EXPECT_GE(allocations.load(), 1);
-  allocations = 0;
-  counting = true;
+  EXPECT_GE(test::OperatorNewCount() - before, 1u);
+  before = test::OperatorNewCount();
   for (int k = 100; k < 600; ++k) sim.Step(commands[k], 0.01);
-  counting = false;
-  EXPECT_EQ(allocations.load(), 0);
+  EXPECT_EQ(test::OperatorNewCount() - before, 0u);
   EXPECT_GT(sim.result().rate_loop_ticks, 5000);
   EXPECT_GT(sim.result().contact_count, 0u);
 }
