@@ -34,7 +34,9 @@ CloudVoxels VoxelizeCloud(const std::vector<Eigen::Vector3d>& points, const Eige
   for (int z = 0; z < dims.z(); ++z)
     for (int y = 0; y < dims.y(); ++y)
       for (int x = 0; x < dims.x(); ++x, ++k) {
-        if (cells[k]) out.centers.push_back(grid.ToCenter({x, y, z}));
+        // Clamped into the bounds: the last layer of bounds that are not a whole number of
+        // voxels sticks out, and ObstacleMap keeps a point outside its bounds off its grid.
+        if (cells[k]) out.centers.push_back(grid.ToCenter({x, y, z}).cwiseMax(bounds.min()).cwiseMin(bounds.max()));
       }
   return out;
 }

@@ -126,7 +126,12 @@ Scenario Forest(const ScenarioParameters& p) {
   const int max_tries = kPlacementTriesPerObstacle * std::max(1, p.forest_obstacles);
   for (int tries = 0; placed < p.forest_obstacles && tries < max_tries; ++tries) {
     GroundTruth candidate;
-    const Eigen::Vector2d xy(Uniform(rng, 0.0, kForestLengthM), Uniform(rng, 0.0, kForestWidthM));
+    // One draw per statement, y first: a call's arguments are evaluated in an unspecified
+    // order (GCC right to left, clang left to right), and the forest must not depend on the
+    // compiler. y first is the order the GCC builds always had.
+    const double y = Uniform(rng, 0.0, kForestWidthM);
+    const double x = Uniform(rng, 0.0, kForestLengthM);
+    const Eigen::Vector2d xy(x, y);
     if (Uniform(rng, 0.0, 1.0) < kRingFraction) {
       const double yaw = Uniform(rng, -kRingMaxYawRad, kRingMaxYawRad);
       const double hole = Uniform(rng, kRingMinHoleM, kRingMaxHoleM);
@@ -374,8 +379,8 @@ Scenario Office(const ScenarioParameters& p) {
       const bool along_x = UniformInt(rng, 0, 1) == 0;
       const Eigen::Vector2d half = along_x ? Eigen::Vector2d(0.5 * len, 0.5 * depth) : Eigen::Vector2d(0.5 * depth, 0.5 * len);
       if ((area.sizes() - 2.0 * half).minCoeff() <= 0.0) break;
-      const Eigen::Vector2d c(Uniform(rng, area.min().x() + half.x(), area.max().x() - half.x()),
-                              Uniform(rng, area.min().y() + half.y(), area.max().y() - half.y()));
+      const double cy = Uniform(rng, area.min().y() + half.y(), area.max().y() - half.y());  // y first, as above
+      const Eigen::Vector2d c(Uniform(rng, area.min().x() + half.x(), area.max().x() - half.x()), cy);
       const Eigen::AlignedBox2d f(c - half, c + half);
       if (!free_of(f, kFurnitureGapM)) continue;
       items.push_back(f);
@@ -458,8 +463,8 @@ Scenario Aggressive(const ScenarioParameters& p) {
   int placed = 0;
   for (int tries = 0; placed < kAggressiveObstacles && tries < kPlacementTriesPerObstacle * kAggressiveObstacles; ++tries) {
     GroundTruth candidate;
-    const Eigen::Vector2d xy(Uniform(rng, -kAggressiveHalfWidthM, kAggressiveHalfWidthM),
-                             Uniform(rng, kAggressiveMinY, kAggressiveMaxY));
+    const double y = Uniform(rng, kAggressiveMinY, kAggressiveMaxY);  // y first, as in the forest
+    const Eigen::Vector2d xy(Uniform(rng, -kAggressiveHalfWidthM, kAggressiveHalfWidthM), y);
     if (Uniform(rng, 0.0, 1.0) < kAggressivePillarFraction) {
       GroundTruthCylinder c;
       c.center_xy = xy;
@@ -467,8 +472,8 @@ Scenario Aggressive(const ScenarioParameters& p) {
       c.height = kAggressiveHeightM;
       candidate.cylinders.push_back(c);
     } else {
-      const Eigen::Vector2d half(Uniform(rng, kAggressiveBoxMinHalfM, kAggressiveBoxMaxHalfM),
-                                 Uniform(rng, kAggressiveBoxMinHalfM, kAggressiveBoxMaxHalfM));
+      const double half_y = Uniform(rng, kAggressiveBoxMinHalfM, kAggressiveBoxMaxHalfM);  // y first
+      const Eigen::Vector2d half(Uniform(rng, kAggressiveBoxMinHalfM, kAggressiveBoxMaxHalfM), half_y);
       const double height = Uniform(rng, kAggressiveBoxMinHeightM, kAggressiveBoxMaxHeightM);
       const double yaw = Uniform(rng, -kPi, kPi);
       candidate.boxes.push_back(RotatedBox(Eigen::Vector3d(xy.x(), xy.y(), 0.5 * height),

@@ -126,10 +126,11 @@ std::vector<Eigen::Vector3d> SampleGroundTruth(const GroundTruth& gt,
       for (int x = 0; x < n.x(); ++x) {
         const Eigen::Vector3i idx(x, y, z);
         if (!grid.Occupied(idx)) continue;
-        // The last voxel layer may stick out of bounds that are not a whole number of voxels;
-        // ObstacleMap drops points outside its bounds, so they are not sampled either.
-        const Eigen::Vector3d centre = grid.ToCenter(idx);
-        if (bounds.contains(centre)) cloud.push_back(centre);
+        // The last voxel layer sticks out of bounds that are not a whole number of voxels, and
+        // ObstacleMap keeps out of its grid a point outside its bounds: such a voxel's point is
+        // its centre clamped into the bounds, which still lies in the voxel (dropping it left
+        // the part of the obstacle inside the bounds out of the map).
+        cloud.push_back(grid.ToCenter(idx).cwiseMax(bounds.min()).cwiseMin(bounds.max()));
       }
     }
   }

@@ -190,8 +190,15 @@ TEST(ObstacleMap, SurfacePointsInBoxDropsExactlyTheInteriorVoxels) {
   std::uniform_int_distribution<int> corner_x(-2, 18), corner_y(-2, 13), corner_z(-2, 8), size(1, 6);
   std::vector<Eigen::Vector3d> pts;
   for (int block = 0; block < 12; ++block) {
-    const Eigen::Vector3i c(corner_x(rng), corner_y(rng), corner_z(rng));
-    const Eigen::Vector3i n(size(rng), size(rng), size(rng));
+    // One draw per statement: the order of a call's arguments is unspecified (GCC draws z
+    // first, clang x), and the blocks must be the same whichever compiler built the test.
+    Eigen::Vector3i c, n;
+    c.z() = corner_z(rng);
+    c.y() = corner_y(rng);
+    c.x() = corner_x(rng);
+    n.z() = size(rng);
+    n.y() = size(rng);
+    n.x() = size(rng);
     for (int i = 0; i < n.x(); ++i) {
       for (int j = 0; j < n.y(); ++j) {
         for (int k = 0; k < n.z(); ++k) {

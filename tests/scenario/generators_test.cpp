@@ -127,9 +127,14 @@ TEST(Generators, CloudPointsAreDistinctVoxelCentresTouchingPrimitives) {
     std::uniform_int_distribution<std::size_t> pick(0, s.cloud.size() - 1);
     for (int t = 0; t < 3000; ++t) {
       const Eigen::Vector3d& p = s.cloud[pick(rng)];
-      const Eigen::Vector3d cell = (p - s.bounds.min()) / s.resolution_m - Eigen::Vector3d::Constant(0.5);
-      ASSERT_LT((cell - cell.array().round().matrix()).cwiseAbs().maxCoeff(), 1e-9) << s.name;
-      EXPECT_EQ(map.occupancy().ToCenter(map.occupancy().ToIndex(p)), p) << s.name;
+      // A voxel centre, or for the last layer of bounds that are not a whole number of voxels
+      // the centre clamped into the bounds.
+      const Eigen::Vector3d centre = map.occupancy().ToCenter(map.occupancy().ToIndex(p));
+      EXPECT_EQ(centre.cwiseMax(s.bounds.min()).cwiseMin(s.bounds.max()), p) << s.name;
+      if (s.bounds.contains(centre)) {
+        const Eigen::Vector3d cell = (p - s.bounds.min()) / s.resolution_m - Eigen::Vector3d::Constant(0.5);
+        ASSERT_LT((cell - cell.array().round().matrix()).cwiseAbs().maxCoeff(), 1e-9) << s.name;
+      }
       ASSERT_LE(DistanceToGroundTruth(s.ground_truth, p), kHalfSqrt3 * s.resolution_m + 1e-9) << s.name;
     }
   }

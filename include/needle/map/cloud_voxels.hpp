@@ -12,7 +12,9 @@
 namespace needle {
 
 struct CloudVoxels {
-  std::vector<Eigen::Vector3d> centers;  // one per occupied voxel, in voxel order (x fastest)
+  // One per occupied voxel, in voxel order (x fastest): its centre, clamped into the bounds
+  // (the last layer of bounds that are not a whole number of voxels sticks out of them).
+  std::vector<Eigen::Vector3d> centers;
   std::size_t input_points = 0;
   std::size_t outside_bounds = 0;  // dropped: their voxel is not in the grid of the bounds
   std::size_t duplicates = 0;      // dropped: their voxel already holds a point

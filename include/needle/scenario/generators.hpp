@@ -80,8 +80,9 @@ bool IntersectsVoxel(const GroundTruthCylinder& cylinder, const Eigen::AlignedBo
 
 // The obstacle cloud of a ground truth: the centres of the voxels (grid origin bounds.min(),
 // edge resolution_m, as in VoxelGrid) that some primitive intersects, in grid order (x fastest,
-// then y, then z). Only voxel centres inside the bounds are sampled. Throws std::invalid_argument for
-// bad bounds or resolution (as VoxelGrid does).
+// then y, then z). A voxel of the last layer of bounds that are not a whole number of voxels
+// sticks out of them: its point is its centre clamped into the bounds. Throws
+// std::invalid_argument for bad bounds or resolution (as VoxelGrid does).
 std::vector<Eigen::Vector3d> SampleGroundTruth(const GroundTruth& ground_truth,
                                                const Eigen::AlignedBox3d& bounds,
                                                double resolution_m);
