@@ -40,6 +40,12 @@ std::string At(const std::string& key, const YAML::Node& node) {
   return mark.line >= 0 ? key + " (line " + std::to_string(mark.line + 1) + ")" : key;
 }
 
+// A key that is a map or a list ({a: 1}: 2) has no name to look up: an error at its line.
+std::string KeyName(const YAML::Node& key, const std::string& where) {
+  if (!key.IsScalar()) throw CliError(Status::kInvalidInput, At(where, key) + ": a key must be a plain name");
+  return key.Scalar();
+}
+
 // yaml-cpp keeps both entries of a key given twice (node[key] finds the first): an error here,
 // since either reading of the file would be a guess.
 void RejectDuplicate(std::vector<std::string>* seen, const std::string& name, const std::string& key,
@@ -68,7 +74,7 @@ void Apply(const YAML::Node& section, const std::string& prefix, const std::vect
   if (!section.IsMap()) throw CliError(Status::kInvalidInput, At(prefix, section) + ": must be a map");
   std::vector<std::string> seen;
   for (const auto& entry : section) {
-    const std::string name = entry.first.as<std::string>();
+    const std::string name = KeyName(entry.first, prefix);
     const std::string key = prefix + "." + name;
     RejectDuplicate(&seen, name, key, entry.first);
     const Field<T>* field = nullptr;
@@ -241,7 +247,7 @@ void ApplyRefine(const YAML::Node& node, const std::string& prefix, PlannerOptio
   YAML::Node fields(YAML::NodeType::Map);
   std::vector<std::string> seen;
   for (const auto& entry : node) {
-    const std::string name = entry.first.as<std::string>();
+    const std::string name = KeyName(entry.first, prefix);
     const std::string key = prefix + "." + name;
     RejectDuplicate(&seen, name, key, entry.first);
     if (name == "enabled") {
@@ -271,7 +277,7 @@ void ApplyPlannerNode(const YAML::Node& root, const std::string& origin, Planner
   if (!root.IsMap()) throw CliError(Status::kInvalidInput, At(origin + ": planner", root) + ": must be a map");
   std::vector<std::string> seen;
   for (const auto& entry : root) {
-    const std::string key = entry.first.as<std::string>();
+    const std::string key = KeyName(entry.first, origin + ": planner");
     const std::string where = origin + ": planner." + key;
     RejectDuplicate(&seen, key, where, entry.first);
     try {
@@ -330,7 +336,7 @@ void ApplyPlannerConfigFile(const std::string& file_text, const std::string& fil
     throw CliError(Status::kInvalidInput, file + ": needs a top-level 'planner' map");
   }
   std::size_t planners = 0;
-  for (const auto& entry : root) planners += entry.first.as<std::string>() == "planner";
+  for (const auto& entry : root) planners += KeyName(entry.first, file) == "planner";
   if (planners > 1) throw CliError(Status::kInvalidInput, file + ": planner: duplicate key");
   if (root["planner"]) ApplyPlannerNode(root["planner"], file, options);
 }

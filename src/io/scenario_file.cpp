@@ -30,6 +30,7 @@ class Checker {
     if (!node.IsMap()) Fail(key, node, "expected a mapping");
     std::vector<std::string> seen;
     for (const auto& kv : node) {
+      if (!kv.first.IsScalar()) Fail(key.empty() ? "<top level>" : key, kv.first, "a key must be a plain name");
       const std::string name = kv.first.as<std::string>();
       // yaml-cpp keeps both entries of a key given twice and node[key] finds the first: which
       // one was meant is a guess, so it is an error.

@@ -90,7 +90,11 @@ class MapReader {
   void Finish() const {
     std::vector<std::string> seen;
     for (const auto& entry : node_) {
-      const std::string name = entry.first.as<std::string>();
+      if (!entry.first.IsScalar()) {
+        throw std::runtime_error("vehicle file: a key of '" + (path_.empty() ? "<root>" : path_) +
+                                 "' is not a plain name" + Line(entry.first));
+      }
+      const std::string name = entry.first.Scalar();
       bool found = false;
       for (const auto& k : known_) found = found || (k == name);
       if (!found) throw std::runtime_error("vehicle file: unknown key '" + Key(name) + "'" + Line(entry.first));

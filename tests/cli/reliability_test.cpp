@@ -358,6 +358,20 @@ TEST(Reliability, DuplicateYamlKeysAreErrorsNamingKeyAndLine) {
   EXPECT_TRUE(Contains(OneObject(r)["message"], "duplicate key 'mass_kg'")) << r.out;
 }
 
+// Found by fuzzing: a key that is a list or a map escaped the readers as yaml-cpp's own
+// conversion error, naming no key.
+TEST(Reliability, YamlKeysThatAreNotNamesAreErrorsWithTheLine) {
+  const std::string scenario =
+      TempFile("seq_key.yaml", "name: a\ngenerator: {name: gap}\nlimits: {[1, 2]: 3}\n");
+  RunResult r = RunNeedle("plan " + scenario + " --json");
+  EXPECT_EQ(r.exit_code, kExitInvalidInput);
+  EXPECT_TRUE(Contains(OneObject(r)["message"], "limits (line 3): a key must be a plain name")) << r.out;
+  const std::string config = TempFile("seq_key_planner.yaml", "planner:\n  search:\n    {a: 1}: 2\n");
+  r = RunNeedle("plan gap --planner-config " + config + " --json");
+  EXPECT_EQ(r.exit_code, kExitInvalidInput);
+  EXPECT_TRUE(Contains(OneObject(r)["message"], "planner.search (line 3): a key must be a plain name")) << r.out;
+}
+
 TEST(Reliability, PlannerConfigErrorsNameTheLineInTheFile) {
   const std::string config =
       TempFile("line_planner.yaml", "# comment\nplanner:\n  corridor: {d_safe_m: 0.4}\n  search:\n"

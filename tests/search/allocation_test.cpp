@@ -19,6 +19,7 @@ TEST(SearchWorkspace, NoAllocationPerExpansionAfterWarmUp) {
   SearchOptions options;
   options.primitive_duration_s = 0.1;
   options.heuristic_weight = 2.0;
+  options.time_budget_ms = 60000.0;  // ends by plan, not by the machine's speed
   SearchWorkspace workspace;
   const SearchResult warm = SearchHierarchical(scene.corridor, start, goal, BodyShape(),
                                                VehicleLimits(), options, &workspace);
@@ -41,12 +42,11 @@ TEST(SearchWorkspace, NoAllocationPerExpansionAfterWarmUp) {
   start.position = Eigen::Vector3d(0, -2, 1.5);
   goal.position = Eigen::Vector3d(0, 2, 1.5);
   SearchWorkspace base_ws;
-  ASSERT_EQ(SearchBaseA(map, start, goal, BodyShape(), VehicleLimits(), BaseAOptions(), &base_ws)
-                .status,
-            Status::kSuccess);
+  SearchOptions base_a = BaseAOptions();
+  base_a.time_budget_ms = 60000.0;  // ends by plan, not by the machine's speed (a sanitizer build)
+  ASSERT_EQ(SearchBaseA(map, start, goal, BodyShape(), VehicleLimits(), base_a, &base_ws).status, Status::kSuccess);
   const std::uint64_t before_a = test::OperatorNewCount();
-  const SearchResult a =
-      SearchBaseA(map, start, goal, BodyShape(), VehicleLimits(), BaseAOptions(), &base_ws);
+  const SearchResult a = SearchBaseA(map, start, goal, BodyShape(), VehicleLimits(), base_a, &base_ws);
   const std::uint64_t allocations_a = test::OperatorNewCount() - before_a;
   ASSERT_EQ(a.status, Status::kSuccess);
   EXPECT_LE(allocations_a, a.trajectory.size() + 8) << "expanded " << a.stats.nodes_expanded;

@@ -280,6 +280,7 @@ TEST(SearchBaseA, FindsAVerifiedPathAroundAPillar) {
   for (double res : {0.02, 0.05}) {
     SearchOptions options = BaseAOptions();
     options.time_resolution_s = res;
+    options.time_budget_ms = 60000.0;  // ends by plan (91 expansions), not by the machine's speed
     const SearchResult r = SearchBaseA(map, start, goal, BodyShape(), VehicleLimits(), options);
     ExpectWellFormed(r, start, goal, options, 4.0 * 60.0 * 60.0);
     if (r.status != Status::kSuccess) continue;
