@@ -116,6 +116,9 @@ int RunGuarded(bool json, const std::function<int()>& body);
 // Trajectory files (JSON): segments with coefficients, duration, type and corridor index.
 nlohmann::json TrajectoryToJson(const Trajectory& trajectory, double start_yaw_rad);
 Trajectory TrajectoryFromJson(const nlohmann::json& j, double* start_yaw_rad);
+// `text` parsed as JSON; a syntax error or a number beyond double's range is a CliError
+// (kInvalidInput) naming `name`.
+nlohmann::json ParseJson(const std::string& text, const std::string& name);
 void WriteTextFile(const std::string& path, const std::string& text);
 std::string ReadTextFile(const std::string& path);
 

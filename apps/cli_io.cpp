@@ -150,6 +150,14 @@ Trajectory TrajectoryFromJson(const nlohmann::json& j, double* start_yaw_rad) {
   return trajectory;
 }
 
+nlohmann::json ParseJson(const std::string& text, const std::string& name) {
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for 1e999
+    throw CliError(Status::kInvalidInput, "'" + name + "' is not valid JSON: " + e.what());
+  }
+}
+
 void WriteTextFile(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
   out << text;

@@ -56,12 +56,7 @@ Reference MakeReference(const FlyArgs& args, const Problem& problem) {
                           (args.reference.empty() && args.trajectory_in.empty() && s.name == "aggressive");
   if (!args.trajectory_in.empty()) {
     if (!args.reference.empty()) throw CliError(Status::kInvalidInput, "--trajectory and --reference exclude each other");
-    nlohmann::json file;
-    try {
-      file = nlohmann::json::parse(ReadTextFile(args.trajectory_in));
-    } catch (const nlohmann::json::parse_error& e) {
-      throw CliError(Status::kInvalidInput, "'" + args.trajectory_in + "' is not valid JSON: " + e.what());
-    }
+    const nlohmann::json file = ParseJson(ReadTextFile(args.trajectory_in), args.trajectory_in);
     r.plan.trajectory = TrajectoryFromJson(file, &r.plan.start_yaw_rad);
     r.plan.status = Status::kSuccess;
     r.plan.message = "loaded " + args.trajectory_in;

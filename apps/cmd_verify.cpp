@@ -15,12 +15,7 @@ struct VerifyArgs {
 
 int RunVerify(const VerifyArgs& args) {
   const Problem problem = ResolveProblem(args.problem);
-  nlohmann::json file;
-  try {
-    file = nlohmann::json::parse(ReadTextFile(args.trajectory));
-  } catch (const nlohmann::json::parse_error& e) {
-    throw CliError(Status::kInvalidInput, "'" + args.trajectory + "' is not valid JSON: " + e.what());
-  }
+  const nlohmann::json file = ParseJson(ReadTextFile(args.trajectory), args.trajectory);
   double start_yaw = 0.0;
   const Trajectory trajectory = TrajectoryFromJson(file, &start_yaw);
   const VerifyResult v = VerifyPlan(problem, trajectory, start_yaw);

@@ -253,6 +253,15 @@ TEST(Reliability, LoadedTrajectoriesAreCheckedFieldByField) {
       EXPECT_TRUE(Contains(OneObject(r)["message"], c.expected)) << r.out;
     }
   }
+  // Found by fuzzing: a number beyond double's range is the JSON library's out_of_range, not
+  // its parse_error; still "not valid JSON", with the file named.
+  const std::string overflow = TempFile("traj_overflow.json", TrajectoryJson("1e999", "1"));
+  for (const char* command : {"verify gap -t ", "fly gap -t "}) {
+    const RunResult r = RunNeedle(command + overflow + " --json");
+    EXPECT_EQ(r.exit_code, kExitInvalidInput) << command;
+    const std::string message = OneObject(r)["message"];
+    EXPECT_TRUE(Contains(message, "traj_overflow.json' is not valid JSON")) << message;
+  }
   const std::string yaw = TempFile("traj_yaw.json", R"({"format": "needle-trajectory-1", "start_yaw_rad": "north",
       "segments": [{"duration_s": 1, "coefficients": [[0, 1], [1, 0], [1.5, 0]]}]})");
   const RunResult r = RunNeedle("verify gap -t " + yaw + " --json");
