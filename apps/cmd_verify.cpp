@@ -59,7 +59,17 @@ void RegisterVerifyCommand(CLI::App& app, int& exit_code) {
   verify->add_option("-t,--trajectory", args->trajectory, "Trajectory JSON (from needle plan --trajectory-out)")
       ->required();
   verify->add_flag("--json", args->json, "Print one JSON summary object on stdout");
-  verify->callback([args, &exit_code] { exit_code = RunGuarded(args->json, [&] { return RunVerify(*args); }); });
+  verify->callback([verify, args, &exit_code] {
+    exit_code = RunGuarded(args->json, [&] {
+      // A trajectory is safe or not only in the world it was planned for: checking it against
+      // the default scenario because none was named would be a verdict on the wrong map.
+      if (verify->get_option("scenario")->count() == 0 && args->problem.map_path.empty()) {
+        throw CliError(Status::kInvalidInput,
+                       "verify needs the world of the trajectory: a scenario (name or .yaml file) or --map");
+      }
+      return RunVerify(*args);
+    });
+  });
 }
 
 }  // namespace needle::cli

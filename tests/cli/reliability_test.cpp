@@ -324,6 +324,15 @@ TEST(Reliability, BaseAOnASlotItsCentreCannotPassIsNoPath) {
   EXPECT_EQ(j["nodes_expanded"], 0);
 }
 
+TEST(Reliability, VerifyNeedsTheWorldOfTheTrajectory) {
+  const std::string file = TempFile("verify_world.json", TrajectoryJson("1", "1"));
+  RunResult r = RunNeedle("verify -t " + file + " --json");
+  EXPECT_EQ(r.exit_code, kExitInvalidInput) << r.out;
+  EXPECT_TRUE(Contains(OneObject(r)["message"], "verify needs the world of the trajectory")) << r.out;
+  r = RunNeedle("verify gap -t " + file + " --json");
+  EXPECT_NE(OneObject(r)["status"], "invalid_input") << r.out;
+}
+
 TEST(Reliability, SilentlyAcceptedFlagsAreRejected) {
   struct Case {
     std::string args, expected;
