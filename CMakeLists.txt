@@ -8,6 +8,9 @@ endif()
 
 option(NEEDLE_BUILD_TESTS "Build the test suite" ON)
 option(NEEDLE_BUILD_BENCH "Build the benchmarks" ON)
+# libFuzzer targets, one per parser (fuzz/); needs clang and the sanitizer flags of
+# scripts/sanitize.sh, which builds them.
+option(NEEDLE_BUILD_FUZZ "Build the fuzz targets (clang)" OFF)
 
 # Every dependency comes from Debian (scripts/setup.sh installs them).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -84,4 +87,8 @@ endif()
 if(NEEDLE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+endif()
+
+if(NEEDLE_BUILD_FUZZ)
+  add_subdirectory(fuzz)
 endif()

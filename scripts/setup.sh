@@ -7,6 +7,9 @@ packages=(
   nlohmann-json3-dev libfcl-dev libccd-dev libmujoco-dev liblbfgs-dev liblzf-dev
   libqhull-dev libalglib-dev libjs-three
   libgtest-dev libgmock-dev googletest libbenchmark-dev zlib1g-dev
+  # The sanitizer build and the fuzz targets (scripts/sanitize.sh): clang, its ASan / UBSan /
+  # libFuzzer runtimes, and llvm-symbolizer for readable reports.
+  clang libclang-rt-14-dev llvm
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Set-up, Release build, and the whole test suite.
+# Set-up, Release build, the whole test suite, the sanitizer build and the fuzz targets.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -7,3 +7,8 @@ bash scripts/setup.sh
 bash scripts/install_chromium.sh
 bash scripts/build.sh -DNEEDLE_BUILD_TESTS=ON -DNEEDLE_BUILD_BENCH=ON
 ctest --test-dir "${BUILD_DIR:-build}" --output-on-failure -j "$(nproc)"
+# The fast unit tests under AddressSanitizer + UndefinedBehaviorSanitizer, then every parser
+# fuzzed for a bounded time (FUZZ_SECONDS each); SKIP_SANITIZE=1 leaves both out.
+if [[ "${SKIP_SANITIZE:-0}" != 1 ]]; then
+  bash scripts/sanitize.sh
+fi

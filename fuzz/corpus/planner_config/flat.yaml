@@ -1,0 +1,4 @@
+planner:
+  time_resolution_s: 0.05
+  primitive_duration_s: 0.3
+  refine: false
