@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <random>
 
 #include "cli_common.hpp"
 #include "needle/core/flatness.hpp"
@@ -242,6 +243,7 @@ struct BenchArgs {
   int office_seeds = 1;
   double base_a_budget_ms = 10000.0;  // Base-A is slow: give it room to finish
   double base_b_budget_ms = 10000.0;  // so is Base-B on long routes
+  int flights = 100;                  // robustness: Monte Carlo flights
 };
 
 std::vector<Table> SuiteGap(const BenchArgs& args) {
@@ -757,6 +759,141 @@ std::vector<Table> SuiteUnknown(const BenchArgs& args) {
   return {t, per_run};
 }
 
+// ---------------------------------------------------------------------------------------
+// `needle bench robustness`: Monte Carlo flights of verified references on vehicles that are
+// not the one the controller was tuned for. Every flight draws its own vehicle (fixed seeds,
+// so a run is reproducible): mass +-20 % (inertia scaled with it: the same shape, denser or
+// lighter), rotor time constant doubled, command latency 10-20 ms, gusts of 2 m/s (standard
+// deviation per axis), the estimate noise of `fly --noise`. The references: the sec. 5.3
+// waypoint trajectory in the aggressive scene, and needle's plans of forest seeds 1..--seeds
+// (a seed whose plan fails or does not verify is reported and not flown). Reported: contacts
+// (MuJoCo's), divergences (the position error beyond FlightOptions::divergence_error_m), and
+// the distributions of the tracking errors over the flights: RMSE, maximum and final.
+
+struct RobustnessDraw {
+  double mass_factor = 1.0;
+  double latency_s = 0.0;
+};
+
+// The vehicle of one Monte Carlo flight.
+ScenarioFlightOptions PerturbedFlight(const VehicleLimits& limits, const BodyShape& body, std::uint64_t flight,
+                                      RobustnessDraw* draw) {
+  constexpr double kMassSpread = 0.2, kRotorLagFactor = 2.0, kMinLatencyS = 0.010, kMaxLatencyS = 0.020;
+  constexpr double kGustStdMps = 2.0;
+  constexpr std::uint64_t kSeedBase = 2026;
+  std::mt19937_64 rng(kSeedBase + flight);
+  std::uniform_real_distribution<double> mass(1.0 - kMassSpread, 1.0 + kMassSpread);
+  std::uniform_real_distribution<double> latency(kMinLatencyS, kMaxLatencyS);
+  ScenarioFlightOptions o;
+  draw->mass_factor = mass(rng);
+  draw->latency_s = latency(rng);
+  o.vehicle.mass_kg *= draw->mass_factor;
+  o.vehicle.inertia_kgm2 *= draw->mass_factor;
+  o.vehicle.rotor.time_constant_s *= kRotorLagFactor;
+  o.vehicle.command_latency_s = draw->latency_s;
+  o.vehicle.wind.gust_std_mps = kGustStdMps;
+  o.vehicle.estimate_noise = TypicalEstimateNoise();
+  o.vehicle.body_half_extents_m = body.half_extents();
+  o.random_seed = kSeedBase + flight;  // the noise and the gusts
+  o.flight.mpc.boxes = MpcBoxes::FromLimits(limits);  // as `needle fly` flies
+  return o;
+}
+
+// Nearest-rank quantile q in [0, 1]; NaN for no values.
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const auto rank = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
+  return v[std::min(v.size() - 1, rank == 0 ? 0 : rank - 1)];
+}
+
+std::vector<Table> SuiteRobustness(const BenchArgs& args) {
+  constexpr double kP95 = 0.95;
+  Table t{"Monte Carlo flights on perturbed vehicles (mass +-20 %, rotor lag x2, latency 10-20 ms, gusts 2 m/s, "
+          "estimate noise)",
+          {"reference", "flights", "completed", "diverged", "with_contact", "contacts_total", "rmse_median_m",
+           "rmse_p95_m", "rmse_max_m", "max_error_median_m", "max_error_p95_m", "max_error_max_m",
+           "final_error_median_m", "final_error_p95_m", "final_error_max_m"}, {}};
+  Table per_run{"robustness: every flight", {"reference", "flight", "mass_factor", "latency_ms", "status", "contacts",
+                                             "rmse_m", "max_error_m", "final_error_m"}, {}};
+  struct Reference {
+    std::string label;
+    Problem problem;
+    Trajectory trajectory;
+    double start_yaw_rad = 0.0;
+  };
+  std::vector<Reference> references;
+  {
+    Reference aggressive{"aggressive (sec. 5.3)", MakeProblem("aggressive", {}, BodyShape()), {}, 0.0};
+    const WaypointTrajectoryResult w = AggressiveReference();
+    if (w.status != Status::kSuccess) throw CliError(w.status, "aggressive reference: " + w.message);
+    aggressive.trajectory = w.trajectory;
+    references.push_back(std::move(aggressive));
+  }
+  Table plans{"robustness: forest references", {"seed", "status", "verdict"}, {}};
+  const PlannerOptions planner = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  for (int seed = 1; seed <= args.forest_seeds; ++seed) {
+    ScenarioParameters p;
+    p.seed = static_cast<std::uint64_t>(seed);
+    Problem problem = MakeProblem("forest", p, BodyShape());
+    const CaseResult r = RunCase(problem, planner, 1);
+    plans.rows.push_back({std::to_string(seed), std::string(ToString(r.plan.status)), Verdict(r)});
+    if (!r.ok()) continue;  // only verified references are flown
+    references.push_back({fmt::format("forest {}", seed), std::move(problem), r.plan.trajectory, r.plan.start_yaw_rad});
+  }
+  // Half the flights on the aggressive reference, half over the forest seeds in turn.
+  const std::size_t flights = static_cast<std::size_t>(std::max(1, args.flights));
+  const std::size_t forests = references.size() - 1;
+  std::vector<std::size_t> reference_of(flights, 0);
+  for (std::size_t k = 0; k < flights; ++k) reference_of[k] = forests == 0 || k % 2 == 0 ? 0 : 1 + (k / 2) % forests;
+
+  struct Tally {
+    std::size_t flights = 0, completed = 0, diverged = 0, with_contact = 0, contacts = 0;
+    std::vector<double> rmse, max_error, final_error;
+  };
+  std::vector<Tally> tallies(references.size() > 1 ? 3 : 2);  // aggressive, forest (all seeds), all
+  Progress progress("robustness", flights);
+  for (std::size_t k = 0; k < flights; ++k) {
+    const Reference& ref = references[reference_of[k]];
+    RobustnessDraw draw;
+    const ScenarioFlightOptions options = PerturbedFlight(ref.problem.limits, ref.problem.body, k, &draw);
+    const FlightResult f = FlyScenario(ref.problem.scenario, ref.trajectory, ref.start_yaw_rad, options);
+    progress.Step();
+    const bool diverged = f.status == Status::kNoPath;
+    const bool completed = f.status == Status::kSuccess;
+    for (Tally* tally : {&tallies[reference_of[k] == 0 ? 0 : 1], &tallies.back()}) {
+      ++tally->flights;
+      tally->completed += completed;
+      tally->diverged += diverged;
+      tally->with_contact += f.contact_count > 0;
+      tally->contacts += f.contact_count;
+      if (completed) {
+        tally->rmse.push_back(f.tracking.position_rmse_m);
+        tally->max_error.push_back(f.tracking.position_max_m);
+        tally->final_error.push_back(f.tracking.final_position_error_m);
+      }
+    }
+    per_run.rows.push_back({ref.label, std::to_string(k), F(draw.mass_factor, 3), F(draw.latency_s * 1e3, 1),
+                            completed ? "flown" : (diverged ? "diverged" : std::string(ToString(f.status))),
+                            std::to_string(f.contact_count), completed ? F(f.tracking.position_rmse_m, 3) : "-",
+                            completed ? F(f.tracking.position_max_m, 3) : "-",
+                            completed ? F(f.tracking.final_position_error_m, 3) : "-"});
+  }
+  const std::vector<std::string> labels = tallies.size() == 3
+                                              ? std::vector<std::string>{"aggressive (sec. 5.3)",
+                                                                         fmt::format("forest ({} seeds)", forests), "all"}
+                                              : std::vector<std::string>{"aggressive (sec. 5.3)", "all"};
+  for (std::size_t i = 0; i < tallies.size(); ++i) {
+    const Tally& a = tallies[i];
+    t.rows.push_back({labels[i], std::to_string(a.flights), std::to_string(a.completed), std::to_string(a.diverged),
+                      std::to_string(a.with_contact), std::to_string(a.contacts), F(Median(a.rmse), 3),
+                      F(Quantile(a.rmse, kP95), 3), F(Quantile(a.rmse, 1.0), 3), F(Median(a.max_error), 3),
+                      F(Quantile(a.max_error, kP95), 3), F(Quantile(a.max_error, 1.0), 3), F(Median(a.final_error), 3),
+                      F(Quantile(a.final_error, kP95), 3), F(Quantile(a.final_error, 1.0), 3)});
+  }
+  return {t, per_run, plans};
+}
+
 int RunBench(const BenchArgs& args) {
   std::vector<Table> tables;
   if (args.suite == "gap") tables = SuiteGap(args);
@@ -767,6 +904,7 @@ int RunBench(const BenchArgs& args) {
   else if (args.suite == "ablation") tables = SuiteAblation(args);
   else if (args.suite == "flight") tables = SuiteFlight(args);
   else if (args.suite == "unknown") tables = SuiteUnknown(args);
+  else if (args.suite == "robustness") tables = SuiteRobustness(args);
   else throw CliError(Status::kInvalidInput, "unknown bench suite '" + args.suite + "'");
   std::filesystem::create_directories(args.csv_dir);
   for (std::size_t i = 0; i < tables.size(); ++i) {
@@ -794,9 +932,12 @@ int RunBench(const BenchArgs& args) {
 void RegisterBenchCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* bench = app.add_subcommand("bench", "Reproduce the paper's experiments (tables on stdout, CSV files)");
-  bench->add_option("suite", args->suite, "gap, window, table1, forest, office, ablation, flight or unknown")
+  bench->add_option("suite", args->suite, "gap, window, table1, forest, office, ablation, flight, unknown or robustness")
       ->required()
-      ->check(CLI::IsMember({"gap", "window", "table1", "forest", "office", "ablation", "flight", "unknown"}));
+      ->check(CLI::IsMember({"gap", "window", "table1", "forest", "office", "ablation", "flight", "unknown", "robustness"}));
+  bench->add_option("--flights", args->flights, "robustness: Monte Carlo flights")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   bench->add_option("--csv-dir", args->csv_dir, "Folder for the CSV files")->capture_default_str();
   bench->add_option("--repeats", args->repeats, "Plans per case for the median time")->capture_default_str()->check(CLI::PositiveNumber);
   bench->add_option("--seeds", args->forest_seeds, "Forest seeds 1..N")->capture_default_str()->check(CLI::PositiveNumber);
