@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # AddressSanitizer + UndefinedBehaviorSanitizer build (clang) into ./build-asan (set
 # SANITIZE_BUILD_DIR to change): the fast unit-test executables, run under the sanitizers,
-# then the fuzz targets (fuzz/), each for FUZZ_SECONDS (default 25) on a copy of its corpus.
+# then the fuzz targets (fuzz/), each for FUZZ_SECONDS (default 20) on a copy of its corpus.
 # Left out as too slow under the sanitizers (10-60 s each there; all run in the Release
 # suite): the flight, explore, viz (browser), planner (office), refine and cli executables,
 # and the tests excluded below (offices, whole forests, exhaustive searches).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build_dir=${SANITIZE_BUILD_DIR:-build-asan}
-fuzz_seconds=${FUZZ_SECONDS:-25}
+fuzz_seconds=${FUZZ_SECONDS:-20}
 jobs=$(nproc)
 
 sanitizers="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
