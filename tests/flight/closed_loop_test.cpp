@@ -128,7 +128,9 @@ TEST(ClosedLoopTest, DisturbanceObserverCutsTrackingErrorInStillAirAndWind) {
 // `needle bench flight`) seed 5 of these hits a tree and diverges, and 3 and 4 graze one.
 TEST(ClosedLoopTest, PlannedForestFliesWithoutContact) {
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
-  options.search.time_budget_ms = 5000.0;  // independent of the machine's load
+  // Independent of the machine's speed: the bounded search gets a quarter of this, and with
+  // 5 s it ran out on seed 3 of a sanitizer build, whose paper's-lattice plan grazes a tree.
+  options.search.time_budget_ms = 60000.0;
   options = testing_support::WithLoadIndependentGuideAndCorridor(options);
   for (unsigned seed = 1; seed <= 5; ++seed) {
     ScenarioParameters p;

@@ -14,7 +14,8 @@ namespace {
 
 TEST(Office, CorridorThroughTheDoorwaysIsPassable) {
   const Scenario s = GenerateScenario("office", {});
-  const PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  const PlannerOptions options =
+      testing_support::WithLoadIndependentGuideAndCorridor(PlannerOptions::ForMethod(PlannerMethod::kNeedle));
   const BodyShape body;
   const PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide, body);
   const GuideResult guide = PlanGuide(map, s.start, s.goal, options, nullptr);

@@ -156,7 +156,9 @@ TEST(Planner, ForestSeedsAreVerified) {
 // where refinement reaches the start (RefineOptions::kGiven), and the yaw of its heading.
 TEST(Planner, AMovingStartIsPlannedFromItsVelocityAndAcceleration) {
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
-  options.search.time_budget_ms = 5000.0;
+  // The bounded search gets a quarter of this: with 5 s it ran out on a sanitizer build and
+  // the paper's lattice planned instead, which refinement does not reach the start with.
+  options.search.time_budget_ms = 60000.0;
   options = testing_support::WithLoadIndependentGuideAndCorridor(options);
   ScenarioParameters p;
   p.seed = 1;
