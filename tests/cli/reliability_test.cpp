@@ -36,6 +36,12 @@ nlohmann::json OneObject(const RunResult& r) {
 
 bool Contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
+// A plan was made: exit 0, or 3 when the verifier rejects it (not what these tests are about).
+void ExpectPlanned(const RunResult& r, const nlohmann::json& j) {
+  EXPECT_EQ(j["status"], "success") << r.out << r.err;
+  EXPECT_TRUE(r.exit_code == 0 || r.exit_code == kExitUnsafe) << r.exit_code << r.err;
+}
+
 std::string PcdHeader(std::size_t points, const std::string& extra = "") {
   std::ostringstream h;
   h << "VERSION 0.7\nFIELDS x y z\nSIZE 8 8 8\nTYPE F F F\nCOUNT 1 1 1\nWIDTH " << points
@@ -69,8 +75,7 @@ std::string RoomPcd() {
 TEST(Reliability, HugeCoordinateOutsideTheBoundsIsDroppedAndSaidSo) {
   const std::string cloud = TempFile("huge.pcd", AsciiPcd({{5, 5, 1}, {2e154, 0, 0}, {5, 5.05, 1}}));
   RunResult r = RunNeedle("plan --map " + cloud + " --bounds 0,0,0,10,10,3 --start 1,1,1 --goal 9,9,1 --json");
-  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
-  EXPECT_EQ(OneObject(r)["status"], "success");
+  ExpectPlanned(r, OneObject(r));
   EXPECT_TRUE(Contains(r.err, "1 of 3 points lie outside the bounds")) << r.err;
   // Without --bounds the cloud's box is the map: far too many voxels, refused at once.
   r = RunNeedle("plan --map " + cloud + " --start 1,1,1 --goal 9,9,1 --json");
@@ -116,7 +121,10 @@ TEST(Reliability, FlyUnknownShortOfTheGoalFails) {
   const nlohmann::json j = OneObject(r);
   EXPECT_EQ(j["status"], "no_path") << r.out;
   EXPECT_TRUE(Contains(j["message"], "short of the goal")) << j["message"];
-  EXPECT_EQ(r.exit_code, kExitPlanningFailed) << r.err;
+  // 1, or 3 when the flown reference also fails the verifier (unsafe is the stronger verdict).
+  const bool verified = j["verify"].is_object() && j["verify"]["collision_free"].get<bool>() &&
+                        j["verify"]["limits_ok"].get<bool>() && (!j["verify"].contains("ok") || j["verify"]["ok"].get<bool>());
+  EXPECT_EQ(r.exit_code, verified ? kExitPlanningFailed : kExitUnsafe) << r.err;
 }
 
 TEST(Reliability, FlightReportsItsDeviationAndWhatTheExitCodeJudges) {
@@ -197,10 +205,11 @@ TEST(Reliability, CloudIsReducedToVoxelsInsideTheBounds) {
   for (int i = 0; i < 500; ++i) points.push_back({-1e6 - i, 3e5, 7e4});
   const std::string cloud = TempFile("dense.pcd", AsciiPcd(points));
   const RunResult r = RunNeedle("plan --map " + cloud + " --bounds 0,0,0,10,10,3 --start 1,1,1.5 --goal 9,9,1.5 --json");
-  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  const nlohmann::json j = OneObject(r);
+  ExpectPlanned(r, j);
   EXPECT_TRUE(Contains(r.err, "500 of 2500 points lie outside the bounds")) << r.err;
   EXPECT_TRUE(Contains(r.err, "2 occupied voxels")) << r.err;
-  EXPECT_TRUE(OneObject(r)["verify"]["collision_free"].get<bool>());
+  EXPECT_TRUE(j["verify"]["collision_free"].get<bool>());
 }
 
 TEST(Reliability, TooLargeAGridIsRefusedNamingBoundsAndResolution) {
@@ -274,8 +283,9 @@ TEST(Reliability, FlyPlansTheSamePathAsPlanForAnyBody) {
   const std::string args = "forest --seed 2 --body 0.25,0.25,0.075 --json";
   const RunResult planned = RunNeedle("plan " + args);
   const RunResult flown = RunNeedle("fly " + args);
-  ASSERT_EQ(planned.exit_code, 0) << planned.out;
   const nlohmann::json p = OneObject(planned), f = OneObject(flown);
+  ExpectPlanned(planned, p);
+  ASSERT_EQ(f["status"], "success") << flown.out;
   EXPECT_DOUBLE_EQ(p["duration_s"].get<double>(), f["duration_s"].get<double>());
   EXPECT_DOUBLE_EQ(p["jerk_cost"].get<double>(), f["jerk_cost"].get<double>());
   EXPECT_EQ(p["segments"], f["segments"]);
