@@ -28,7 +28,8 @@ VerifyResult VerifyInPaperModel(const testing_support::Planned& r) {
 
 TEST(Office, CorridorThroughTheDoorwaysIsPassable) {
   const Scenario s = GenerateScenario("office", {});
-  const PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  const PlannerOptions options =
+      testing_support::WithLoadIndependentGuideAndCorridor(PlannerOptions::ForMethod(PlannerMethod::kNeedle));
   const BodyShape body;
   const PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), options.guide, body);
   const GuideResult guide = PlanGuide(map, s.start, s.goal, options, nullptr);
@@ -68,6 +69,7 @@ TEST(Office, PlansAVerifiedTrajectoryWithTheShippedSettings) {
   constexpr std::size_t kMaxExpansions = 15000;
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
   options.search.time_budget_ms = kLoadIndependentBudgetMs;
+  options = testing_support::WithLoadIndependentGuideAndCorridor(options);
   const testing_support::Planned r = testing_support::PlanScenario("office", {}, options);
   ASSERT_EQ(r.plan.status, Status::kSuccess) << r.plan.message;
   const VerifyResult verify = VerifyInPaperModel(r);
@@ -89,6 +91,7 @@ TEST(Office, NarrowDoorsAreAvoidedByTheRetryGuide) {
   seed5.seed = 5;
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
   options.search.time_budget_ms = kLoadIndependentBudgetMs;
+  options = testing_support::WithLoadIndependentGuideAndCorridor(options);
   const testing_support::Planned r = testing_support::PlanScenario("office", seed5, options);
   ASSERT_EQ(r.plan.status, Status::kSuccess) << r.plan.message;
   const VerifyResult verify = VerifyInPaperModel(r);

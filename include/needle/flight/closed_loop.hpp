@@ -69,6 +69,10 @@ struct FlightOptions {
   // plan's first acceleration is flown, not given; false: it starts in the reference's first
   // state (p, v, a), as a flight handed over in mid-air.
   bool start_at_rest = true;
+  // Validate's bound on settle_s: ten minutes of hover (60 000 log samples at 100 Hz).
+  static constexpr double kMaxSettleS = 600.0;
+  // FlyTrajectory reserves the log for at most this many samples up front (~30 MB).
+  static constexpr std::size_t kMaxReservedLogSamples = 100000;
   MpcOptions mpc = FlightMpcOptions();
   ReferenceOptions reference = FlightReferenceOptions();  // must use the MPC's N and dt
   AccelerationFeedback acceleration_feedback = AccelerationFeedback::kPredicted;

@@ -59,6 +59,9 @@ struct PlannerOptions {
   // corridor; 0: search.time_budget_ms as given (docs/design.md#search-budget).
   double search_budget_per_passage_ms = 1000.0;
 
+  // Smallest search.time_resolution_s Validate accepts (the paper uses 0.02 and 0.05 s).
+  static constexpr double kMinTimeResolutionS = 1e-4;
+
   // Defaults of the paper for the method (Base-A: jerk control, u_max = 60 m/s^3).
   static PlannerOptions ForMethod(PlannerMethod method);
   std::string Validate() const;
