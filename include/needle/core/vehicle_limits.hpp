@@ -14,11 +14,11 @@ struct VehicleLimits {
   double min_thrust_acc_mps2 = 2.0;
   double max_thrust_acc_mps2 = 30.0;
   double max_tilt_rad = 1.4;  // angle between body z and world z (about 80 deg)
-  // Body rate |omega| (Eq. 7) the trajectory may ask for, rad/s: 15 rad/s (860 deg/s). The
+  // Body rate |omega| (Eq. 7) the trajectory may ask for, rad/s: 20 rad/s (1150 deg/s). The
   // paper's per-axis j_max already asks for up to |j_perp| / c = 10.6 rad/s at hover thrust
   // (more at low thrust); the default vehicle's torque (vehicles/default.yaml: ~1150 rad/s^2 of
-  // roll acceleration) reaches 15 rad/s in 13 ms.
-  double max_body_rate_radps = 15.0;
+  // roll acceleration) reaches 20 rad/s in 17 ms.
+  double max_body_rate_radps = 20.0;
   // Yaw rate psi', rad/s.
   double max_yaw_rate_radps = 3.0;
 

@@ -42,7 +42,10 @@ struct SmoothOptions {
   // A guard for the whole stage, ms: the work is bounded by the windows' iteration counts
   // (optimize/window.hpp), so the result does not depend on the machine's speed.
   double time_budget_ms = 1000.0;
-  WholeBodyWindowOptions window;  // the re-planning of one window (optimize/window.hpp)
+  // The re-planning of one window (optimize/window.hpp), with fewer iterations than a passage
+  // join: on forest seeds 1..6 the same windows succeed as with 4 x 400, in a seventh of the
+  // time (~0.1 s instead of up to 1 s per plan).
+  WholeBodyWindowOptions window{.max_penalty_rounds = 2, .max_iterations = 100};
 
   std::string Validate() const;  // "" or the offending field and constraint
 };
