@@ -6,22 +6,24 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(NEEDLE_BUILD_TESTS "Build the test suite" ON)
-option(NEEDLE_BUILD_BENCH "Build the benchmarks" ON)
+include(GNUInstallDirs)
 
-# Every dependency comes from Debian (scripts/setup.sh installs them).
-find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(nanoflann REQUIRED)
-find_package(yaml-cpp REQUIRED)
-find_package(CLI11 REQUIRED)
-find_package(fmt REQUIRED)
-find_package(spdlog REQUIRED)
-find_package(nlohmann_json REQUIRED)
-find_package(fcl REQUIRED)
-find_package(mujoco REQUIRED)
-find_package(liblzf REQUIRED)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(LBFGS REQUIRED IMPORTED_TARGET liblbfgs)
+# Tests and benchmarks build when needle is the project being built, not when another
+# project adds it with add_subdirectory or FetchContent (or when asked for).
+option(NEEDLE_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
+option(NEEDLE_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
+# The optional components; each needs only its own dependencies (cmake/needle_components.cmake).
+option(NEEDLE_BUILD_VERIFY "Build needle::verify, the independent verifier (FCL)" ON)
+option(NEEDLE_BUILD_FLIGHT "Build needle::flight, closed-loop flight on MuJoCo" ON)
+option(NEEDLE_BUILD_VIZ "Build needle::viz, the HTML and SVG reports" ON)
+option(NEEDLE_BUILD_CLI "Build the needle command line (needs every component)" ${PROJECT_IS_TOP_LEVEL})
+option(NEEDLE_BUILD_PYTHON "Build the Python module (pybind11; needs verify and flight)" ${PROJECT_IS_TOP_LEVEL})
+
+# A static library of needle can be linked into a shared one (the Python module, a user's).
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+include(cmake/needle_components.cmake)
+needle_find_dependencies()
 
 set(NEEDLE_WARNINGS -Wall -Wextra -Wpedantic)
 
@@ -33,19 +35,23 @@ function(needle_add_stage stage)
   file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${stage}/*.cpp)
   if(NOT sources)  # a stage still made of headers only
     add_library(needle_${stage} INTERFACE)
-    target_include_directories(needle_${stage} INTERFACE ${PROJECT_SOURCE_DIR}/include)
+    target_include_directories(needle_${stage} INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+                                                         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
     target_compile_features(needle_${stage} INTERFACE cxx_std_20)
     target_link_libraries(needle_${stage} INTERFACE ${ARG_DEPENDS})
     add_library(needle::${stage} ALIAS needle_${stage})
+    set_target_properties(needle_${stage} PROPERTIES EXPORT_NAME ${stage})
     return()
   endif()
   add_library(needle_${stage} STATIC ${sources})
-  target_include_directories(needle_${stage} PUBLIC ${PROJECT_SOURCE_DIR}/include
+  target_include_directories(needle_${stage} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+                                                    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                              PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_compile_features(needle_${stage} PUBLIC cxx_std_20)
   target_compile_options(needle_${stage} PRIVATE ${NEEDLE_WARNINGS})
   target_link_libraries(needle_${stage} PUBLIC ${ARG_DEPENDS} PRIVATE ${ARG_PRIVATE_DEPENDS})
   add_library(needle::${stage} ALIAS needle_${stage})
+  set_target_properties(needle_${stage} PROPERTIES EXPORT_NAME ${stage})
 endfunction()
 
 # needle_add_test(<stage> LIBS <targets...>): one GoogleTest executable per stage from
@@ -65,14 +71,24 @@ function(needle_add_test stage)
   gtest_discover_tests(${stage}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-# Stages in pipeline order.
-foreach(stage core map scenario io guide corridor collision search passage refine yaw optimize smooth control sim flight verify planner explore viz)
+# The stages of the components built, in pipeline order.
+foreach(stage ${NEEDLE_STAGES})
   add_subdirectory(src/${stage})
 endforeach()
 
-add_subdirectory(apps)
+if(NEEDLE_BUILD_CLI)
+  add_subdirectory(apps)
+endif()
+if(NEEDLE_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+needle_install()
 
 if(NEEDLE_BUILD_TESTS)
+  if(NOT NEEDLE_BUILD_CLI)
+    message(FATAL_ERROR "the test suite needs every component and the CLI: "
+                        "-DNEEDLE_BUILD_TESTS=OFF to build a part of needle")
+  endif()
   find_package(GTest REQUIRED)
   include(GoogleTest)
   enable_testing()
