@@ -3,6 +3,8 @@
 set -euo pipefail
 packages=(
   cmake g++ make pkg-config
+  # The Python module and its tests (python/): Debian's interpreter headers, pybind11, numpy, pytest.
+  python3-dev pybind11-dev python3-numpy python3-pytest
   libeigen3-dev libnanoflann-dev libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev
   nlohmann-json3-dev libfcl-dev libccd-dev libmujoco-dev liblbfgs-dev liblzf-dev
   libqhull-dev libalglib-dev libjs-three
