@@ -8,7 +8,7 @@
 //   Forest: 32 lattice primitives of 0.1 s + shot, limits enforced with retiming (see below).
 // and on the real pipeline's output (PlanTrajectory with refinement off, once per case, then
 // RefineTrajectory timed on the searched trajectory and its corridor):
-//   Scenario/forest_<seed> (seeds 1..20, issue 5's target: median < 2 ms), gap_<w>, window_45.
+//   Scenario/forest_<seed> (seeds 1..20, target: median < 2 ms), gap_<w>, window_45.
 // After the benchmarks a summary table prints, per case and over all forest seeds, the
 // medians of the total time and of its phases (zones, QP, certificate), the runs refined /
 // fallen back by cause, and the verifier's verdict on the refined trajectory.
@@ -209,7 +209,7 @@ void BM_RefineTight(benchmark::State& s) { Run(s, Kind::kTight); }
 BENCHMARK(BM_RefineChannel)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RefineChannelFaces16)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RefineTight)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond);
-// Median over repetitions (issue 5 target: < 2 ms).
+// Median over repetitions (target: < 2 ms).
 BENCHMARK(BM_RefineForest)
     ->DenseRange(1, 6)
     ->Repetitions(5)
@@ -498,10 +498,11 @@ int main(int argc, char** argv) {
   }
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
-  // "session 1": the stage as it was at the start of this work (no splitting, no limit
-  // margin, 4000 / 1000 ADMM iterations, full retiming schedule, rows within 0.05 active at
-  // first, one quintic per segment); "default": RefineOptions as they are now.
-  needle::PrintSummary(cases, {"session 1 settings", [](needle::RefineOptions& o) {
+  // "plain": refinement without the settings that make it cheaper or more successful (no
+  // splitting, no limit margin, 4000 / 1000 ADMM iterations, the full retiming schedule, rows
+  // within 0.05 active at first, one quintic per segment), next to the default RefineOptions.
+  needle::PrintSummary(cases, {"plain settings (no splitting, full retiming, one quintic per segment)",
+                               [](needle::RefineOptions& o) {
                                  o.split_failing_runs = false;
                                  o.limit_margin_fraction = 0.0;
                                  o.admm_max_iterations = 4000;
@@ -510,7 +511,7 @@ int main(int argc, char** argv) {
                                  o.activation_distance_m = 0.05;
                                  o.finer_pieces_per_segment = 1;
                                }});
-  // The same run with and without the finer pieces (session 8), for their ratio.
+  // The same run with and without the finer pieces, for their ratio.
   needle::PrintSummary(cases, {"one quintic per segment (finer_pieces_per_segment 1)",
                                [](needle::RefineOptions& o) { o.finer_pieces_per_segment = 1; }});
   needle::PrintSummary(cases, {"default settings", [](needle::RefineOptions&) {}});

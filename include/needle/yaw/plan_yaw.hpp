@@ -30,6 +30,9 @@
 namespace needle {
 
 struct YawOptions {
+  // false: no yaw on the segments; the vehicle follows its heading as the search's checks
+  // assume (the paper's model, for the ablation).
+  bool enabled = true;
   double rate_limit_fraction = 0.66;  // w, of VehicleLimits::max_yaw_rate_radps
   // Segments whose yaw is planned are cut into pieces no longer than this (s), so that the yaw
   // has a junction to follow the heading at least this often.
