@@ -79,10 +79,6 @@ endforeach()
 if(NEEDLE_BUILD_CLI)
   add_subdirectory(apps)
 endif()
-if(NEEDLE_BUILD_PYTHON)
-  add_subdirectory(python)
-endif()
-needle_install()
 
 if(NEEDLE_BUILD_TESTS)
   if(NOT NEEDLE_BUILD_CLI)
@@ -101,3 +97,10 @@ if(NEEDLE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+
+# After the tests: its own tests join them.
+if(NEEDLE_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+
+needle_install()

@@ -25,3 +25,12 @@ target_link_libraries(needle_python PRIVATE needle_planner needle_io needle_veri
 configure_file(needle/__init__.py ${CMAKE_CURRENT_BINARY_DIR}/needle/__init__.py COPYONLY)
 install(TARGETS needle_python LIBRARY DESTINATION ${NEEDLE_PYTHON_INSTALL_DIR}/needle COMPONENT python)
 install(FILES needle/__init__.py DESTINATION ${NEEDLE_PYTHON_INSTALL_DIR}/needle COMPONENT python)
+
+# The Python tests on the build tree's module, against the build tree's command line
+# (scripts/test_package.sh runs them again on the installed module).
+if(NEEDLE_BUILD_TESTS)
+  add_test(NAME python_tests
+           COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  set_tests_properties(python_tests PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};NEEDLE_CLI=$<TARGET_FILE:needle>" TIMEOUT 600)
+endif()

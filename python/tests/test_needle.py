@@ -73,7 +73,7 @@ class MatchesCpp(unittest.TestCase):
         self.assertEqual(check.ok, summary["verify"]["ok"])
         self.assertEqual(check.flyable, summary["verify"]["flyable"])
         self.assertAlmostEqual(check.min_clearance_m, summary["verify"]["min_clearance_m"], delta=1e-12)
-        self.assertAlmostEqual(check.max_speed_mps, summary["max_speed"], delta=1e-12)
+        self.assertAlmostEqual(check.max_speed_mps, summary["max_speed_mps"], delta=1e-12)
         self.assertAlmostEqual(check.max_body_rate_radps, summary["max_body_rate_radps"], delta=1e-12)
 
     def test_plan_equals_plan_from_cloud(self):
