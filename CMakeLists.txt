@@ -12,6 +12,9 @@ include(GNUInstallDirs)
 # project adds it with add_subdirectory or FetchContent (or when asked for).
 option(NEEDLE_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
 option(NEEDLE_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
+# libFuzzer targets, one per parser (fuzz/); needs clang and the sanitizer flags of
+# scripts/sanitize.sh, which builds them.
+option(NEEDLE_BUILD_FUZZ "Build the fuzz targets (clang)" OFF)
 # The optional components; each needs only its own dependencies (cmake/needle_components.cmake).
 option(NEEDLE_BUILD_VERIFY "Build needle::verify, the independent verifier (FCL)" ON)
 option(NEEDLE_BUILD_FLIGHT "Build needle::flight, closed-loop flight on MuJoCo" ON)
@@ -96,6 +99,10 @@ endif()
 if(NEEDLE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+endif()
+
+if(NEEDLE_BUILD_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 # After the tests: its own tests join them.

@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include <string_view>
 
 #include "needle/core/body_shape.hpp"
 #include "needle/core/status.hpp"
@@ -42,8 +43,8 @@ struct ProblemArgs {
   std::string map_path;  // .pcd or .ply
   std::string start;     // "x,y,z"
   std::string goal;
-  std::string bounds;    // "xmin,ymin,zmin,xmax,ymax,zmax"
-  double resolution_m = 0.1;
+  std::string bounds;    // "xmin,ymin,zmin,xmax,ymax,zmax"; --map only
+  std::optional<double> resolution_m;  // --map only; unset: kDefaultCloudResolutionM
   ScenarioParameters parameters;
   std::string body;      // "dx,dy,dz" cuboid half-lengths
 };
@@ -54,6 +55,7 @@ struct Problem {
   BodyShape body;
   VehicleLimits limits;
   std::string planner_yaml;     // planner section of a scenario file, if any
+  std::string planner_file;     // that scenario file (its planner section is read from it)
 };
 
 // Option groups of the help screen.
@@ -64,6 +66,11 @@ inline constexpr const char* kOutputGroup = "Output";
 inline constexpr std::array<const char*, 10> kScenarioOptionNames = {
     "--map", "--start", "--goal", "--bounds", "--voxel-size-m", "--seed", "--gap-width", "--window-angle",
     "--forest-obstacles", "--body"};
+inline constexpr double kDefaultCloudResolutionM = 0.1;
+// Largest map (voxels of its bounds at its resolution) the CLI plans in: the planning map
+// costs ~13 bytes per voxel (occupancy, inflated guide grids, region labels; 5.4e8 voxels
+// took 6.9 GB and 105 s to build), so 1e8 is ~1.3 GB.
+inline constexpr double kMaxMapVoxels = 1e8;
 
 void AddProblemOptions(CLI::App& app, ProblemArgs& args, const std::string& default_scenario);
 Problem ResolveProblem(const ProblemArgs& args);
@@ -79,7 +86,7 @@ std::string DescribeProblem(const ProblemArgs& args);
 // Planner options from the command line on top of the paper's defaults.
 struct PlannerArgs {
   std::string method = "needle";
-  double time_resolution_s = 0.0;  // 0 = the method's default
+  std::optional<double> time_resolution_s;  // unset: the method's default
   bool no_refine = false;
   double time_budget_ms = 0.0;
   std::string config_path;  // YAML with a `planner` section (see planner_config.cpp)
@@ -112,6 +119,12 @@ void PrintField(const std::string& label, const std::string& text);
 std::vector<std::string> SplitTopLevel(const std::string& message);
 // The end of every --help: the exit codes and the given examples.
 std::string HelpFooter(const std::vector<std::string>& examples);
+// `text` with every byte that is not part of a valid UTF-8 sequence written as \xNN: messages
+// quote file names, header keywords and YAML scalars, and the JSON writer accepts UTF-8 only.
+std::string ValidUtf8(std::string_view text);
+// The one way JSON reaches stdout or a file: compact (indent < 0) or indented, never throwing
+// on a string that is not UTF-8 (such bytes become U+FFFD).
+std::string JsonText(const nlohmann::json& j, int indent = -1);
 
 // Parses "a,b,c" into exactly n finite numbers; throws CliError naming `what`.
 std::vector<double> ParseNumbers(const std::string& text, std::size_t n, const std::string& what);
@@ -134,6 +147,9 @@ int RunGuarded(bool json, const std::function<int()>& body);
 // Trajectory files (JSON): segments with coefficients, duration, type and corridor index.
 nlohmann::json TrajectoryToJson(const Trajectory& trajectory, double start_yaw_rad);
 Trajectory TrajectoryFromJson(const nlohmann::json& j, double* start_yaw_rad);
+// `text` parsed as JSON; a syntax error or a number beyond double's range is a CliError
+// (kInvalidInput) naming `name`.
+nlohmann::json ParseJson(const std::string& text, const std::string& name);
 void WriteTextFile(const std::string& path, const std::string& text);
 std::string ReadTextFile(const std::string& path);
 

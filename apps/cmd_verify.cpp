@@ -56,13 +56,16 @@ ProblemArgs ProblemToVerify(const CLI::App& app, const VerifyArgs& args, const n
   return problem;
 }
 
+// The one-word verdict: the first thing that fails, or safe and flyable (C2, the yaw C1).
+const char* Verdict(const VerifyResult& v) {
+  if (!v.collision_free) return "collision";
+  if (!v.limits_ok) return "limits_exceeded";
+  if (!v.ok()) return "discontinuous";  // a jump in position or velocity
+  return v.flyable() ? "safe" : "safe_not_flyable";
+}
+
 int RunVerify(const CLI::App& app, const VerifyArgs& args) {
-  nlohmann::json file;
-  try {
-    file = nlohmann::json::parse(ReadTextFile(args.trajectory));
-  } catch (const nlohmann::json::parse_error& e) {
-    throw CliError(Status::kInvalidInput, "'" + args.trajectory + "' is not valid JSON: " + e.what());
-  }
+  const nlohmann::json file = ParseJson(ReadTextFile(args.trajectory), args.trajectory);
   double start_yaw = 0.0;
   const Trajectory trajectory = TrajectoryFromJson(file, &start_yaw);
   std::string source;
@@ -78,7 +81,7 @@ int RunVerify(const CLI::App& app, const VerifyArgs& args) {
   nlohmann::json j = {
       {"status", "success"},
       {"message", v.message},
-      {"verdict", v.ok() ? "safe" : (v.collision_free ? "limits_exceeded" : "collision")},
+      {"verdict", Verdict(v)},
       {"scenario", DescribeProblem(problem_args)},
       {"scenario_source", source},
       {"duration_s", trajectory.duration()},
@@ -86,14 +89,20 @@ int RunVerify(const CLI::App& app, const VerifyArgs& args) {
                   {"min_clearance_m", std::isfinite(v.min_clearance_m) ? nlohmann::json(v.min_clearance_m) : nlohmann::json(nullptr)},
                   {"min_clearance_time_s", v.min_clearance_time_s},
                   {"limits_ok", v.limits_ok},
-                  {"violations", violations}}},
+                  {"violations", violations},
+                  {"continuous", v.continuous},
+                  {"discontinuity", v.discontinuity},
+                  {"starts_at_rest", v.starts_at_rest},
+                  {"ends_at_rest", v.ends_at_rest},
+                  {"ok", v.ok()},
+                  {"flyable", v.flyable()}}},
       {"max_speed_mps", v.max_speed_mps},
       {"max_acc_mps2", v.max_acc_mps2},
       {"max_jerk_mps3", v.max_jerk_mps3},
       {"max_tilt_deg", v.max_tilt_rad * 180.0 / std::numbers::pi}};
   AddUnitlessAliases(j);
   if (args.json) {
-    std::printf("%s\n", j.dump().c_str());
+    std::printf("%s\n", JsonText(j).c_str());
   } else {
     std::printf("%s\n", j["verdict"].get<std::string>().c_str());
     PrintField("scenario", DescribeProblem(problem_args) + ", from the " + source);
@@ -101,6 +110,7 @@ int RunVerify(const CLI::App& app, const VerifyArgs& args) {
                                         v.collision_free ? "free" : "YES", v.min_clearance_m, v.min_clearance_time_s,
                                         v.samples));
     PrintField("limits", v.limits_ok ? "within" : "EXCEEDED");
+    PrintField("continuity", v.continuous ? "C2, yaw C1" : v.discontinuity);
     for (const auto& x : v.violations) {
       PrintField("violation", fmt::format("{} = {:.3f} {} > {:.3f} at t = {:.3f} s", x.quantity, x.value,
                                           UnitOf(x.quantity), x.limit, x.time_s));
