@@ -1,5 +1,5 @@
 # The command line: every command in the library needle_cli (the fuzz targets link it for the
-# planner-config and trajectory-file parsers), main.cpp alone in the executable.
+# error summary they write), main.cpp alone in the executable.
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(REMOVE_ITEM cli_sources ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 add_library(needle_cli STATIC ${cli_sources})

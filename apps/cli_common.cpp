@@ -15,7 +15,7 @@
 #include "needle/io/point_cloud_io.hpp"
 #include "needle/map/cloud_voxels.hpp"
 #include "needle/io/scenario_file.hpp"
-#include "planner_config.hpp"
+#include "needle/io/planner_config.hpp"
 
 namespace needle::cli {
 namespace {

@@ -14,6 +14,7 @@
 #include "needle/core/body_shape.hpp"
 #include "needle/core/status.hpp"
 #include "needle/core/vehicle_limits.hpp"
+#include "needle/io/trajectory_file.hpp"
 #include "needle/planner/planner.hpp"
 #include "needle/scenario/generators.hpp"
 #include "needle/scenario/scenario.hpp"
@@ -144,10 +145,8 @@ namespace needle::cli {
 // summary on stdout, and the matching exit code. Nothing escapes as a crash.
 int RunGuarded(bool json, const std::function<int()>& body);
 
-// Trajectory files (JSON): segments with coefficients, duration, type and corridor index.
-nlohmann::json TrajectoryToJson(const Trajectory& trajectory, double start_yaw_rad);
-Trajectory TrajectoryFromJson(const nlohmann::json& j, double* start_yaw_rad);
-// `text` parsed as JSON; a syntax error or a number beyond double's range is a CliError
+// Trajectory files are the library's (needle/io/trajectory_file.hpp); the CLI adds the
+// scenario a plan was made in to them. `text` parsed as JSON; a syntax error or a number beyond double's range is a CliError
 // (kInvalidInput) naming `name`.
 nlohmann::json ParseJson(const std::string& text, const std::string& name);
 void WriteTextFile(const std::string& path, const std::string& text);

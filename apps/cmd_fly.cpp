@@ -59,8 +59,9 @@ Reference MakeReference(const FlyArgs& args, const Problem& problem) {
                           (args.reference.empty() && args.trajectory_in.empty() && s.name == "aggressive");
   if (!args.trajectory_in.empty()) {
     if (!args.reference.empty()) throw CliError(Status::kInvalidInput, "--trajectory and --reference exclude each other");
-    const nlohmann::json file = ParseJson(ReadTextFile(args.trajectory_in), args.trajectory_in);
-    r.plan.trajectory = TrajectoryFromJson(file, &r.plan.start_yaw_rad);
+    const TrajectoryFile file = TrajectoryFromJson(ReadTextFile(args.trajectory_in), args.trajectory_in);
+    r.plan.trajectory = file.trajectory;
+    r.plan.start_yaw_rad = file.start_yaw_rad;
     r.plan.status = Status::kSuccess;
     r.plan.message = "loaded " + args.trajectory_in;
     r.source = "file";

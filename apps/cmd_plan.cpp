@@ -170,7 +170,7 @@ int RunPlan(const PlanArgs& args) {
   // stdout, not a second one after the plan's.
   if (!args.trajectory_out.empty() && plan.status == Status::kSuccess) {
     // The file names its problem, so that `needle verify -t` checks it against the same one.
-    nlohmann::json file = TrajectoryToJson(plan.trajectory, plan.start_yaw_rad);
+    nlohmann::json file = nlohmann::json::parse(TrajectoryToJson(plan.trajectory, plan.start_yaw_rad));
     file["scenario"] = ProblemArgsToJson(args.problem);
     WriteTextFile(args.trajectory_out, JsonText(file, 1));
   }

@@ -65,9 +65,11 @@ const char* Verdict(const VerifyResult& v) {
 }
 
 int RunVerify(const CLI::App& app, const VerifyArgs& args) {
-  const nlohmann::json file = ParseJson(ReadTextFile(args.trajectory), args.trajectory);
-  double start_yaw = 0.0;
-  const Trajectory trajectory = TrajectoryFromJson(file, &start_yaw);
+  const std::string text = ReadTextFile(args.trajectory);
+  const TrajectoryFile loaded = TrajectoryFromJson(text, args.trajectory);
+  const Trajectory& trajectory = loaded.trajectory;
+  const double start_yaw = loaded.start_yaw_rad;
+  const nlohmann::json file = ParseJson(text, args.trajectory);  // the scenario it names
   std::string source;
   const ProblemArgs problem_args = ProblemToVerify(app, args, file, &source);
   const Problem problem = ResolveProblem(problem_args);

@@ -3,7 +3,8 @@
 #   planner  core map scenario guide corridor collision search control passage refine yaw
 #            optimize smooth planner: plan on a map held in memory (Eigen, nanoflann,
 #            liblbfgs, ALGLIB)
-#   io       point clouds, scenario files (yaml-cpp, liblzf)
+#   io       point clouds, scenario files, trajectory files, planner options from YAML
+#            (yaml-cpp, liblzf, nlohmann_json)
 #   verify   the independent verifier (FCL)
 #   flight   sim flight explore: the DF-MPC flown on MuJoCo (MuJoCo, yaml-cpp)
 #   viz      HTML and SVG reports (nlohmann_json)

@@ -4,7 +4,8 @@
 // targets whose functions are called (find_package(needle COMPONENTS ...)), or needle::needle
 // for all of them:
 //   planner  PlanTrajectory, PlanningMap, GenerateScenario          needle::planner
-//   io       ReadPointCloud, WritePcd, LoadScenarioFile             needle::io
+//   io       ReadPointCloud, LoadScenarioFile, WriteTrajectoryFile,  needle::io
+//            ReadTrajectoryFile, ApplyPlannerConfig
 //   verify   VerifyTrajectory, GroundTruthFromCloud                 needle::verify
 //   flight   FlyScenario, FlyTrajectory, FlyUnknownScenario         needle::flight
 //   viz      WriteHtmlReport                                        needle::viz
@@ -18,6 +19,7 @@
 #include "needle/core/status.hpp"
 #include "needle/core/trajectory.hpp"
 #include "needle/core/vehicle_limits.hpp"
+#include "needle/map/cloud_voxels.hpp"
 #include "needle/map/obstacle_map.hpp"
 #include "needle/scenario/generators.hpp"
 #include "needle/scenario/scenario.hpp"
@@ -27,8 +29,10 @@
 
 // Files (needle::io).
 #include "needle/io/io_error.hpp"
+#include "needle/io/planner_config.hpp"
 #include "needle/io/point_cloud_io.hpp"
 #include "needle/io/scenario_file.hpp"
+#include "needle/io/trajectory_file.hpp"
 
 // The independent verifier (needle::verify).
 #include "needle/verify/verifier.hpp"

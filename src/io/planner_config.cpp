@@ -1,4 +1,4 @@
-// The `planner` section of a scenario file (or a --planner-config file): every scalar field
+// The `planner` section of a scenario file (or of a file of its own): every scalar field
 // of the stage options, by the field's own name, grouped by stage:
 //   planner:
 //     time_budget_ms: 500
@@ -14,7 +14,7 @@
 // The flat keys time_resolution_s, primitive_duration_s and input_samples_per_side at the
 // top of the section are read as search fields. Unknown keys, wrong types and
 // non-finite numbers are errors naming the key.
-#include "planner_config.hpp"
+#include "needle/io/planner_config.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -26,9 +26,9 @@
 #include <variant>
 #include <vector>
 
-#include "cli_common.hpp"
+#include "needle/io/io_error.hpp"
 
-namespace needle::cli {
+namespace needle {
 namespace {
 
 template <class T>
@@ -47,7 +47,7 @@ std::string At(const std::string& key, const YAML::Node& node) {
 
 // A key that is a map or a list ({a: 1}: 2) has no name to look up: an error at its line.
 std::string KeyName(const YAML::Node& key, const std::string& where) {
-  if (!key.IsScalar()) throw CliError(Status::kInvalidInput, At(where, key) + ": a key must be a plain name");
+  if (!key.IsScalar()) throw IoError(At(where, key) + ": a key must be a plain name");
   return key.Scalar();
 }
 
@@ -56,27 +56,27 @@ std::string KeyName(const YAML::Node& key, const std::string& where) {
 void RejectDuplicate(std::vector<std::string>* seen, const std::string& name, const std::string& key,
                      const YAML::Node& node) {
   if (std::find(seen->begin(), seen->end(), name) != seen->end()) {
-    throw CliError(Status::kInvalidInput, At(key, node) + ": duplicate key");
+    throw IoError(At(key, node) + ": duplicate key");
   }
   seen->push_back(name);
 }
 
 double FiniteDouble(const YAML::Node& node, const std::string& key) {
-  if (!node.IsScalar()) throw CliError(Status::kInvalidInput, At(key, node) + ": expected a number");
+  if (!node.IsScalar()) throw IoError(At(key, node) + ": expected a number");
   double value = 0.0;
   try {
     value = node.as<double>();
   } catch (const YAML::Exception&) {
-    throw CliError(Status::kInvalidInput, At(key, node) + ": expected a number, got '" + node.Scalar() + "'");
+    throw IoError(At(key, node) + ": expected a number, got '" + node.Scalar() + "'");
   }
-  if (!std::isfinite(value)) throw CliError(Status::kInvalidInput, At(key, node) + ": must be finite");
+  if (!std::isfinite(value)) throw IoError(At(key, node) + ": must be finite");
   return value;
 }
 
 template <class T>
 void Apply(const YAML::Node& section, const std::string& prefix, const std::vector<Field<T>>& fields,
            T* options) {
-  if (!section.IsMap()) throw CliError(Status::kInvalidInput, At(prefix, section) + ": must be a map");
+  if (!section.IsMap()) throw IoError(At(prefix, section) + ": must be a map");
   std::vector<std::string> seen;
   for (const auto& entry : section) {
     const std::string name = KeyName(entry.first, prefix);
@@ -86,7 +86,7 @@ void Apply(const YAML::Node& section, const std::string& prefix, const std::vect
     for (const auto& f : fields) {
       if (name == f.name) field = &f;
     }
-    if (field == nullptr) throw CliError(Status::kInvalidInput, At(key, entry.first) + ": unknown key");
+    if (field == nullptr) throw IoError(At(key, entry.first) + ": unknown key");
     try {
       std::visit(
           [&](auto member) {
@@ -94,7 +94,7 @@ void Apply(const YAML::Node& section, const std::string& prefix, const std::vect
             if constexpr (std::is_same_v<Member, double> || std::is_same_v<Member, std::optional<double>>) {
               options->*member = FiniteDouble(entry.second, key);
             } else if constexpr (std::is_same_v<Member, std::vector<double>>) {
-              if (!entry.second.IsSequence()) throw CliError(Status::kInvalidInput, key + ": must be a list of numbers");
+              if (!entry.second.IsSequence()) throw IoError(key + ": must be a list of numbers");
               std::vector<double> values;
               for (std::size_t i = 0; i < entry.second.size(); ++i) {
                 values.push_back(FiniteDouble(entry.second[i], key + "[" + std::to_string(i) + "]"));
@@ -102,7 +102,7 @@ void Apply(const YAML::Node& section, const std::string& prefix, const std::vect
               options->*member = values;
             } else if constexpr (std::is_same_v<Member, std::size_t>) {
               const long long value = entry.second.as<long long>();
-              if (value < 0) throw CliError(Status::kInvalidInput, At(key, entry.second) + ": must be >= 0");
+              if (value < 0) throw IoError(At(key, entry.second) + ": must be >= 0");
               options->*member = static_cast<std::size_t>(value);
             } else {
               options->*member = entry.second.as<Member>();
@@ -110,7 +110,7 @@ void Apply(const YAML::Node& section, const std::string& prefix, const std::vect
           },
           field->member);
     } catch (const YAML::Exception& e) {
-      throw CliError(Status::kInvalidInput, At(key, entry.second) + ": " + e.msg);
+      throw IoError(At(key, entry.second) + ": " + e.msg);
     }
   }
 }
@@ -279,7 +279,7 @@ std::vector<Field<PassageOptions>> PassageFields() {
 template <class T, class N>
 void ApplyWithNested(const YAML::Node& node, const std::string& prefix, const std::vector<Field<T>>& fields,
                      T* options, const char* nested_key, const std::vector<Field<N>>& nested_fields, N* nested) {
-  if (!node.IsMap()) throw CliError(Status::kInvalidInput, prefix + ": must be a map");
+  if (!node.IsMap()) throw IoError(prefix + ": must be a map");
   YAML::Node own(YAML::NodeType::Map);
   for (const auto& entry : node) {
     const std::string name = entry.first.as<std::string>();
@@ -328,7 +328,7 @@ E ParseNamed(const YAML::Node& node, const std::string& key, const std::vector<s
     if (text == name) return value;
     known += (known.empty() ? "" : ", ") + std::string(name);
   }
-  throw CliError(Status::kInvalidInput, At(key, node) + ": '" + text + "' is not one of " + known);
+  throw IoError(At(key, node) + ": '" + text + "' is not one of " + known);
 }
 
 // `refine: true|false`, or a map: `enabled`, the two enumerations and any RefineFields() name.
@@ -339,7 +339,7 @@ void ApplyRefine(const YAML::Node& node, const std::string& prefix, PlannerOptio
     options->refine_enabled = node.as<bool>();
     return;
   }
-  if (!node.IsMap()) throw CliError(Status::kInvalidInput, At(prefix, node) + ": must be a bool or a map");
+  if (!node.IsMap()) throw IoError(At(prefix, node) + ": must be a bool or a map");
   YAML::Node fields(YAML::NodeType::Map);
   std::vector<std::string> seen;
   for (const auto& entry : node) {
@@ -370,7 +370,7 @@ namespace {
 
 void ApplyPlannerNode(const YAML::Node& root, const std::string& origin, PlannerOptions* options) {
   if (root.IsNull()) return;
-  if (!root.IsMap()) throw CliError(Status::kInvalidInput, At(origin + ": planner", root) + ": must be a map");
+  if (!root.IsMap()) throw IoError(At(origin + ": planner", root) + ": must be a map");
   std::vector<std::string> seen;
   for (const auto& entry : root) {
     const std::string key = KeyName(entry.first, origin + ": planner");
@@ -419,10 +419,10 @@ void ApplyPlannerNode(const YAML::Node& root, const std::string& origin, Planner
         flat[key] = entry.second;
         Apply(flat, origin + ": planner", SearchFields(), &options->search);
       } else {
-        throw CliError(Status::kInvalidInput, At(where, entry.first) + ": unknown key");
+        throw IoError(At(where, entry.first) + ": unknown key");
       }
     } catch (const YAML::Exception& e) {
-      throw CliError(Status::kInvalidInput, At(where, entry.second) + ": " + e.msg);
+      throw IoError(At(where, entry.second) + ": " + e.msg);
     }
   }
 }
@@ -431,10 +431,10 @@ YAML::Node LoadYaml(const std::string& text, const std::string& origin) {
   try {
     return YAML::Load(text);
   } catch (const YAML::ParserException& e) {
-    throw CliError(Status::kInvalidInput, origin + ":" + std::to_string(e.mark.line + 1) + ":" +
+    throw IoError(origin + ":" + std::to_string(e.mark.line + 1) + ":" +
                                               std::to_string(e.mark.column + 1) + ": malformed YAML: " + e.msg);
   } catch (const YAML::Exception& e) {
-    throw CliError(Status::kInvalidInput, origin + ": " + e.what());
+    throw IoError(origin + ": " + e.what());
   }
 }
 
@@ -449,12 +449,12 @@ void ApplyPlannerConfigFile(const std::string& file_text, const std::string& fil
                             PlannerOptions* options) {
   const YAML::Node root = LoadYaml(file_text, file);
   if (!root.IsMap() || (planner_required && !root["planner"])) {
-    throw CliError(Status::kInvalidInput, file + ": needs a top-level 'planner' map");
+    throw IoError(file + ": needs a top-level 'planner' map");
   }
   std::size_t planners = 0;
   for (const auto& entry : root) planners += KeyName(entry.first, file) == "planner";
-  if (planners > 1) throw CliError(Status::kInvalidInput, file + ": planner: duplicate key");
+  if (planners > 1) throw IoError(file + ": planner: duplicate key");
   if (root["planner"]) ApplyPlannerNode(root["planner"], file, options);
 }
 
-}  // namespace needle::cli
+}  // namespace needle
