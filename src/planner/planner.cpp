@@ -180,6 +180,49 @@ Reach BaseACentreReach(const ObstacleMap& map, const Eigen::Vector3d& start, con
   return Reach::kDisconnected;
 }
 
+// A field of the stage options that PlanTrajectory sets itself (PlannerOptions::refine's
+// comment), given another value than its default: the message names it and says where the
+// value comes from.
+std::string DerivedFieldSet(const SearchOptions& search, const RefineOptions& refine) {
+  const RefineOptions defaults;
+  const auto derived = [](const std::string& field, const std::string& source) {
+    return field + " is set by the planner (" + source + "): leave it at its default";
+  };
+  if (search.pos_safe_distance_m) {
+    return derived("search.pos_safe_distance_m", "the corridor's d_safe; choose corridor.d_safe_m");
+  }
+  if (refine.d_safe_m != defaults.d_safe_m) {
+    return derived("refine.d_safe_m", "the corridor's d_safe; choose corridor.d_safe_m");
+  }
+  if (!(refine.limits == defaults.limits)) return derived("refine.limits", "PlanTrajectory's limits");
+  if (refine.given_start_acceleration_mps2 != defaults.given_start_acceleration_mps2) {
+    return derived("refine.given_start_acceleration_mps2", "the start state's acceleration");
+  }
+  if (refine.given_goal_acceleration_mps2 != defaults.given_goal_acceleration_mps2) {
+    return derived("refine.given_goal_acceleration_mps2", "the goal state's acceleration");
+  }
+  return {};
+}
+
+// The body and guide clearances of a plan against those its map was built for.
+std::string MapMismatch(const PlanningMap& map, const BodyShape& body, const GuideOptions& guide) {
+  if (body.vertices() != map.body().vertices()) {
+    std::ostringstream m;
+    m << "body: not the body the PlanningMap was built for (bounding radius " << body.bounding_radius()
+      << " m, the map's " << map.body().bounding_radius() << " m): build the map with the body planned for";
+    return m.str();
+  }
+  const GuideOptions& built = map.guide_options();
+  if (guide.centre_clearance_m != built.centre_clearance_m || guide.retry_clearance_m != built.retry_clearance_m) {
+    std::ostringstream m;
+    m << "guide: centre_clearance_m " << guide.centre_clearance_m << ", retry_clearance_m " << guide.retry_clearance_m
+      << " are not the clearances the PlanningMap was built with (" << built.centre_clearance_m << ", "
+      << built.retry_clearance_m << "): build the map with the options planned with";
+    return m.str();
+  }
+  return {};
+}
+
 PlanResult Fail(PlanResult result, Status status, std::string message) {
   result.status = status;
   result.message = std::move(message);
@@ -230,6 +273,9 @@ std::string PlannerOptions::Validate() const {
       << ")";
     return m.str();
   }
+  if (method == PlannerMethod::kNeedle) {
+    if (auto m = DerivedFieldSet(search, refine); !m.empty()) return m;
+  }
   if (auto m = guide.Validate(); !m.empty()) return "guide." + m;
   if (auto m = corridor.Validate(); !m.empty()) return "corridor." + m;
   if (auto m = search.Validate(); !m.empty()) return "search." + m;
@@ -246,7 +292,7 @@ std::string PlannerOptions::Validate() const {
 }
 
 PlanningMap::PlanningMap(ObstacleMap map, const GuideOptions& guide_options, const BodyShape& body)
-    : map_(std::move(map)) {
+    : map_(std::move(map)), body_(body), guide_options_(guide_options) {
   const auto start = Clock::now();
   guide_grid_ = GuideGrid(map_.occupancy().Inflated(GuideInflationRadius(guide_options, map_.resolution())));
   GuideOptions body_clear = guide_options;
@@ -296,6 +342,9 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
 
   if (auto m = options.Validate(); !m.empty()) return Fail(result, Status::kInvalidInput, m);
   if (auto m = limits.Validate(); !m.empty()) return Fail(result, Status::kInvalidInput, "limits." + m);
+  if (auto m = MapMismatch(planning_map, body, options.guide); !m.empty()) {
+    return Fail(result, Status::kInvalidInput, m);
+  }
   if (!StateFinite(start)) return Fail(result, Status::kInvalidInput, "start state is not finite");
   if (!StateFinite(goal)) return Fail(result, Status::kInvalidInput, "goal state is not finite");
   if (!InsideMap(map, start.position)) {

@@ -24,6 +24,7 @@ struct VehicleLimits {
 
   // Empty when valid; otherwise names the offending field and the broken constraint.
   std::string Validate() const;
+  bool operator==(const VehicleLimits&) const = default;
 };
 
 }  // namespace needle

@@ -45,6 +45,11 @@ struct PlannerOptions {
   CorridorOptions corridor;
   SearchOptions search;  // for kBaseA, start from BaseAOptions()
   PassageOptions passage;  // needle only: between search and refinement (passage.enabled)
+  // The planner sets what the stages share: the search's pos_safe_distance_m and
+  // refinement's d_safe_m are the corridor's d_safe (CorridorResult::d_safe_m), refinement's
+  // limits and given boundary accelerations are PlanTrajectory's limits, start and goal. For
+  // the needle method these fields must keep their defaults (Validate() names the one that
+  // does not), so that no value given here is silently replaced.
   RefineOptions refine;
   SmoothOptions smooth;  // needle only: after refinement (smooth.enabled)
   YawOptions yaw;        // every method: the yaw flown (plan_yaw.hpp)
@@ -71,9 +76,13 @@ struct PlannerOptions {
 // (the guide's inflated grid), so that replanning on the same map repeats no work.
 class PlanningMap {
  public:
-  // `body` sets the clearance of the preferred (sphere-clear) guide grid.
+  // `body` sets the clearance of the preferred (sphere-clear) guide grid, the guide options'
+  // clearances those of the other grids; PlanTrajectory refuses another body or other
+  // clearances than these (kInvalidInput).
   PlanningMap(ObstacleMap map, const GuideOptions& guide_options, const BodyShape& body = BodyShape());
   const ObstacleMap& map() const { return map_; }
+  const BodyShape& body() const { return body_; }
+  const GuideOptions& guide_options() const { return guide_options_; }
   // Inflated for the vehicle centre (GuideOptions::centre_clearance_m).
   const GuideGrid& guide_grid() const { return guide_grid_; }
   // Inflated so that the body's bounding sphere stays clear of every voxel.
@@ -89,6 +98,8 @@ class PlanningMap {
 
  private:
   ObstacleMap map_;
+  BodyShape body_;
+  GuideOptions guide_options_;
   GuideGrid guide_grid_;
   GuideGrid body_clear_guide_grid_;
   std::optional<GuideGrid> retry_guide_grid_;
@@ -141,8 +152,9 @@ struct PlannerWorkspace {
 GuideResult PlanGuide(const PlanningMap& map, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
                       const PlannerOptions& options, PlannerWorkspace* workspace = nullptr);
 
-// Plans from start to goal (both at rest unless their velocity is set). Invalid options
-// or states outside the map give kInvalidInput; other failures the stage's own status.
+// Plans from start to goal (both at rest unless their velocity is set). Invalid options,
+// states outside the map, and a body or guide clearances other than the map was built for
+// give kInvalidInput; other failures the stage's own status.
 PlanResult PlanTrajectory(const PlanningMap& map, const State& start, const State& goal,
                           const BodyShape& body, const VehicleLimits& limits,
                           const PlannerOptions& options, PlannerWorkspace* workspace = nullptr);
