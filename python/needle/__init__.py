@@ -33,7 +33,7 @@ from ._needle import BodyShape, Flight, Plan, Scenario, Segment, Trajectory, Ver
 
 __all__ = [
     "BodyShape", "Flight", "Plan", "Scenario", "Segment", "Trajectory", "Verification", "VehicleLimits",
-    "scenario", "scenario_names", "load_scenario", "load_cloud", "plan", "verify", "fly",
+    "scenario", "scenario_names", "load_scenario", "load_cloud", "load_trajectory", "plan", "verify", "fly",
 ]
 
 
@@ -57,6 +57,12 @@ def load_cloud(path, start, goal, resolution_m=0.1, bounds=None):
     """A .pcd or .ply point cloud with start and goal (m); bounds [[xmin, ymin, zmin],
     [xmax, ymax, zmax]], default the cloud's box grown to hold start and goal."""
     return _needle.load_cloud(str(path), start, goal, resolution_m, bounds)
+
+
+def load_trajectory(path):
+    """A needle trajectory file (Trajectory.save, `needle plan --trajectory-out`):
+    (Trajectory, start_yaw_rad)."""
+    return _needle.load_trajectory(str(path))
 
 
 def _limits(value, default):
@@ -86,10 +92,10 @@ def _body(value, default):
 
 def _options_yaml(options):
     if options is None:
-        return []
+        return ""
     if isinstance(options, str):
-        return [options]
-    return [_json.dumps(options)]  # JSON is YAML: the same loader reads both
+        return options
+    return _json.dumps(options)  # JSON is YAML: the library's loader reads both
 
 
 def plan(scene, options=None, method="needle", body=None, limits=None):
@@ -102,8 +108,7 @@ def plan(scene, options=None, method="needle", body=None, limits=None):
     convex-hull vertices, or a BodyShape. limits: None (the scenario's), a dict of
     VehicleLimits fields by name, or a VehicleLimits.
     """
-    sections = ([scene.planner_yaml] if scene.planner_yaml else []) + _options_yaml(options)
-    return _needle.plan(scene, method, sections, _body(body, scene.body), _limits(limits, scene.limits))
+    return _needle.plan(scene, method, _options_yaml(options), _body(body, scene.body), _limits(limits, scene.limits))
 
 
 def verify(trajectory, scene, body=None, limits=None, start_yaw_rad=None):

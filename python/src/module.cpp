@@ -21,8 +21,10 @@
 
 #include "needle/core/flatness.hpp"
 #include "needle/flight/closed_loop.hpp"
+#include "needle/io/planner_config.hpp"
 #include "needle/io/point_cloud_io.hpp"
 #include "needle/io/scenario_file.hpp"
+#include "needle/io/trajectory_file.hpp"
 #include "needle/planner/planner.hpp"
 #include "needle/scenario/generators.hpp"
 #include "needle/verify/verifier.hpp"
@@ -39,6 +41,7 @@ struct Problem {
   BodyShape body;
   VehicleLimits limits;
   std::string planner_yaml;
+  std::string file;  // the scenario file, if any
 };
 
 struct Plan {
@@ -105,6 +108,7 @@ Problem FileProblem(const std::string& path) {
   problem.body = spec.body;
   problem.limits = spec.limits;
   problem.planner_yaml = spec.planner_yaml;
+  problem.file = spec.file;
   return problem;
 }
 
@@ -245,6 +249,13 @@ PYBIND11_MODULE(_needle, m) {
 
   m.def("names", &ScenarioNames, "The built-in scenarios.");
   m.def(
+      "load_trajectory",
+      [](const std::string& path) {
+        TrajectoryFile file = ReadTrajectoryFile(path);
+        return py::make_tuple(std::move(file.trajectory), file.start_yaw_rad);
+      },
+      py::arg("path"), "A needle trajectory file: (Trajectory, start_yaw_rad).");
+  m.def(
       "generate",
       [](const std::string& name, std::uint64_t seed, double resolution_m, int forest_obstacles, double gap_width_m,
          double window_angle_deg) {
@@ -280,6 +291,11 @@ PYBIND11_MODULE(_needle, m) {
       .def("jerk_cost", &Trajectory::JerkCost)
       .def("sample_at", &Sample, py::arg("times"))
       .def(
+          "save", [](const Trajectory& t, const std::string& path, double start_yaw_rad) {
+            WriteTrajectoryFile(path, t, start_yaw_rad);
+          },
+          py::arg("path"), py::arg("start_yaw_rad") = 0.0, "A needle trajectory file (JSON).")
+      .def(
           "sample", [](const Trajectory& t, double dt) { return Sample(t, UniformTimes(t, dt)); },
           py::arg("dt") = 0.01);
 
@@ -307,12 +323,14 @@ PYBIND11_MODULE(_needle, m) {
 
   m.def(
       "plan",
-      [](const Problem& problem, const std::string& method, const std::vector<std::string>& yaml_sections,
-         const BodyShape& body, const VehicleLimits& limits) {
+      [](const Problem& problem, const std::string& method, const std::string& options_yaml, const BodyShape& body,
+         const VehicleLimits& limits) {
         const auto parsed = ParsePlannerMethod(method);
         if (!parsed) throw std::invalid_argument("method: '" + method + "' is not one of needle, base-a, base-b");
+        // The method's defaults, the scenario file's planner section, then the caller's.
         PlannerOptions options = PlannerOptions::ForMethod(*parsed);
-        if (!yaml_sections.empty()) throw std::invalid_argument("options: planner options by name are not read yet");
+        if (!problem.planner_yaml.empty()) ApplyPlannerConfig(problem.planner_yaml, problem.file, &options);
+        ApplyPlannerConfig(options_yaml, "options", &options);
         if (auto msg = options.Validate(); !msg.empty()) throw std::invalid_argument(msg);
         if (auto msg = limits.Validate(); !msg.empty()) throw std::invalid_argument("limits." + msg);
         Plan plan{PlanResult{}, body, limits};
@@ -328,7 +346,7 @@ PYBIND11_MODULE(_needle, m) {
         if (plan.result.status == Status::kInvalidInput) throw std::invalid_argument(plan.result.message);
         return plan;
       },
-      py::arg("problem"), py::arg("method"), py::arg("yaml_sections"), py::arg("body"), py::arg("limits"));
+      py::arg("problem"), py::arg("method"), py::arg("options_yaml"), py::arg("body"), py::arg("limits"));
 
   py::class_<VerifyResult>(m, "Verification")
       .def_property_readonly("ok", &VerifyResult::ok)

@@ -65,6 +65,31 @@ class MatchesCpp(unittest.TestCase):
         self.assertEqual(plan.status, summary["status"])
         assert_same_trajectory(self, plan.trajectory, plan.start_yaw_rad, file)
 
+    def test_options_by_name_equal_the_command_lines_flags(self):
+        _, file = cli_plan("gap", "--gap-width", "0.5", "--no-refine", "--res", "0.02")
+        scene = needle.scenario("gap", **GAP)
+        for options in ({"refine": False, "search": {"time_resolution_s": 0.02}},
+                        "refine: false\nsearch: {time_resolution_s: 0.02}\n"):
+            plan = needle.plan(scene, options=options)
+            assert_same_trajectory(self, plan.trajectory, plan.start_yaw_rad, file)
+
+    def test_a_saved_trajectory_loads_as_the_command_line_reads_it(self):
+        scene = needle.scenario("gap", **GAP)
+        plan = needle.plan(scene)
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "t.json")
+            plan.trajectory.save(path, plan.start_yaw_rad)
+            code, stdout = run_cli("verify", "gap", "--gap-width", "0.5", "-t", path, "--json")
+            self.assertEqual(code, 0, stdout)
+            self.assertEqual(json.loads(stdout)["verdict"], "safe")
+            trajectory, start_yaw_rad = needle.load_trajectory(path)
+            with open(path) as f:
+                assert_same_trajectory(self, trajectory, start_yaw_rad, json.load(f))
+            assert_same_trajectory(self, plan.trajectory, plan.start_yaw_rad, {
+                "start_yaw_rad": start_yaw_rad,
+                "segments": [{"duration_s": s.duration_s, "type": s.type, "coefficients": s.coefficients.tolist(),
+                              "yaw_coefficients": s.yaw_coefficients.tolist()} for s in trajectory.segments]})
+
     def test_verification_equals_the_command_lines(self):
         summary, _ = cli_plan("gap", "--gap-width", "0.5")
         scene = needle.scenario("gap", **GAP)
@@ -164,6 +189,21 @@ class InvalidInput(unittest.TestCase):
             call(*args, **kwargs)
         for name in names:
             self.assertIn(name, str(raised.exception))
+
+    def test_an_unknown_option_names_it(self):
+        self.assert_value_error(["planner.search.bogus", "unknown key"], needle.plan, self.scene,
+                                options={"search": {"bogus": 1}})
+        self.assert_value_error(["planner.meadow"], needle.plan, self.scene, options="meadow: 1")
+
+    def test_an_option_out_of_range_names_it(self):
+        self.assert_value_error(["search.time_resolution_s"], needle.plan, self.scene,
+                                options={"search": {"time_resolution_s": -1}})
+        self.assert_value_error(["planner.corridor.max_seed_length_m", "expected a number"], needle.plan, self.scene,
+                                options={"corridor": {"max_seed_length_m": "long"}})
+
+    def test_an_option_the_planner_derives_is_refused(self):
+        self.assert_value_error(["search.pos_safe_distance_m", "set by the planner"], needle.plan, self.scene,
+                                options={"search": {"pos_safe_distance_m": 0.3}})
 
     def test_a_limit_out_of_range_names_it(self):
         self.assert_value_error(["limits.max_velocity_mps"], needle.plan, self.scene, limits={"max_velocity_mps": -1})
