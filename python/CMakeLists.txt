@@ -5,8 +5,8 @@
 # Debian's interpreter, the one python3-dev, python3-numpy and pybind11-dev serve (an
 # interpreter earlier in PATH may have neither numpy nor the headers); another one with
 # -DPython3_EXECUTABLE=<path>.
-if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
-  set(Python3_EXECUTABLE /usr/bin/python3)
+if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The interpreter the Python module is built for")
 endif()
 find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 2.10 CONFIG REQUIRED)
