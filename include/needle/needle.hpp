@@ -1,14 +1,16 @@
 #pragma once
 // needle's public interface in one include: the value types, each component's entry points
-// with their options and results, and the files they read and write. Link the component
-// targets whose functions are called (find_package(needle COMPONENTS ...)), or needle::needle
+// with their options and results, and the files they read and write. Link the targets whose
+// functions are called (find_package(needle COMPONENTS <component>...)), or needle::needle
 // for all of them:
-//   planner  PlanTrajectory, PlanningMap, GenerateScenario          needle::planner
-//   io       ReadPointCloud, LoadScenarioFile, WriteTrajectoryFile,  needle::io
-//            ReadTrajectoryFile, ApplyPlannerConfig
-//   verify   VerifyTrajectory, GroundTruthFromCloud                 needle::verify
-//   flight   FlyScenario, FlyTrajectory, FlyUnknownScenario         needle::flight
-//   viz      WriteHtmlReport                                        needle::viz
+//   component  entry points                                         targets
+//   planner    PlanTrajectory, PlanningMap                          needle::planner
+//              GenerateScenario, CloudBounds                        needle::scenario, needle::map
+//   io         ReadPointCloud, LoadScenarioFile, ApplyPlannerConfig, needle::io
+//              WriteTrajectoryFile, ReadTrajectoryFile
+//   verify     VerifyTrajectory, GroundTruthFromCloud               needle::verify
+//   flight     FlyScenario, FlyTrajectory, FlyUnknownScenario       needle::flight, needle::explore
+//   viz        WriteHtmlReport                                      needle::viz
 // The other headers under needle/ are the stages these compose, for users who run a stage
 // on its own (BuildCorridor, SearchHierarchical, RefineTrajectory, ...).
 
