@@ -15,7 +15,7 @@ cd "$(dirname "$0")/.."
 build_dir=${BUILD_DIR:-build}
 machine=${NEEDLE_MACHINE:-"shared 2-core Debian 12 VM"}
 doc=docs/benchmarks.md
-all=(gap window table1 forest office ablation flight unknown)
+all=(gap window table1 forest office ablation flight unknown robustness)
 suites=("$@")
 [[ ${#suites[@]} -eq 0 ]] && suites=("${all[@]}")
 
@@ -28,6 +28,7 @@ options_for() {
     office) echo "--office-seeds 10 --base-a-budget-ms 3000 --base-b-budget-ms 3000" ;;
     ablation) echo "--repeats 1" ;;
     flight | unknown) echo "--seeds 20" ;;
+    robustness) echo "--seeds 5 --flights 40" ;;
     *) echo "unknown suite '$1' (one of: ${all[*]})" >&2; return 2 ;;
   esac
 }
