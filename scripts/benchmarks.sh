@@ -28,7 +28,7 @@ options_for() {
     office) echo "--office-seeds 10 --base-a-budget-ms 3000 --base-b-budget-ms 3000" ;;
     ablation) echo "--repeats 1" ;;
     flight | unknown) echo "--seeds 20" ;;
-    robustness) echo "--seeds 5 --flights 40" ;;
+    robustness) echo "--seeds 5 --flights 100" ;;
     *) echo "unknown suite '$1' (one of: ${all[*]})" >&2; return 2 ;;
   esac
 }
