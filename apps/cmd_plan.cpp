@@ -151,6 +151,8 @@ void PrintHuman(const PlanResult& plan, const nlohmann::json& s, bool verbose) {
                                      v["min_clearance_m"].is_null() ? std::string("inf")
                                                                     : fmt::format("{:.3f}", v["min_clearance_m"].get<double>()),
                                      v["limits_ok"].get<bool>() ? "yes" : "NO"));
+    PrintField("flyable", v["flyable"].get<bool>() ? "yes (C2, the yaw C1 within its rate)"
+                                                   : "no: " + v["discontinuity"].get<std::string>());
   }
 }
 

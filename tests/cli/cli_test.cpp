@@ -91,6 +91,8 @@ TEST(Cli, PlanFirstLineIsTheStatusAndDiagnosticsWaitForVerbose) {
   EXPECT_EQ(r.out.find("refine run"), std::string::npos) << r.out;
   EXPECT_EQ(r.out.find(" at x1"), std::string::npos) << "per-scale causes belong to -v:\n" << r.out;
   EXPECT_NE(r.out.find("verify      collision_free yes"), std::string::npos) << r.out;
+  // The forest's kept chains step in acceleration: safe, and said not to be flyable.
+  EXPECT_NE(r.out.find("flyable     no: acceleration jumps by"), std::string::npos) << r.out;
 
   const RunResult v = RunNeedle("plan forest -v");
   ASSERT_EQ(v.exit_code, 0);
