@@ -114,7 +114,8 @@ void PrintHuman(const PlanResult& plan, const nlohmann::json& s, bool verbose) {
   const PlanResult::Timing& t = plan.timing;
   std::string times;
   for (const auto& [name, ms] : {std::pair{"guide", t.guide_ms}, std::pair{"corridor", t.corridor_ms},
-                                 std::pair{"search", t.search_ms}, std::pair{"refine", t.refine_ms}}) {
+                                 std::pair{"search", t.search_ms}, std::pair{"passage", t.passage_ms},
+                                 std::pair{"refine", t.refine_ms}, std::pair{"smooth", t.smooth_ms}}) {
     if (ms > 0.0) times += fmt::format("{} {:.2f}  ", name, ms);
   }
   PrintField("time (ms)", times + fmt::format("total {:.2f}", t.total_ms));
