@@ -201,7 +201,7 @@ std::optional<Trajectory> Connection(const State& from, const State& to, std::si
   // of the crossing before) a cubic from its yaw and rate to the crossing's, within the
   // yaw-rate limit (kept by `keep`); from rest the crossing's, which the vehicle turns to
   // before it departs.
-  const bool in_flight = from.velocity.squaredNorm() > 0.0 || from.yaw_rate != 0.0;
+  const bool in_flight = from.InFlight();
   auto turning = [&](double duration_s) -> Eigen::Vector4d {
     if (!in_flight) return Eigen::Vector4d(yaw, 0.0, 0.0, 0.0);
     return PolynomialSegment::HermiteYaw(from.yaw, from.yaw_rate, yaw, 0.0, duration_s);

@@ -84,8 +84,7 @@ double InitialYaw(const Eigen::Vector3d& start, const std::vector<Eigen::Vector3
 // A start in flight (a re-plan) keeps the yaw the vehicle has: the crossings and smoothed
 // pieces that carry their yaw begin there, and the yaw stage continues it (WithYaw). At rest
 // the vehicle may turn before it departs: `initial_yaw`, towards the guide.
-bool InFlight(const State& start) { return start.velocity.squaredNorm() > 0.0 || start.yaw_rate != 0.0; }
-double StartYaw(const State& start, double initial_yaw) { return InFlight(start) ? start.yaw : initial_yaw; }
+double StartYaw(const State& start, double initial_yaw) { return start.InFlight() ? start.yaw : initial_yaw; }
 
 // Labels the free voxels of a padded guide grid by 6-connected region (1, 2, ...); blocked
 // voxels, the padding included, keep 0.
@@ -227,6 +226,20 @@ PlanResult Fail(PlanResult result, Status status, std::string message) {
   result.status = status;
   result.message = std::move(message);
   return result;
+}
+
+// A stage's budget from what is left of the plan's (RemainingBudgetMs, in place of
+// *stage_budget_ms); false when the plan's budget is spent before the stage.
+bool TakeStageBudget(const PlannerOptions& options, Clock::time_point start, double* stage_budget_ms) {
+  *stage_budget_ms = RemainingBudgetMs(options.time_budget_ms, start, *stage_budget_ms);
+  return !BudgetSpent(options, start) && *stage_budget_ms > 0.0;
+}
+
+// The plan's budget spent before `stage`: a timeout, with the time spent so far.
+PlanResult TimedOutBefore(PlanResult result, const PlannerOptions& options, Clock::time_point start,
+                          const char* stage) {
+  result.timing.total_ms = MillisecondsSince(start);
+  return Fail(std::move(result), Status::kTimeout, BudgetSpentMessage(options, start, stage));
 }
 
 }  // namespace
@@ -371,11 +384,7 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
     start_state.yaw = StartYaw(start, InitialYaw(start.position, {}, goal.position));
     result.start_yaw_rad = start_state.yaw;
     SearchOptions search_options = options.search;
-    search_options.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, search_options.time_budget_ms);
-    if (BudgetSpent(options, t0) || !(search_options.time_budget_ms > 0.0)) {
-      result.timing.total_ms = MillisecondsSince(t0);
-      return Fail(result, Status::kTimeout, BudgetSpentMessage(options, t0, "search"));
-    }
+    if (!TakeStageBudget(options, t0, &search_options.time_budget_ms)) return TimedOutBefore(result, options, t0, "search");
     const auto ts = Clock::now();
     // As SearchBaseA models the obstacle points (the voxel half-diagonal unless set).
     const double point_radius = options.search.obstacle_point_radius_m.value_or(0.5 * std::sqrt(3.0) * map.resolution());
@@ -426,10 +435,7 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
   }
 
   // 2. Spatial-scale corridors (sec. 3.2.1, Eq. 23), within what is left of the plan's budget.
-  if (BudgetSpent(options, t0)) {
-    result.timing.total_ms = MillisecondsSince(t0);
-    return Fail(result, Status::kTimeout, BudgetSpentMessage(options, t0, "corridor"));
-  }
+  if (BudgetSpent(options, t0)) return TimedOutBefore(result, options, t0, "corridor");
   CorridorOptions corridor_options = options.corridor;
   if (options.time_budget_ms > 0.0) {
     corridor_options.time_budget_ms =
@@ -449,11 +455,7 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
   // Base-B: the whole-body optimisation in the same corridor instead of stages 3-4.
   if (options.method == PlannerMethod::kBaseB) {
     WholeBodyOptimizerOptions optimizer = options.optimizer;
-    optimizer.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, optimizer.time_budget_ms);
-    if (BudgetSpent(options, t0) || !(optimizer.time_budget_ms > 0.0)) {
-      result.timing.total_ms = MillisecondsSince(t0);
-      return Fail(result, Status::kTimeout, BudgetSpentMessage(options, t0, "optimizer"));
-    }
+    if (!TakeStageBudget(options, t0, &optimizer.time_budget_ms)) return TimedOutBefore(result, options, t0, "optimizer");
     const auto to = Clock::now();
     WholeBodyOptimizerResult optimized =
         OptimizeWholeBody(result.corridor.corridor, start_state, goal_state, body, limits, optimizer);
@@ -475,13 +477,8 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
   SearchOptions search_options = options.search;
   search_options.pos_safe_distance_m = result.corridor.d_safe_m;
   const double passages = static_cast<double>(result.corridor.corridor.count(SegmentType::kAttitudeAware));
-  search_options.time_budget_ms = RemainingBudgetMs(
-      options.time_budget_ms, t0,
-      search_options.time_budget_ms + passages * options.search_budget_per_passage_ms);
-  if (BudgetSpent(options, t0) || !(search_options.time_budget_ms > 0.0)) {
-    result.timing.total_ms = MillisecondsSince(t0);
-    return Fail(result, Status::kTimeout, BudgetSpentMessage(options, t0, "search"));
-  }
+  search_options.time_budget_ms += passages * options.search_budget_per_passage_ms;
+  if (!TakeStageBudget(options, t0, &search_options.time_budget_ms)) return TimedOutBefore(result, options, t0, "search");
   const auto ts = Clock::now();
   SearchResult search = SearchHierarchical(result.corridor.corridor, start_state, goal_state, body,
                                            limits, search_options, workspace ? &workspace->search : nullptr);
@@ -500,10 +497,8 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
     const double rho = search_options.time_penalty.value_or(
         4.0 * std::pow(search_options.max_input.value_or(limits.max_acceleration_mps2), 2));
     PassageOptions passage_options = options.passage;
-    passage_options.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, passage_options.time_budget_ms);
-    if (BudgetSpent(options, t0) || !(passage_options.time_budget_ms > 0.0)) {
-      result.timing.total_ms = MillisecondsSince(t0);
-      return Fail(result, Status::kTimeout, BudgetSpentMessage(options, t0, "passage"));
+    if (!TakeStageBudget(options, t0, &passage_options.time_budget_ms)) {
+      return TimedOutBefore(result, options, t0, "passage");
     }
     const auto tp = Clock::now();
     PassageResult crossed = PlanPassages(result.crossed, result.corridor.corridor, start_state, goal_state, body,
@@ -552,10 +547,8 @@ PlanResult PlanOnce(const PlanningMap& planning_map, const State& start, const S
   // 6. Whole-body smoothing of what refinement kept discontinuous.
   if (options.smooth.enabled) {
     SmoothOptions smooth_options = options.smooth;
-    smooth_options.time_budget_ms = RemainingBudgetMs(options.time_budget_ms, t0, smooth_options.time_budget_ms);
-    if (BudgetSpent(options, t0) || !(smooth_options.time_budget_ms > 0.0)) {
-      result.timing.total_ms = MillisecondsSince(t0);
-      return Fail(result, Status::kTimeout, BudgetSpentMessage(options, t0, "smoothing"));
+    if (!TakeStageBudget(options, t0, &smooth_options.time_budget_ms)) {
+      return TimedOutBefore(result, options, t0, "smoothing");
     }
     const auto tsm = Clock::now();
     SmoothResult smoothed = SmoothTrajectory(result.trajectory, result.corridor.corridor, start_state, goal_state,
@@ -587,8 +580,7 @@ namespace {
 PlanResult WithYaw(PlanResult plan, const State& start, const VehicleLimits& limits, const PlannerOptions& options) {
   if (plan.status != Status::kSuccess || !options.yaw.enabled) return plan;
   const auto t0 = Clock::now();
-  const bool in_flight = InFlight(start);
-  if (in_flight) plan.start_yaw_rad = start.yaw;
+  const bool in_flight = start.InFlight();  // then plan.start_yaw_rad is start.yaw (StartYaw)
   YawResult yaw = PlanYaw(plan.trajectory, plan.start_yaw_rad, limits, options.yaw, in_flight ? start.yaw_rate : 0.0);
   // At rest the vehicle turns in place to a yaw from which the first crossing is in reach.
   if (!in_flight && yaw.status == Status::kSuccess && !yaw.unreachable.empty()) {

@@ -11,6 +11,9 @@ struct State {
   Eigen::Vector3d jerk = Eigen::Vector3d::Zero();          // m/s^3
   double yaw = 0.0;                                        // rad
   double yaw_rate = 0.0;                                   // rad/s
+
+  // Moving or turning (a re-plan's start), as opposed to at rest.
+  bool InFlight() const { return velocity.squaredNorm() > 0.0 || yaw_rate != 0.0; }
 };
 
 }  // namespace needle
