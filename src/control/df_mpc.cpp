@@ -31,8 +31,11 @@ MpcBoxes MpcBoxes::FromLimits(const VehicleLimits& limits) {
   boxes.max_velocity_mps = Eigen::Vector3d::Constant(limits.max_velocity_mps);
   boxes.max_acceleration_mps2 = Eigen::Vector3d::Constant(limits.max_acceleration_mps2);
   boxes.min_acceleration_mps2 = -boxes.max_acceleration_mps2;
-  boxes.min_acceleration_mps2.z() =
-      std::max(-limits.max_acceleration_mps2, limits.min_thrust_acc_mps2 - kGravity);
+  // |a + g e3| >= c_min at a tilt <= tilt_max means a_z + g >= c_min cos(tilt_max): the
+  // weakest bound the limits imply, so that no reference the planner may return (a tilted,
+  // nearly ballistic passage crossing among them) is cut off, and a + g e3 still points up.
+  boxes.min_acceleration_mps2.z() = std::max(
+      -limits.max_acceleration_mps2, limits.min_thrust_acc_mps2 * std::cos(limits.max_tilt_rad) - kGravity);
   boxes.max_acceleration_mps2.z() =
       std::min(limits.max_acceleration_mps2, limits.max_thrust_acc_mps2 - kGravity);
   boxes.max_jerk_mps3 = Eigen::Vector3d::Constant(limits.max_jerk_mps3);
@@ -47,6 +50,9 @@ std::string MpcOptions::Validate() const {
   if (!FiniteNonNegative(weight_position)) return "weight_position must be finite and >= 0";
   if (!FiniteNonNegative(weight_velocity)) return "weight_velocity must be finite and >= 0";
   if (!FiniteNonNegative(weight_acceleration)) return "weight_acceleration must be finite and >= 0";
+  if (!(std::isfinite(reference_step_tolerance_mps2) && reference_step_tolerance_mps2 >= 0.0)) {
+    return "reference_step_tolerance_mps2 must be finite and >= 0";
+  }
   if (!FinitePositive(weight_jerk))
     return "weight_jerk must be finite and > 0 (keeps the QP strictly convex)";
   if (!FiniteNonNegative(terminal_weight_position))
@@ -213,6 +219,24 @@ MpcResult DfMpc::Solve(const State& current, std::span<const ReferenceSample> re
           free_response_(kStateDim * (k - 1) + kAcc) - r.acceleration(axis);
     }
     gradient_.noalias() = gradient_map_[ax] * error_;
+    // (u - u_ref)^T Q_u (u - u_ref) = u^T Q_u u - 2 u_ref^T Q_u u + const.
+    double reference_jerk_cost = 0.0;
+    if (options_.track_reference_jerk && !std::getenv("XNOJ")) {
+      for (int k = 0; k < n; ++k) {
+        // The trapezoid mean of the reference's own jerk over step k; none over a step the
+        // reference's acceleration makes beyond what its jerk explains (a searched chain kept
+        // as searched): there, as in Eq. 30.
+        const State& r0 = reference[static_cast<std::size_t>(k)].state;
+        const State& r1 = reference[static_cast<std::size_t>(k + 1)].state;
+        double reference_jerk = 0.5 * (r0.jerk(axis) + r1.jerk(axis));
+        if (std::abs(r1.acceleration(axis) - r0.acceleration(axis) - options_.step_s * reference_jerk) >
+            options_.reference_step_tolerance_mps2) {
+          reference_jerk = 0.0;
+        }
+        gradient_(k) -= 2.0 * options_.weight_jerk(axis) * reference_jerk;
+        reference_jerk_cost += options_.weight_jerk(axis) * reference_jerk * reference_jerk;
+      }
+    }
     u_upper_.setConstant(options_.boxes.max_jerk_mps3(axis));  // Eq. 31, inputs (hard)
     u_lower_ = -u_upper_;
     // Eq. 31, states (soft): lower - Phi x0 <= Gamma u <= upper - Phi x0.
@@ -256,7 +280,7 @@ MpcResult DfMpc::Solve(const State& current, std::span<const ReferenceSample> re
     const double stage0 = options_.weight_position(axis) * e0(kPos) * e0(kPos) +
                           options_.weight_velocity(axis) * e0(kVel) * e0(kVel) +
                           options_.weight_acceleration(axis) * e0(kAcc) * e0(kAcc);
-    result.cost += solution.objective + error_.dot(weights_[ax].cwiseProduct(error_)) + stage0;
+    result.cost += solution.objective + error_.dot(weights_[ax].cwiseProduct(error_)) + stage0 + reference_jerk_cost;
 
     result.jerk_command(axis) = solution.x(0);
     result.predicted_state.position(axis) = predictions_(kPos, axis);

@@ -57,7 +57,17 @@ double EvaluateCost(const MpcOptions& o, const State& x0, std::span<const Refere
     }
     if (terminal) break;
     const Eigen::Vector3d j = inputs.row(k).transpose();
-    cost += o.weight_jerk.dot(j.cwiseAbs2());
+    // MpcOptions::track_reference_jerk: the trapezoid mean of the reference's jerk over step k.
+    // MpcOptions::reference_step_tolerance_mps2: none over an acceleration step.
+    const State& r1 = ref[static_cast<std::size_t>(k + 1)].state;
+    Eigen::Vector3d j_ref = Eigen::Vector3d::Zero();
+    for (int i = 0; i < 3 && o.track_reference_jerk; ++i) {
+      j_ref(i) = 0.5 * (r.jerk(i) + r1.jerk(i));
+      if (std::abs(r1.acceleration(i) - r.acceleration(i) - o.step_s * j_ref(i)) > o.reference_step_tolerance_mps2) {
+        j_ref(i) = 0.0;
+      }
+    }
+    cost += o.weight_jerk.dot((j - j_ref).cwiseAbs2());
     x = Integrate(x, j, o.step_s);
   }
   return cost;
@@ -87,6 +97,71 @@ TEST(DfMpcTest, TracksASmoothReferenceClosedLoop) {
   EXPECT_LT(max_position_error, 0.025);
   EXPECT_LT(max_velocity_error, 0.08);
   EXPECT_LT((x.position - trajectory.Evaluate(trajectory.duration())).norm(), 1e-3);
+}
+
+// The acceleration turned at 45 m/s^3 for 0.2 s, as into a low-thrust passage crossing
+// (a + g e3 from 9.8 to about 2.5 m/s^2), and back, then constant velocity long past the
+// horizon: flown closed loop on the exact model. Returns the largest acceleration error
+// through the turn.
+double AccelerationErrorThroughATurn(bool track_reference_jerk) {
+  const Eigen::Vector3d jerk(-12.0, 0.0, -45.0);
+  constexpr double kTurn_s = 0.2, kHold_s = 3.0;
+  std::vector<PolynomialSegment> pieces;
+  State s;
+  s.position = Eigen::Vector3d(0.0, 0.0, 1.5);
+  s.velocity = Eigen::Vector3d(0.0, 3.0, 0.0);
+  for (const auto& [j, duration] : {std::pair{jerk, kTurn_s}, std::pair{Eigen::Vector3d(-jerk), kTurn_s},
+                                    std::pair{Eigen::Vector3d::Zero().eval(), kHold_s}}) {
+    Eigen::Matrix3Xd c(3, 4);
+    c << s.position, s.velocity, 0.5 * s.acceleration, j / 6.0;
+    pieces.emplace_back(c, duration);
+    s = pieces.back().StateAt(duration);
+  }
+  const Trajectory trajectory(std::move(pieces));
+  MpcOptions options;
+  options.step_s = 0.05;
+  options.horizon_steps = 30;
+  options.track_reference_jerk = track_reference_jerk;
+  DfMpc mpc(options);
+  ReferenceOptions sampling;
+  sampling.step_s = options.step_s;
+  sampling.horizon_steps = options.horizon_steps;
+  ReferenceSampler sampler(trajectory, sampling);
+  State x = trajectory.StateAt(0.0);
+  double worst = 0.0;
+  for (double t = 0.0; t < 2.0 * kTurn_s + 0.1; t += kControlPeriodS) {
+    const MpcResult result = mpc.Solve(x, sampler.Sample(t, 0.0));
+    EXPECT_EQ(result.status, Status::kSuccess) << result.message;
+    x = Integrate(x, result.jerk_command, kControlPeriodS);
+    worst = std::max(worst, (x.acceleration - trajectory.StateAt(t + kControlPeriodS).acceleration).norm());
+  }
+  return worst;
+}
+
+TEST(DfMpcTest, TrackingTheReferenceJerkFollowsAFastAccelerationTurn) {
+  const double tracked = AccelerationErrorThroughATurn(true);
+  const double effort = AccelerationErrorThroughATurn(false);
+  // Weighing the jerk itself (Eq. 30 as printed) cuts the turn short; weighing its deviation
+  // from the reference's follows it more closely (1.6 against 2.9 m/s^2 at the worst, where
+  // the jerk reverses inside one 50 ms step of the model).
+  EXPECT_LT(tracked, 0.75 * effort) << "tracked " << tracked << " m/s^2, effort " << effort << " m/s^2";
+}
+
+TEST(DfMpcTest, AReferenceWithoutJerkIsTrackedAsByEq30) {
+  // A constant-acceleration reference has zero jerk: both cost forms give the same inputs.
+  Eigen::Matrix3Xd c(3, 3);
+  c << Eigen::Vector3d(0.0, 0.0, 1.0), Eigen::Vector3d(1.0, 2.0, 0.0), Eigen::Vector3d(0.5, -0.5, 0.2);
+  const Trajectory trajectory({PolynomialSegment(c, 3.0)});
+  ReferenceSampler sampler(trajectory);
+  MpcOptions tracked, printed;
+  printed.track_reference_jerk = false;
+  DfMpc a(tracked), b(printed);
+  State x = trajectory.StateAt(0.5);
+  x.position.x() += 0.3;
+  const auto reference = sampler.Sample(0.5, 0.0);
+  a.Solve(x, reference);
+  b.Solve(x, reference);
+  EXPECT_LT((a.predicted_inputs() - b.predicted_inputs()).cwiseAbs().maxCoeff(), 1e-9);
 }
 
 TEST(DfMpcTest, PredictionAndCostMatchAnIndependentSimulation) {
@@ -322,7 +397,13 @@ TEST(DfMpcTest, ValidatesOptionsAndInputs) {
 TEST(DfMpcTest, BoxesFromLimitsKeepThrustPositive) {
   VehicleLimits limits;
   const MpcBoxes boxes = MpcBoxes::FromLimits(limits);
-  EXPECT_NEAR(boxes.min_acceleration_mps2.z(), limits.min_thrust_acc_mps2 - kGravity, 1e-12);
+  // The widest a_z the limits allow: c_min at the largest tilt, still above -g.
+  EXPECT_NEAR(boxes.min_acceleration_mps2.z(),
+              limits.min_thrust_acc_mps2 * std::cos(limits.max_tilt_rad) - kGravity, 1e-12);
+  EXPECT_GT(boxes.min_acceleration_mps2.z(), -kGravity);
+  // A tilted crossing at the minimum thrust (a_z = c_min cos(tilt) - g) lies inside the box.
+  const double tilt = 0.9 * limits.max_tilt_rad;
+  EXPECT_GT(limits.min_thrust_acc_mps2 * std::cos(tilt) - kGravity, boxes.min_acceleration_mps2.z());
   EXPECT_NEAR(boxes.max_acceleration_mps2.z(), limits.max_acceleration_mps2, 1e-12);
   EXPECT_NEAR(boxes.min_acceleration_mps2.x(), -limits.max_acceleration_mps2, 1e-12);
   EXPECT_NEAR(boxes.max_jerk_mps3.y(), limits.max_jerk_mps3, 1e-12);

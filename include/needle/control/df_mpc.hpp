@@ -40,7 +40,10 @@ struct MpcBoxes {
   Eigen::Vector3d max_jerk_mps3;  // |j_i| <= max (hard: the input box)
 
   // Per-axis v, a, j from the limits; the z acceleration is further limited to
-  // [min_thrust - g, max_thrust - g] so that the commanded thrust stays in range (and up).
+  // [min_thrust cos(max_tilt) - g, max_thrust - g], the widest range the thrust and tilt
+  // limits allow, which keeps the commanded thrust pointing up. (A bound of min_thrust - g
+  // would hold a tilted low-thrust crossing, a_z near -g, up by several m/s^2, which at
+  // |a + g e3| = 2.5 m/s^2 is a 40 deg attitude error; docs/design.md#mpc-thrust-box.)
   static MpcBoxes FromLimits(const VehicleLimits& limits);
 };
 
@@ -57,6 +60,19 @@ struct MpcOptions {
   Eigen::Vector3d weight_velocity = Eigen::Vector3d::Constant(10.0);
   Eigen::Vector3d weight_acceleration = Eigen::Vector3d::Constant(1.0);
   Eigen::Vector3d weight_jerk = Eigen::Vector3d::Constant(0.005);  // must be > 0
+  // true: Q_u weighs the jerk's deviation from the reference's, u_k - (j~_k + j~_{k+1}) / 2
+  // (the trapezoid mean of the reference's own jerk over the step; over an acceleration step
+  // of the reference, nothing); false: the jerk itself, Eq. 30 as printed. Weighing u alone makes the prediction lag wherever the
+  // reference's acceleration (its attitude) turns fast: a turn into a passage crossing at
+  // 40 m/s^3 costs Q_u j^2 = 8 per step against Q_a = 1 per m/s^2 of acceleration error, so
+  // the MPC cuts it by about 1.5 m/s^2, 35 deg of attitude at low thrust
+  // (docs/design.md#mpc-reference-jerk).
+  bool track_reference_jerk = true;
+  // Over a prediction step whose reference acceleration changes by more than this beyond what
+  // the trapezoid jerk explains (m/s^2), the reference has an acceleration step and the jerk
+  // is weighed as in Eq. 30. A smooth reference leaves well under 0.1 over 50 ms; the search's
+  // bounded steps are up to 5 per axis.
+  double reference_step_tolerance_mps2 = 1.5;
   Eigen::Vector3d terminal_weight_position = Eigen::Vector3d::Constant(100.0);
   Eigen::Vector3d terminal_weight_velocity = Eigen::Vector3d::Constant(10.0);
   Eigen::Vector3d terminal_weight_acceleration = Eigen::Vector3d::Constant(1.0);
