@@ -6,7 +6,7 @@ namespace needle {
 
 SegmentPolynomial SegmentPolynomial::FromSegment(const PolynomialSegment& segment) {
   if (segment.coefficients().cols() > kMaxSegmentCoefficients) {
-    throw std::invalid_argument("SegmentPolynomial: degree above the quintic capacity");
+    throw std::invalid_argument("SegmentPolynomial: degree above the septic capacity");
   }
   SegmentPolynomial out;
   out.coefficients = segment.coefficients();

@@ -1,5 +1,6 @@
 #include "needle/passage/passage.hpp"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -135,6 +136,41 @@ PolynomialSegment MinimumJerkQuintic(const State& from, const State& to, double 
   return PolynomialSegment(c, T);
 }
 
+PolynomialSegment MinimumSnapSeptic(const State& from, const State& to, double duration_s) {
+  // In normalised time s = t / T: p = sum c_i s^i, d^k p / dt^k = T^-k d^k p / ds^k. The eight
+  // Hermite conditions (k = 0..3 at s = 0 and s = 1) fix the eight coefficients.
+  constexpr int kCoefficients = 8;
+  const double T = duration_s;
+  Eigen::Matrix<double, kCoefficients, kCoefficients> conditions = Eigen::Matrix<double, kCoefficients, kCoefficients>::Zero();
+  for (int k = 0; k < 4; ++k) {
+    double falling = 1.0;  // i! / (i - k)! at i = k
+    for (int j = 1; j <= k; ++j) falling *= j;
+    conditions(k, k) = falling;  // at s = 0 only the s^k term survives
+    for (int i = k; i < kCoefficients; ++i) {
+      double f = 1.0;
+      for (int j = 0; j < k; ++j) f *= i - j;
+      conditions(4 + k, i) = f;  // at s = 1
+    }
+  }
+  const Eigen::PartialPivLU<Eigen::Matrix<double, kCoefficients, kCoefficients>> lu(conditions);
+  Eigen::Matrix3Xd c(3, kCoefficients);
+  const auto derivative = [](const State& s, int k) -> const Eigen::Vector3d& {
+    return k == 0 ? s.position : k == 1 ? s.velocity : k == 2 ? s.acceleration : s.jerk;
+  };
+  for (int axis = 0; axis < 3; ++axis) {
+    Eigen::Matrix<double, kCoefficients, 1> rhs;
+    double scale = 1.0;  // T^k
+    for (int k = 0; k < 4; ++k, scale *= T) {
+      rhs(k) = derivative(from, k)(axis) * scale;
+      rhs(4 + k) = derivative(to, k)(axis) * scale;
+    }
+    const Eigen::Matrix<double, kCoefficients, 1> normalised = lu.solve(rhs);
+    double power = 1.0;  // T^i
+    for (int i = 0; i < kCoefficients; ++i, power *= T) c(axis, i) = normalised(i) / power;
+  }
+  return PolynomialSegment(c, T);
+}
+
 double SampledTiltRate(const PolynomialSegment& segment) {
   constexpr double kStep_s = 0.005;
   const int steps = std::max(1, static_cast<int>(std::ceil(segment.duration() / kStep_s)));
@@ -156,6 +192,19 @@ std::optional<PolynomialSegment> QuinticJoin(const State& from, const State& to,
                                              const VehicleLimits& limits, double keep,
                                              const HierarchicalCheckOptions& check) {
   constexpr double kGrowth = 1.12;
+  for (double T = min_duration_s; T <= max_duration_s * (1.0 + 1e-12); T *= kGrowth) {
+    if (auto join = CertifyJoin(MinimumJerkQuintic(from, to, T), from.yaw, first, last, corridor, body, limits, keep,
+                                check)) {
+      return join;
+    }
+  }
+  return std::nullopt;
+}
+
+std::optional<PolynomialSegment> CertifyJoin(const PolynomialSegment& join, double yaw, std::size_t first,
+                                             std::size_t last, const Corridor& corridor, const BodyShape& body,
+                                             const VehicleLimits& limits, double keep,
+                                             const HierarchicalCheckOptions& check, double tilt_rate_share) {
   constexpr double kCertificateTolerance = 1e-9;
   VehicleLimits within = limits;
   within.max_velocity_mps *= keep;
@@ -163,20 +212,16 @@ std::optional<PolynomialSegment> QuinticJoin(const State& from, const State& to,
   within.max_jerk_mps3 *= keep;
   within.max_thrust_acc_mps2 *= keep;
   within.min_thrust_acc_mps2 /= keep;
-  for (double T = min_duration_s; T <= max_duration_s * (1.0 + 1e-12); T *= kGrowth) {
-    const PolynomialSegment quintic = MinimumJerkQuintic(from, to, T);
-    if (!WithinDerivativeLimits(quintic, within, kCertificateTolerance)) continue;
-    if (!ComputeThrustBounds(quintic, within.max_tilt_rad).Within(within, kCertificateTolerance)) continue;
-    if (SampledTiltRate(quintic) > kTiltRateShare * keep * limits.max_body_rate_radps) continue;
-    const CorridorSegmentCheck verdict =
-        CheckSegmentInCorridor(corridor, SegmentPolynomial::FromSegment(quintic), first, last, from.yaw, body, check,
-                               /*check_start_sample=*/true, /*end_must_reach_max=*/true, kNeighbourReach);
-    if (!verdict.collision_free) continue;
-    return PolynomialSegment(quintic.coefficients(), T,
-                             verdict.attitude_aware ? SegmentType::kAttitudeAware : SegmentType::kPositionOnly,
-                             verdict.last_polytope);
-  }
-  return std::nullopt;
+  if (!WithinDerivativeLimits(join, within, kCertificateTolerance)) return std::nullopt;
+  if (!ComputeThrustBounds(join, within.max_tilt_rad).Within(within, kCertificateTolerance)) return std::nullopt;
+  if (SampledTiltRate(join) > tilt_rate_share * keep * limits.max_body_rate_radps) return std::nullopt;
+  const CorridorSegmentCheck verdict =
+      CheckSegmentInCorridor(corridor, SegmentPolynomial::FromSegment(join), first, last, yaw, body, check,
+                             /*check_start_sample=*/true, /*end_must_reach_max=*/true, kNeighbourReach);
+  if (!verdict.collision_free) return std::nullopt;
+  return PolynomialSegment(join.coefficients(), join.duration(),
+                           verdict.attitude_aware ? SegmentType::kAttitudeAware : SegmentType::kPositionOnly,
+                           verdict.last_polytope);
 }
 
 namespace {

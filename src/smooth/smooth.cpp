@@ -170,6 +170,120 @@ Trajectory RoundCorners(const Trajectory& trajectory, const State& start, const 
   return Trajectory(std::move(out));
 }
 
+// Jerk easing (smooth.hpp): where a crossing's zero jerk (or the start's or goal's) meets a
+// jerk step, the stretch ease_s on the side that is not kept is replaced by the
+// MinimumSnapSeptic between its two ends' p, v, a and j: the longest of
+// ease_durations_s that stays position-only in the corridor (its centre d_safe inside the
+// Pos-SFCs: safe at any attitude) within the limits and the body-rate share. `source[k]`: the
+// input segment that output segment k is (a part of), or the one the septic starts in.
+struct Eased {
+  Trajectory trajectory;
+  std::vector<std::size_t> source;
+  std::size_t eased = 0;
+};
+Eased EaseJerkSteps(const Trajectory& trajectory, const State& start, const State& goal, const Corridor& corridor,
+                    const BodyShape& body, const VehicleLimits& limits, double d_safe_m, const SmoothOptions& options) {
+  HierarchicalCheckOptions position_only;
+  position_only.pos_safe_distance_m = d_safe_m;
+  position_only.time_resolution_s = options.blend_check_resolution_s;
+  position_only.pos_vertex_fallback = false;
+  constexpr double keep = 1.0;
+  const double total = trajectory.duration();
+  const std::size_t n = trajectory.size();
+  auto jerk_step = [&](std::size_t k) {  // at the junction before segment k (k = n: the goal)
+    const Eigen::Vector3d before = k == 0 ? start.jerk : trajectory.segment(k - 1).Evaluate(trajectory.segment(k - 1).duration(), 3);
+    const Eigen::Vector3d after = k == n ? goal.jerk : trajectory.segment(k).Evaluate(0.0, 3);
+    return (after - before).cwiseAbs().maxCoeff();
+  };
+  // The junctions to ease: k with the kept side (a crossing, the start, the goal) after
+  // (ease_before: the stretch ends at k) or before it.
+  struct Step {
+    std::size_t junction = 0;
+    bool ease_before = true;
+  };
+  std::vector<Step> steps;
+  for (std::size_t k = 0; k <= n; ++k) {
+    const bool kept_before = k == 0 || IsFixed(trajectory.segment(k - 1));
+    const bool kept_after = k == n || IsFixed(trajectory.segment(k));
+    if (kept_before == kept_after || jerk_step(k) <= options.ease_jerk_tolerance_mps3) continue;
+    steps.push_back({k, kept_after});
+  }
+  // The first Pos-SFC after polytope `from` (up to kNeighbourReach on) with `position` d_safe
+  // inside: where a crossing's end lies.
+  auto pos_sfc_holding = [&](const Eigen::Vector3d& position, std::size_t from) -> std::optional<std::size_t> {
+    constexpr std::size_t kNeighbourReach = 3;
+    for (std::size_t j = from + 1; j < corridor.polytopes.size() && j <= from + kNeighbourReach; ++j) {
+      if (corridor.polytopes[j].type == SegmentType::kPositionOnly &&
+          ClassifySample(corridor.polytopes[j], position, Eigen::Vector3d::Zero(), 0.0, body, position_only) ==
+              SampleCheck::kPosition) {
+        return j;
+      }
+    }
+    return std::nullopt;
+  };
+  Eased out;
+  std::vector<PolynomialSegment> segments;
+  double done = 0.0;
+  auto keep_until = [&](double t) {
+    double at = done;
+    for (const PolynomialSegment& piece : Stretch(trajectory, done, t)) {
+      segments.push_back(piece);
+      out.source.push_back(trajectory.Locate(std::min(at + 0.5 * piece.duration(), total)).segment_index);
+      at += piece.duration();
+    }
+    done = t;
+  };
+  auto free_of_kept = [&](double t0, double t1) {
+    for (std::size_t k = 0; k < n; ++k) {
+      const double a = trajectory.StartTime(k), b = a + trajectory.segment(k).duration();
+      if (IsFixed(trajectory.segment(k)) && a < t1 - kMinPart_s && b > t0 + kMinPart_s) return false;
+    }
+    return true;
+  };
+  auto state_in = [&](double t) {  // the state of the segment holding t (the later one at a junction)
+    const Trajectory::Location at = trajectory.Locate(t);
+    return trajectory.segment(at.segment_index).StateAt(at.local_time);
+  };
+  for (const Step& step : steps) {
+    const std::size_t k = step.junction;
+    const double time = k == n ? total : trajectory.StartTime(k);
+    // The kept side's state and polytope.
+    State kept;
+    std::optional<std::size_t> kept_polytope;
+    if (step.ease_before) {
+      kept = k == n ? goal : trajectory.segment(k).StateAt(0.0);
+      kept_polytope = k == n ? corridor.polytopes.size() - 1 : *trajectory.segment(k - 1).corridor_index();
+    } else {
+      kept = k == 0 ? start : trajectory.segment(k - 1).StateAt(trajectory.segment(k - 1).duration());
+      kept_polytope = k == 0 ? std::optional<std::size_t>(0)
+                             : pos_sfc_holding(kept.position, *trajectory.segment(k - 1).corridor_index());
+    }
+    if (!kept_polytope) continue;
+    for (double ease : options.ease_durations_s) {
+      const double t0 = step.ease_before ? time - ease : time;
+      const double t1 = step.ease_before ? time : time + ease;
+      if (t0 < done - kMinPart_s || t0 < 0.0 || t1 > total || !free_of_kept(t0, t1)) continue;
+      const State from = step.ease_before ? state_in(t0) : kept;
+      const State to = step.ease_before ? kept : (t1 >= total ? goal : state_in(t1));
+      const std::size_t first = step.ease_before ? PolytopeAt(trajectory, t0) : *kept_polytope;
+      const std::size_t last = step.ease_before ? *kept_polytope : PolytopeAt(trajectory, t1);
+      const std::optional<PolynomialSegment> septic = CertifyJoin(MinimumSnapSeptic(from, to, t1 - t0), from.yaw,
+                                                                  first, last, corridor, body, limits, keep, position_only,
+                                                                  options.ease_tilt_rate_share);
+      if (!septic || septic->type() != SegmentType::kPositionOnly) continue;
+      keep_until(t0);
+      segments.push_back(*septic);
+      out.source.push_back(trajectory.Locate(std::min(t0 + 0.5 * (t1 - t0), total)).segment_index);
+      done = t1;
+      ++out.eased;
+      break;
+    }
+  }
+  keep_until(total);
+  out.trajectory = Trajectory(std::move(segments));
+  return out;
+}
+
 // Input segments [first, last] re-planned between fixed boundary states.
 struct Window {
   std::size_t first = 0;
@@ -187,6 +301,13 @@ std::string SmoothOptions::Validate() const {
     if (!positive(d)) return "blend_durations_s must all be finite and > 0";
   }
   if (!positive(blend_check_resolution_s)) return "blend_check_resolution_s must be finite and > 0";
+  for (double d : ease_durations_s) {
+    if (!positive(d)) return "ease_durations_s must all be finite and > 0";
+  }
+  if (!(std::isfinite(ease_jerk_tolerance_mps3) && ease_jerk_tolerance_mps3 >= 0.0)) {
+    return "ease_jerk_tolerance_mps3 must be finite and >= 0";
+  }
+  if (!(ease_tilt_rate_share > 0.0 && ease_tilt_rate_share <= 1.0)) return "ease_tilt_rate_share must be in (0, 1]";
   if (auto m = window.Validate(); !m.empty()) return "window." + m;
   return {};
 }
@@ -199,6 +320,16 @@ SmoothResult SmoothTrajectory(const Trajectory& input, const Corridor& corridor,
   auto finish = [&](Status status, std::string message) {
     result.status = status;
     result.message = std::move(message);
+    // 3. Jerk easing at the crossings, the start and the goal.
+    if (status == Status::kSuccess && options.enabled && !options.ease_durations_s.empty()) {
+      Eased eased = EaseJerkSteps(result.trajectory, start, goal, corridor, body, limits, d_safe_m, options);
+      std::vector<std::size_t> source;
+      source.reserve(eased.source.size());
+      for (std::size_t k : eased.source) source.push_back(result.source_segment[k]);
+      result.trajectory = std::move(eased.trajectory);
+      result.source_segment = std::move(source);
+      result.stats.jerk_steps_eased = eased.eased;
+    }
     result.stats.max_acceleration_jump_mps2 = result.trajectory.empty() ? 0.0 : result.trajectory.MaxJunctionJump(2);
     result.stats.time_ms = ElapsedMs(started);
     return result;

@@ -8,8 +8,9 @@
 
 namespace needle {
 
-// Quintic: the highest degree produced in the search (the LQMT shot of a triple integrator).
-inline constexpr int kMaxSegmentCoefficients = 6;
+// Septic: the highest degree checked in the corridor (the search's LQMT shot of a triple
+// integrator is a quintic; smoothing's jerk easing, smooth.hpp, a septic).
+inline constexpr int kMaxSegmentCoefficients = 8;
 
 struct SegmentPolynomial {
   using Coefficients = Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::ColMajor, 3,

@@ -42,6 +42,7 @@
 #include "needle/core/vehicle_limits.hpp"
 #include "needle/collision/hierarchical_check.hpp"
 #include "needle/corridor/corridor.hpp"
+#include "needle/optimize/whole_body_objective.hpp"
 #include "needle/optimize/window.hpp"
 
 namespace needle {
@@ -102,6 +103,11 @@ struct PassageResult {
 // duration_s (one piece per axis; the unconstrained optimum of Eq. 25's cost between them).
 PolynomialSegment MinimumJerkQuintic(const State& from, const State& to, double duration_s);
 
+// The minimum-snap septic from `from` to `to`, matching p, v, a and j at both ends over
+// duration_s: where a join meets a crossing with the crossing's zero jerk, the body rate
+// (Eq. 33: omega ~ j_perp / c) runs down to the crossing's zero instead of stepping to it.
+PolynomialSegment MinimumSnapSeptic(const State& from, const State& to, double duration_s);
+
 // The largest tilt rate |omega_xy| = |(I - z_b z_b^T) j| / c (Eq. 33) of a segment, sampled
 // every 5 ms: the body rate its positions ask for, before the yaw adds its own.
 double SampledTiltRate(const PolynomialSegment& segment);
@@ -117,6 +123,16 @@ std::optional<PolynomialSegment> QuinticJoin(const State& from, const State& to,
                                              const Corridor& corridor, const BodyShape& body,
                                              const VehicleLimits& limits, double keep,
                                              const HierarchicalCheckOptions& check);
+
+// `join` within the limits shrunk by `keep` (thrust and tilt included), its tilt rate within
+// tilt_rate_share of the body-rate limit, and inside the corridor from polytope `first` to
+// `last` by the search's hierarchical check at `yaw` where vertices are checked; typed by that
+// check and indexed by the polytope it ends in. nullopt when any of these fails.
+std::optional<PolynomialSegment> CertifyJoin(const PolynomialSegment& join, double yaw, std::size_t first,
+                                             std::size_t last, const Corridor& corridor, const BodyShape& body,
+                                             const VehicleLimits& limits, double keep,
+                                             const HierarchicalCheckOptions& check,
+                                             double tilt_rate_share = kTiltRateShare);
 
 // `searched`: the search's trajectory (every segment with its corridor index); d_safe_m: the
 // corridor's position-only clearance; start.yaw: the yaw fallback of the search's checks;

@@ -12,9 +12,10 @@
 // trajectory optimisation between the window's fixed boundary states, seeded by what it
 // replaces at the planned yaw (optimize/window.hpp), and certified. A window that cannot be
 // certified keeps the trajectory it had, and the result says which junctions stay
-// discontinuous.
+// discontinuous. Last, jerk easing: where a crossing (zero jerk), the start or the goal is met
+// with a jerk step, that is a body-rate step (Eq. 33), the stretch next to it becomes the
+// minimum-snap septic that matches p, v, a and j at both ends (docs/design.md#jerk-easing).
 #include <cstddef>
-#include <vector>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,19 @@ struct SmoothOptions {
   // (the shortest that passes is taken), and the resolution of their corridor check, s.
   std::vector<double> blend_durations_s = {0.1, 0.15, 0.2, 0.3};
   double blend_check_resolution_s = 0.01;
+  // Jerk easing, last: where a crossing (or the start, or the goal) is met with a jerk step
+  // above ease_jerk_tolerance_mps3, that is a body-rate step (Eq. 33: omega ~ j_perp / c, 12
+  // rad/s for a 30 m/s^3 step at a crossing's 2.5 m/s^2 of thrust) that the vehicle's attitude
+  // loop can only follow late, the stretch this long (s; the first that passes) before (after)
+  // it becomes the minimum-snap septic that matches p, v, a and j at both ends, certified
+  // position-only in the corridor within the limits. Empty: no easing.
+  std::vector<double> ease_durations_s = {0.2, 0.15, 0.1};
+  double ease_jerk_tolerance_mps3 = 1.0;
+  // Share of the body-rate limit the septic's tilt rate may reach: it brings the rate the
+  // join ended with down to the crossing's zero in the time the join had, so it peaks higher
+  // than the step it removes (14-15 rad/s for the 0.50 m gap's 11.5 rad/s step). The yaw,
+  // planned after, adds at most its own limit (3 rad/s) at right angles.
+  double ease_tilt_rate_share = 0.85;
   // A guard for the whole stage, ms: the work is bounded by the windows' iteration counts
   // (optimize/window.hpp), so the result does not depend on the machine's speed.
   double time_budget_ms = 1000.0;
@@ -64,6 +78,7 @@ struct SmoothResult {
     std::size_t windows_smoothed = 0;
     std::size_t remaining_discontinuities = 0;  // junctions still discontinuous
     std::size_t iterations = 0;                 // L-BFGS, all windows
+    std::size_t jerk_steps_eased = 0;           // junctions made C3 by jerk easing
     double max_acceleration_jump_mps2 = 0.0;    // of the result
     double time_ms = 0.0;
   } stats;
