@@ -123,7 +123,8 @@ std::vector<Field<SearchOptions>> SearchFields() {
       {"input_samples_per_side", &S::input_samples_per_side},
       {"bound_acceleration_steps", &S::bound_acceleration_steps},
       {"max_acceleration_step_mps2", &S::max_acceleration_step_mps2},
-      {"acceleration_step_budget_fraction", &S::acceleration_step_budget_fraction},
+      {"acceleration_step_max_expansions", &S::acceleration_step_max_expansions},
+      {"max_expansions", &S::max_expansions},
       {"primitive_duration_s", &S::primitive_duration_s},
       {"approach_primitive_duration_s", &S::approach_primitive_duration_s},
       {"approach_distance_m", &S::approach_distance_m},
@@ -247,6 +248,9 @@ std::vector<Field<SmoothOptions>> SmoothFields() {
       {"window_margin_s", &S::window_margin_s},
       {"blend_durations_s", &S::blend_durations_s},
       {"blend_check_resolution_s", &S::blend_check_resolution_s},
+      {"ease_durations_s", &S::ease_durations_s},
+      {"ease_jerk_tolerance_mps3", &S::ease_jerk_tolerance_mps3},
+      {"ease_tilt_rate_share", &S::ease_tilt_rate_share},
       {"time_budget_ms", &S::time_budget_ms},
   };
 }

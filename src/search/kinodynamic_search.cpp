@@ -224,9 +224,6 @@ std::string SearchOptions::Validate() const {
   if (max_shot_duration_steps < 0) return "max_shot_duration_steps must be >= 0";
   if (region_lookahead < 1) return "region_lookahead must be >= 1";
   if (!positive(max_acceleration_step_mps2)) return "max_acceleration_step_mps2 must be finite and > 0";
-  if (!(acceleration_step_budget_fraction > 0.0 && acceleration_step_budget_fraction <= 1.0)) {
-    return "acceleration_step_budget_fraction must be in (0, 1]";
-  }
   if (!(att_ramp_budget_fraction > 0.0 && att_ramp_budget_fraction <= 1.0)) {
     return "att_ramp_budget_fraction must be in (0, 1]";
   }
@@ -523,6 +520,10 @@ SearchResult KinodynamicSearch(PrimitiveValidator& validator, const State& start
       return Fail(std::move(result), Status::kTimeout, "time budget exhausted" + Progress(result.stats, validator) +
                   "; raise search.time_budget_ms (and the plan's time_budget_ms)", t0);
     }
+    if (options.max_expansions > 0 && stats.nodes_expanded >= options.max_expansions) {
+      return Fail(std::move(result), Status::kTimeout,
+                  "expansion budget exhausted" + Progress(result.stats, validator) + "; raise search.max_expansions", t0);
+    }
     std::pop_heap(ws.heap.begin(), ws.heap.end(), HeapAfter{});
     const HeapEntry entry = ws.heap.back();
     ws.heap.pop_back();
@@ -742,13 +743,15 @@ SearchResult SearchHierarchical(const Corridor& corridor, const State& start, co
   auto search_once = [&](const SearchOptions& o) {
     return KinodynamicSearch(validator, start, goal, limits, o, ws);
   };
-  // A restricted search first, on `fraction` of the budget; if it finds nothing (timeout,
-  // node budget, no path), the unrestricted one on what is left. The result is then the
+  // A restricted search first, on `fraction` of the time budget and within `max_expansions`
+  // (0: no cap); if it finds nothing (a budget spent, no path), the unrestricted one on the
+  // time that is left; with a fraction of 1 and no cap, never. The result is then the
   // second's, with the first's time added (and kept in *attempt_ms) and its failure named
   // before the message (`failure()`, called only then: nothing is allocated on the way);
   // flag marks a result of the restricted search.
   struct Fallback {
     double fraction;
+    std::size_t max_expansions;
     bool SearchResult::Stats::*flag;
     double SearchResult::Stats::*attempt_ms;
     const char* success_note;  // what the unrestricted result has instead
@@ -758,12 +761,14 @@ SearchResult SearchHierarchical(const Corridor& corridor, const State& start, co
                           const Fallback& f, auto&& failure) {
     SearchOptions first_options = restricted;
     first_options.time_budget_ms = restricted.time_budget_ms * f.fraction;
+    first_options.max_expansions = f.max_expansions;
     SearchResult first = run(first_options);
     first.stats.*f.flag = true;
     unrestricted.time_budget_ms = std::max(0.0, restricted.time_budget_ms - first.stats.time_ms);
     const bool failed = first.status == Status::kTimeout || first.status == Status::kNoPath;
-    if (!failed || !(f.fraction < 1.0) || !(unrestricted.time_budget_ms > 0.0)) {
-      return first;  // restricted, or nothing (a fraction of 1, or no budget left)
+    const bool hands_over = f.fraction < 1.0 || f.max_expansions > 0;
+    if (!failed || !hands_over || !(unrestricted.time_budget_ms > 0.0)) {
+      return first;  // restricted, or nothing (no hand-over, or no time left)
     }
     SearchResult second = run(unrestricted);
     second.stats.time_ms += first.stats.time_ms;
@@ -784,7 +789,7 @@ SearchResult SearchHierarchical(const Corridor& corridor, const State& start, co
       return search_once(paper);
     }
     return with_fallback(search_once, o, paper,
-                         {o.acceleration_step_budget_fraction, &SearchResult::Stats::acceleration_steps_bounded,
+                         {1.0, o.acceleration_step_max_expansions, &SearchResult::Stats::acceleration_steps_bounded,
                           &SearchResult::Stats::step_attempt_ms, "the paper's lattice has larger steps",
                           "the paper's lattice"},
                          [&] {
@@ -800,7 +805,7 @@ SearchResult SearchHierarchical(const Corridor& corridor, const State& start, co
   SearchOptions stepped = options;
   stepped.att_acceleration_ramps = false;
   return with_fallback(search, options, stepped,
-                       {options.att_ramp_budget_fraction, &SearchResult::Stats::att_ramps,
+                       {options.att_ramp_budget_fraction, options.max_expansions, &SearchResult::Stats::att_ramps,
                         &SearchResult::Stats::ramp_attempt_ms, "attitude-aware segments use acceleration steps",
                         "acceleration steps"},
                        [] { return std::string("no acceleration-ramp solution"); });

@@ -312,7 +312,7 @@ TEST(Planner, UnboundedLatticeTakesOverWhenTheBoundedSearchFails) {
   // Bounded or nothing, along this guide: without the planner's retry along a wider guide
   // (GuideOptions::retry_clearance_m), whose corridor has Att-SFCs, where steps are not
   // bounded (that retry plans and verifies).
-  options.search.acceleration_step_budget_fraction = 1.0;
+  options.search.acceleration_step_max_expansions = 0;
   options.guide.retry_clearance_m = 0.0;
   EXPECT_EQ(PlanForestSeed2(options).plan.status, Status::kNoPath);
 }

@@ -315,11 +315,6 @@ TEST(SearchOptions, ValidateNamesTheField) {
     o.max_acceleration_step_mps2 = bad;
     EXPECT_NE(o.Validate().find("max_acceleration_step_mps2"), std::string::npos) << bad;
   }
-  for (double bad : {0.0, 1.5}) {
-    o = SearchOptions();
-    o.acceleration_step_budget_fraction = bad;
-    EXPECT_NE(o.Validate().find("acceleration_step_budget_fraction"), std::string::npos) << bad;
-  }
   EXPECT_EQ(BaseAOptions().integrator_order, 3);
   EXPECT_FALSE(BaseAOptions().bound_acceleration_steps);
 }

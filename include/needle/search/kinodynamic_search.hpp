@@ -33,9 +33,13 @@ struct SearchOptions {
   // false = the paper's lattice (docs/design.md#bounded-acceleration-steps).
   bool bound_acceleration_steps = true;
   double max_acceleration_step_mps2 = 5.0;
-  // Share of time_budget_ms for the bounded search; the paper's lattice gets the rest if it
-  // finds nothing (Stats::acceleration_steps_bounded false). 1: bounded or nothing.
-  double acceleration_step_budget_fraction = 0.25;
+  // Expansions the bounded search may make; if it finds nothing within them (or its open
+  // list empties) the paper's lattice searches on the rest of time_budget_ms
+  // (Stats::acceleration_steps_bounded false). A count, not a share of the time, so that the
+  // hand-over, hence whether a plan has the paper's larger steps, does not depend on the
+  // machine's speed: a slower machine gets the same plan later, or a timeout. 0: bounded or
+  // nothing (docs/design.md#bounded-acceleration-steps).
+  std::size_t acceleration_step_max_expansions = 10000;
   // tau (s) away from attitude-aware polytopes; the paper's 0.2 s.
   double primitive_duration_s = 0.2;
   // tau (s) where the centre is within approach_distance_m (m) of the next Att-SFC's seed;
@@ -61,6 +65,7 @@ struct SearchOptions {
   double acceleration_cell_mps2 = 1.0;
   double time_budget_ms = 1000.0;
   std::size_t max_nodes = 200000;       // node budget: nodes created (memory bound)
+  std::size_t max_expansions = 0;       // expansion budget (kTimeout when spent); 0: none
   // d_safe (Eq. 11) in Pos-SFCs, m; unset: the body's bounding radius r_s, which makes a
   // position-only check a whole-body guarantee.
   std::optional<double> pos_safe_distance_m;
