@@ -317,6 +317,21 @@ TEST(Planner, UnboundedLatticeTakesOverWhenTheBoundedSearchFails) {
   EXPECT_EQ(PlanForestSeed2(options).plan.status, Status::kNoPath);
 }
 
+// The hand-over to the paper's lattice is decided by the bounded search's expansions, not by
+// the time it had: the same decision and the same plan with a tight and a generous budget.
+TEST(Planner, TheLatticeHandOverCountsExpansionsNotTime) {
+  for (double budget_ms : {1000.0, 60000.0}) {
+    PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+    options.search.acceleration_step_max_expansions = 50;  // seed 2's bounded plan needs ~330
+    options.search.time_budget_ms = budget_ms;
+    const Planned r = PlanForestSeed2(options);
+    ASSERT_EQ(r.plan.status, Status::kSuccess) << r.plan.message;
+    EXPECT_FALSE(r.plan.search.acceleration_steps_bounded);
+    EXPECT_NE(r.plan.message.find("expansion budget exhausted (50 expansions"), std::string::npos) << r.plan.message;
+    EXPECT_TRUE(r.verify.ok()) << r.verify.message;
+  }
+}
+
 TEST(Planner, InvalidInputsAreReported) {
   const Scenario s = GenerateScenario("gap", {});
   const PlanningMap map(ObstacleMap(s.cloud, s.bounds, s.resolution_m), GuideOptions{});

@@ -248,6 +248,13 @@ TEST(SearchHierarchical, BudgetsEndInTimeout) {
   EXPECT_EQ(r.status, Status::kTimeout);
   EXPECT_NE(r.message.find("time"), std::string::npos);
   EXPECT_NE(r.message.find("raise search.time_budget_ms"), std::string::npos);
+  // An expansion budget ends after exactly that many expansions, whatever the machine's speed.
+  options = SearchOptions();
+  options.max_expansions = 7;
+  r = SearchHierarchical(scene.corridor, At(scene.start), At(scene.goal), BodyShape(), VehicleLimits(), options);
+  EXPECT_EQ(r.status, Status::kTimeout);
+  EXPECT_EQ(r.stats.nodes_expanded, 7u);
+  EXPECT_NE(r.message.find("raise search.max_expansions"), std::string::npos);
 }
 
 // A velocity cell wider than one primitive's velocity change would make every successor of
