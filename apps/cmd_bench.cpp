@@ -887,10 +887,12 @@ void WriteMarkdown(const BenchArgs& args, const std::vector<Table>& tables) {
 // so a run is reproducible): mass +-20 % (inertia scaled with it: the same shape, denser or
 // lighter), rotor time constant doubled, command latency 10-20 ms, gusts of 2 m/s (standard
 // deviation per axis), the estimate noise of `fly --noise`. The references: the sec. 5.3
-// waypoint trajectory in the aggressive scene, and needle's plans of forest seeds 1..--seeds
-// (a seed whose plan fails or does not verify is reported and not flown). Reported: contacts
-// (MuJoCo's), divergences (the position error beyond FlightOptions::divergence_error_m), and
-// the distributions of the tracking errors over the flights: RMSE, maximum and final.
+// waypoint trajectory in the aggressive scene, needle's plans of the 0.50 and 0.65 m gaps and
+// the 45 deg window, and of forest seeds 1..--seeds (a plan that fails or does not verify is
+// reported and not flown), flown in turn. Every flight is flown with both references of the
+// disturbance observer (FlightOptions::disturbance_reference). Reported: contacts (MuJoCo's),
+// divergences (the position error beyond FlightOptions::divergence_error_m), and the
+// distributions of the tracking errors over the flights: RMSE, maximum and final.
 
 struct RobustnessDraw {
   double mass_factor = 1.0;
@@ -899,7 +901,7 @@ struct RobustnessDraw {
 
 // The vehicle of one Monte Carlo flight.
 ScenarioFlightOptions PerturbedFlight(const VehicleLimits& limits, const BodyShape& body, std::uint64_t flight,
-                                      RobustnessDraw* draw) {
+                                      DisturbanceReference observer, RobustnessDraw* draw) {
   constexpr double kMassSpread = 0.2, kRotorLagFactor = 2.0, kMinLatencyS = 0.010, kMaxLatencyS = 0.020;
   constexpr double kGustStdMps = 2.0;
   constexpr std::uint64_t kSeedBase = 2026;
@@ -918,6 +920,7 @@ ScenarioFlightOptions PerturbedFlight(const VehicleLimits& limits, const BodySha
   o.vehicle.body_half_extents_m = body.half_extents();
   o.random_seed = kSeedBase + flight;  // the noise and the gusts
   o.flight.mpc.boxes = MpcBoxes::FromLimits(limits);  // as `needle fly` flies
+  o.flight.disturbance_reference = observer;
   return o;
 }
 
@@ -933,85 +936,104 @@ std::vector<Table> SuiteRobustness(const BenchArgs& args) {
   constexpr double kP95 = 0.95;
   Table t{"Monte Carlo flights on perturbed vehicles (mass +-20 %, rotor lag x2, latency 10-20 ms, gusts 2 m/s, "
           "estimate noise)",
-          {"reference", "flights", "completed", "diverged", "with_contact", "contacts_total", "rmse_median_m",
-           "rmse_p95_m", "rmse_max_m", "max_error_median_m", "max_error_p95_m", "max_error_max_m",
+          {"reference", "observer", "flights", "completed", "diverged", "with_contact", "contacts_total",
+           "rmse_median_m", "rmse_p95_m", "rmse_max_m", "max_error_median_m", "max_error_p95_m", "max_error_max_m",
            "final_error_median_m", "final_error_p95_m", "final_error_max_m"}, {}};
-  Table per_run{"robustness: every flight", {"reference", "flight", "mass_factor", "latency_ms", "status", "contacts",
-                                             "rmse_m", "max_error_m", "final_error_m"}, {}};
+  Table per_run{"robustness: every flight", {"reference", "observer", "flight", "mass_factor", "latency_ms", "status",
+                                             "contacts", "rmse_m", "max_error_m", "final_error_m"}, {}};
+  enum class Group { kAggressive, kPassage, kForest };
   struct Reference {
     std::string label;
+    Group group;
     Problem problem;
     Trajectory trajectory;
     double start_yaw_rad = 0.0;
   };
   std::vector<Reference> references;
   {
-    Reference aggressive{"aggressive (sec. 5.3)", MakeProblem("aggressive", {}, BodyShape()), {}, 0.0};
+    Reference aggressive{"aggressive (sec. 5.3)", Group::kAggressive, MakeProblem("aggressive", {}, BodyShape()), {}, 0.0};
     const WaypointTrajectoryResult w = AggressiveReference();
     if (w.status != Status::kSuccess) throw CliError(w.status, "aggressive reference: " + w.message);
     aggressive.trajectory = w.trajectory;
     references.push_back(std::move(aggressive));
   }
-  Table plans{"robustness: forest references", {"seed", "status", "verdict"}, {}};
+  Table plans{"robustness: planned references", {"reference", "status", "verdict"}, {}};
   const PlannerOptions planner = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
+  auto add_plan = [&](const std::string& label, Group group, const std::string& scenario, const ScenarioParameters& p) {
+    Problem problem = MakeProblem(scenario, p, BodyShape());
+    const CaseResult r = RunCase(problem, planner, 1);
+    plans.rows.push_back({label, std::string(ToString(r.plan.status)), Verdict(r)});
+    if (!r.ok()) return;  // only verified references are flown
+    references.push_back({label, group, std::move(problem), r.plan.trajectory, r.plan.start_yaw_rad});
+  };
+  for (double width : {0.50, 0.65}) {
+    ScenarioParameters p;
+    p.gap_width_m = width;
+    add_plan(fmt::format("gap {:.2f}", width), Group::kPassage, "gap", p);
+  }
+  {
+    ScenarioParameters p;
+    p.window_angle_deg = 45.0;
+    add_plan("window 45", Group::kPassage, "window", p);
+  }
   for (int seed = 1; seed <= args.forest_seeds; ++seed) {
     ScenarioParameters p;
     p.seed = static_cast<std::uint64_t>(seed);
-    Problem problem = MakeProblem("forest", p, BodyShape());
-    const CaseResult r = RunCase(problem, planner, 1);
-    plans.rows.push_back({std::to_string(seed), std::string(ToString(r.plan.status)), Verdict(r)});
-    if (!r.ok()) continue;  // only verified references are flown
-    references.push_back({fmt::format("forest {}", seed), std::move(problem), r.plan.trajectory, r.plan.start_yaw_rad});
+    add_plan(fmt::format("forest {}", seed), Group::kForest, "forest", p);
   }
-  // Half the flights on the aggressive reference, half over the forest seeds in turn.
+  // Half the flights on the aggressive reference, the other half over the planned ones in turn.
   const std::size_t flights = static_cast<std::size_t>(std::max(1, args.flights));
-  const std::size_t forests = references.size() - 1;
+  const std::size_t planned = references.size() - 1;
   std::vector<std::size_t> reference_of(flights, 0);
-  for (std::size_t k = 0; k < flights; ++k) reference_of[k] = forests == 0 || k % 2 == 0 ? 0 : 1 + (k / 2) % forests;
+  for (std::size_t k = 0; k < flights; ++k) reference_of[k] = planned == 0 || k % 2 == 0 ? 0 : 1 + (k / 2) % planned;
 
   struct Tally {
     std::size_t flights = 0, completed = 0, diverged = 0, with_contact = 0, contacts = 0;
     std::vector<double> rmse, max_error, final_error;
   };
-  std::vector<Tally> tallies(references.size() > 1 ? 3 : 2);  // aggressive, forest (all seeds), all
-  Progress progress("robustness", flights);
-  for (std::size_t k = 0; k < flights; ++k) {
-    const Reference& ref = references[reference_of[k]];
-    RobustnessDraw draw;
-    const ScenarioFlightOptions options = PerturbedFlight(ref.problem.limits, ref.problem.body, k, &draw);
-    const FlightResult f = FlyScenario(ref.problem.scenario, ref.trajectory, ref.start_yaw_rad, options);
-    progress.Step();
-    const bool diverged = f.status == Status::kNoPath;
-    const bool completed = f.status == Status::kSuccess;
-    for (Tally* tally : {&tallies[reference_of[k] == 0 ? 0 : 1], &tallies.back()}) {
-      ++tally->flights;
-      tally->completed += completed;
-      tally->diverged += diverged;
-      tally->with_contact += f.contact_count > 0;
-      tally->contacts += f.contact_count;
-      if (completed) {
-        tally->rmse.push_back(f.tracking.position_rmse_m);
-        tally->max_error.push_back(f.tracking.position_max_m);
-        tally->final_error.push_back(f.tracking.final_position_error_m);
+  const std::pair<DisturbanceReference, const char*> observers[] = {
+      {DisturbanceReference::kPrediction, "prediction (default)"}, {DisturbanceReference::kCommandedThrust, "thrust"}};
+  const char* group_names[] = {"aggressive (sec. 5.3)", "passages", "forests"};
+  Progress progress("robustness", 2 * flights);
+  for (const auto& [observer, observer_name] : observers) {
+    std::vector<Tally> tallies(4);  // per group, then all
+    for (std::size_t k = 0; k < flights; ++k) {
+      const Reference& ref = references[reference_of[k]];
+      RobustnessDraw draw;
+      const ScenarioFlightOptions options = PerturbedFlight(ref.problem.limits, ref.problem.body, k, observer, &draw);
+      const FlightResult f = FlyScenario(ref.problem.scenario, ref.trajectory, ref.start_yaw_rad, options);
+      progress.Step();
+      const bool diverged = f.status == Status::kNoPath;
+      const bool completed = f.status == Status::kSuccess;
+      for (Tally* tally : {&tallies[static_cast<std::size_t>(ref.group)], &tallies.back()}) {
+        ++tally->flights;
+        tally->completed += completed;
+        tally->diverged += diverged;
+        tally->with_contact += f.contact_count > 0;
+        tally->contacts += f.contact_count;
+        if (completed) {
+          tally->rmse.push_back(f.tracking.position_rmse_m);
+          tally->max_error.push_back(f.tracking.position_max_m);
+          tally->final_error.push_back(f.tracking.final_position_error_m);
+        }
       }
+      per_run.rows.push_back({ref.label, observer_name, std::to_string(k), F(draw.mass_factor, 3),
+                              F(draw.latency_s * 1e3, 1),
+                              completed ? "flown" : (diverged ? "diverged" : std::string(ToString(f.status))),
+                              std::to_string(f.contact_count), completed ? F(f.tracking.position_rmse_m, 3) : "-",
+                              completed ? F(f.tracking.position_max_m, 3) : "-",
+                              completed ? F(f.tracking.final_position_error_m, 3) : "-"});
     }
-    per_run.rows.push_back({ref.label, std::to_string(k), F(draw.mass_factor, 3), F(draw.latency_s * 1e3, 1),
-                            completed ? "flown" : (diverged ? "diverged" : std::string(ToString(f.status))),
-                            std::to_string(f.contact_count), completed ? F(f.tracking.position_rmse_m, 3) : "-",
-                            completed ? F(f.tracking.position_max_m, 3) : "-",
-                            completed ? F(f.tracking.final_position_error_m, 3) : "-"});
-  }
-  const std::vector<std::string> labels = tallies.size() == 3
-                                              ? std::vector<std::string>{"aggressive (sec. 5.3)",
-                                                                         fmt::format("forest ({} seeds)", forests), "all"}
-                                              : std::vector<std::string>{"aggressive (sec. 5.3)", "all"};
-  for (std::size_t i = 0; i < tallies.size(); ++i) {
-    const Tally& a = tallies[i];
-    t.rows.push_back({labels[i], std::to_string(a.flights), std::to_string(a.completed), std::to_string(a.diverged),
-                      std::to_string(a.with_contact), std::to_string(a.contacts), F(Median(a.rmse), 3),
-                      F(Quantile(a.rmse, kP95), 3), F(Quantile(a.rmse, 1.0), 3), F(Median(a.max_error), 3),
-                      F(Quantile(a.max_error, kP95), 3), F(Quantile(a.max_error, 1.0), 3), F(Median(a.final_error), 3),
-                      F(Quantile(a.final_error, kP95), 3), F(Quantile(a.final_error, 1.0), 3)});
+    for (std::size_t i = 0; i < tallies.size(); ++i) {
+      const Tally& a = tallies[i];
+      if (a.flights == 0) continue;
+      t.rows.push_back({i < 3 ? group_names[i] : "all", observer_name, std::to_string(a.flights),
+                        std::to_string(a.completed), std::to_string(a.diverged), std::to_string(a.with_contact),
+                        std::to_string(a.contacts), F(Median(a.rmse), 3), F(Quantile(a.rmse, kP95), 3),
+                        F(Quantile(a.rmse, 1.0), 3), F(Median(a.max_error), 3), F(Quantile(a.max_error, kP95), 3),
+                        F(Quantile(a.max_error, 1.0), 3), F(Median(a.final_error), 3),
+                        F(Quantile(a.final_error, kP95), 3), F(Quantile(a.final_error, 1.0), 3)});
+    }
   }
   return {t, per_run, plans};
 }

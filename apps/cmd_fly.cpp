@@ -35,6 +35,7 @@ struct FlyArgs {
   double rate_hz = 100.0;
   double settle_s = 2.0;
   double observer_time_constant_s = FlightOptions{}.disturbance_observer_time_constant_s;
+  std::string observer_reference = "prediction";
   double mpc_step_s = FlightOptions{}.mpc.step_s;
   int mpc_horizon_steps = FlightOptions{}.mpc.horizon_steps;
   double wind_gust_mps = 0.0;
@@ -105,6 +106,8 @@ ScenarioFlightOptions MakeFlightOptions(const FlyArgs& args, const Problem& prob
   o.flight.control_rate_hz = args.rate_hz;
   o.flight.settle_s = args.settle_s;
   o.flight.disturbance_observer_time_constant_s = args.observer_time_constant_s;
+  o.flight.disturbance_reference = args.observer_reference == "thrust" ? DisturbanceReference::kCommandedThrust
+                                                                       : DisturbanceReference::kPrediction;
   o.flight.mpc.boxes = MpcBoxes::FromLimits(problem.limits);
   o.flight.mpc.step_s = o.flight.reference.step_s = args.mpc_step_s;
   o.flight.mpc.horizon_steps = o.flight.reference.horizon_steps = args.mpc_horizon_steps;
@@ -129,6 +132,8 @@ nlohmann::json FlightJson(const FlightResult& f, const ScenarioFlightOptions& o,
               {"qp_timeouts", f.qp_timeouts},
               {"rate_hz", o.flight.control_rate_hz},
               {"observer_time_constant_s", o.flight.disturbance_observer_time_constant_s},
+              {"observer_reference",
+               o.flight.disturbance_reference == DisturbanceReference::kCommandedThrust ? "thrust" : "prediction"},
               {"steps", f.log.size()}};
   // Over the whole log, settle time included (tracking covers the reference's duration only).
   double max_m = 0.0, max_time_s = 0.0;
@@ -394,6 +399,11 @@ void RegisterFlyCommand(CLI::App& app, int& exit_code) {
   fly->add_option("--rate", args->rate_hz, "MPC rate (Hz); must divide the 1 kHz rate loop")->capture_default_str();
   fly->add_option("--observer", args->observer_time_constant_s,
                   "Time constant of the acceleration-disturbance observer (s); 0 = off (the paper's MPC)")
+      ->capture_default_str();
+  fly->add_option("--observer-reference", args->observer_reference,
+                  "What the observer compares the measured acceleration with: prediction (the MPC's, absorbs the "
+                  "vehicle's lag) or thrust (the commanded thrust along the flown attitude: robust to a slower vehicle)")
+      ->check(CLI::IsMember({"prediction", "thrust"}))
       ->capture_default_str();
   fly->add_option("--mpc-step", args->mpc_step_s, "DF-MPC prediction step dt (s)")->capture_default_str();
   fly->add_option("--mpc-horizon", args->mpc_horizon_steps, "DF-MPC horizon N (steps)")->capture_default_str();

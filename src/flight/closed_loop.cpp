@@ -221,15 +221,17 @@ FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajecto
     x.position = estimate.position_m;
     x.velocity = estimate.velocity_mps;
     x.yaw = estimate.yaw();
+    // The acceleration the commanded thrust gives along the attitude the vehicle has, with the
+    // drag the thrust was asked to cancel.
+    Eigen::Vector3d thrust_acceleration =
+        commanded_thrust * estimate.rotation().col(2) - kGravity * Eigen::Vector3d::UnitZ();
+    if (options.drag_feedforward) {
+      thrust_acceleration +=
+          DragOf(vehicle, estimate.rotation().col(2), x.velocity, Eigen::Vector3d::Zero()).acceleration;
+    }
     switch (options.acceleration_feedback) {
       case AccelerationFeedback::kThrustDirection:
-        x.acceleration =
-            commanded_thrust * estimate.rotation().col(2) - kGravity * Eigen::Vector3d::UnitZ();
-        if (options.drag_feedforward) {  // the drag the thrust was asked to cancel
-          x.acceleration +=
-              DragOf(vehicle, estimate.rotation().col(2), x.velocity, Eigen::Vector3d::Zero())
-                  .acceleration;
-        }
+        x.acceleration = thrust_acceleration;
         break;
       case AccelerationFeedback::kMeasured:
         x.acceleration = estimate.acceleration_mps2;
@@ -260,7 +262,10 @@ FlightResult FlyTrajectory(std::shared_ptr<const SimModel> model, const Trajecto
       }
     }
     // The disturbance observer (FlightOptions): what the vehicle does against what was planned.
-    disturbance += observer_gain * (estimate.acceleration_mps2 - predicted_acceleration - disturbance);
+    const Eigen::Vector3d& expected = options.disturbance_reference == DisturbanceReference::kCommandedThrust
+                                          ? thrust_acceleration
+                                          : predicted_acceleration;
+    disturbance += observer_gain * (estimate.acceleration_mps2 - expected - disturbance);
     const auto samples = sampler.Sample(t, x.yaw);
     const auto solve_start = std::chrono::steady_clock::now();
     const MpcResult solved = mpc.Solve(x, samples);

@@ -123,6 +123,27 @@ TEST(ClosedLoopTest, DisturbanceObserverCutsTrackingErrorInStillAirAndWind) {
   }
 }
 
+// On a vehicle slower and later than the nominal (rotor lag x2, 15 ms of command latency)
+// the prediction-referenced observer feeds the lag back until the aggressive flight
+// oscillates; the thrust-referenced one sees only what the world adds and tracks it as on the
+// nominal vehicle (measured: 0.90 m against 0.048 m RMSE).
+TEST(ClosedLoopTest, TheThrustReferencedObserverToleratesASlowerLaterVehicle) {
+  const Trajectory reference = AggressiveReference().trajectory;
+  const Scenario scene = GenerateScenario("aggressive");
+  ScenarioFlightOptions prediction, thrust;
+  for (ScenarioFlightOptions* o : {&prediction, &thrust}) {
+    o->vehicle.rotor.time_constant_s *= 2.0;
+    o->vehicle.command_latency_s = 0.015;
+  }
+  thrust.flight.disturbance_reference = DisturbanceReference::kCommandedThrust;
+  const FlightResult a = FlyScenario(scene, reference, 0.0, thrust);
+  const FlightResult b = FlyScenario(scene, reference, 0.0, prediction);
+  ASSERT_EQ(a.status, Status::kSuccess) << a.message;
+  EXPECT_TRUE(a.contact_free());
+  EXPECT_LT(a.tracking.position_rmse_m, 0.1);
+  EXPECT_LT(a.tracking.position_rmse_m, 0.25 * b.tracking.position_rmse_m);
+}
+
 // The planner's forest plans (guide, corridors, search with bounded acceleration steps,
 // refinement) fly closed loop without contact. With the paper's lattice (steps up to 2 a_max,
 // `needle bench flight`) seed 5 of these hits a tree and diverges, and 3 and 4 graze one.

@@ -42,6 +42,20 @@ enum class AccelerationFeedback {
   kMeasured,
 };
 
+// What the acceleration-disturbance observer compares the measured acceleration with.
+enum class DisturbanceReference {
+  // The MPC's predicted acceleration (default): d also absorbs the lag of the vehicle's
+  // attitude and rotors, which halves the nominal tracking error, but with twice the rotor
+  // lag and 15 ms of latency it feeds the lag back until the flight oscillates
+  // (docs/design.md#disturbance-observer).
+  kPrediction,
+  // The acceleration the commanded thrust gives along the attitude the vehicle has, with the
+  // drag it was asked to cancel (AccelerationFeedback::kThrustDirection's): d is what the
+  // world adds (wind, drag not modelled, a mass error), not the vehicle's own lag. Robust to
+  // a slower or later vehicle, at twice the nominal error.
+  kCommandedThrust,
+};
+
 // The DF-MPC's prediction in flight: dt = 0.05 s, N = 30 (a 1.5 s horizon). Departure from
 // the paper's dt = 0.15 s, N = 16 (sec. 5.3): the roll into a passage takes 0.15-0.25 s, which a
 // 0.15 s step cannot represent, so the MPC cut the corner and the body met the slot's edge.
@@ -86,6 +100,7 @@ struct FlightOptions {
   // low-pass filtered, the thrust asked for a - d; 0 = off, the paper's MPC
   // (docs/design.md#disturbance-observer).
   double disturbance_observer_time_constant_s = 0.2;
+  DisturbanceReference disturbance_reference = DisturbanceReference::kPrediction;
   // The flight is aborted (status kNoPath, "diverged") when the position error exceeds this.
   double divergence_error_m = 20.0;
 
