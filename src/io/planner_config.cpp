@@ -262,6 +262,7 @@ std::vector<Field<PassageOptions>> PassageFields() {
       {"margin_m", &P::margin_m},
       {"min_margin_m", &P::min_margin_m},
       {"entry_margin_m", &P::entry_margin_m},
+      {"join_tilt_rate_shares", &P::join_tilt_rate_shares},
       {"speeds_mps", &P::speeds_mps},
       {"thrusts_mps2", &P::thrusts_mps2},
       {"roll_step_rad", &P::roll_step_rad},

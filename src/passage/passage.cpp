@@ -190,11 +190,11 @@ std::optional<PolynomialSegment> QuinticJoin(const State& from, const State& to,
                                              double max_duration_s, std::size_t first, std::size_t last,
                                              const Corridor& corridor, const BodyShape& body,
                                              const VehicleLimits& limits, double keep,
-                                             const HierarchicalCheckOptions& check) {
+                                             const HierarchicalCheckOptions& check, double tilt_rate_share) {
   constexpr double kGrowth = 1.12;
   for (double T = min_duration_s; T <= max_duration_s * (1.0 + 1e-12); T *= kGrowth) {
     if (auto join = CertifyJoin(MinimumJerkQuintic(from, to, T), from.yaw, first, last, corridor, body, limits, keep,
-                                check)) {
+                                check, tilt_rate_share)) {
       return join;
     }
   }
@@ -227,7 +227,7 @@ std::optional<PolynomialSegment> CertifyJoin(const PolynomialSegment& join, doub
 namespace {
 
 // A connection between two states, C2 with both: first the shortest quintic within the
-// limits (shrunk by `keep`) and the body-rate limit, inside the corridor from polytope `first`
+// limits (shrunk by `keep`) and tilt_rate_share of the body-rate limit, inside the corridor from polytope `first`
 // to `last` by the search's own hierarchical check (`check`: the centre with d_safe, or the
 // body's vertices where the centre lacks it, as near a start or goal close to a wall); else
 // that quintic at the first duration within the derivative limits, re-planned whole-body
@@ -237,7 +237,7 @@ std::optional<Trajectory> Connection(const State& from, const State& to, std::si
                                      double yaw, const Corridor& corridor, const BodyShape& body,
                                      const VehicleLimits& limits, double d_safe_m, double keep,
                                      const HierarchicalCheckOptions& check, const PassageOptions& options,
-                                     bool optimise, Clock::time_point deadline) {
+                                     double tilt_rate_share, bool optimise, Clock::time_point deadline) {
   constexpr double kGrowth = 1.12;
   constexpr double kMaxConnection_s = 8.0;
   constexpr double kCertificateTolerance = 1e-9;
@@ -254,7 +254,8 @@ std::optional<Trajectory> Connection(const State& from, const State& to, std::si
   auto turns_in_time = [&](const PolynomialSegment& segment) {
     return MaxYawRate(segment) <= keep * limits.max_yaw_rate_radps;
   };
-  if (auto join = QuinticJoin(from, to, shortest, kMaxConnection_s, first, last, corridor, body, limits, keep, check)) {
+  if (auto join = QuinticJoin(from, to, shortest, kMaxConnection_s, first, last, corridor, body, limits, keep, check,
+                              tilt_rate_share)) {
     if (join->type() == SegmentType::kAttitudeAware) {
       join->set_yaw(turning(join->duration()));
       if (!turns_in_time(*join)) return std::nullopt;
@@ -434,6 +435,10 @@ std::string PassageOptions::Validate() const {
   if (!positive(time_budget_ms)) return "time_budget_ms must be finite and > 0";
   if (max_quintic_candidates < 0) return "max_quintic_candidates must be >= 0";
   if (max_optimised_candidates < 0) return "max_optimised_candidates must be >= 0";
+  if (join_tilt_rate_shares.empty()) return "join_tilt_rate_shares must not be empty";
+  for (double share : join_tilt_rate_shares) {
+    if (!(share > 0.0 && share <= 1.0)) return "join_tilt_rate_shares must all be in (0, 1]";
+  }
   if (auto m = connection.Validate(); !m.empty()) return "connection." + m;
   return {};
 }
@@ -521,10 +526,12 @@ PassageResult PlanPassages(const Trajectory& searched, const Corridor& corridor,
           frames[f], anchor, rest_point_after(f), corridor, body, limits, entry_clearance, options, &result.stats.candidates_tried);
       const bool last = f + 1 == frames.size();
       bool found = false;
-      // Every candidate with quintic joins first (cheap, exact), then the best few with
-      // re-planned joins (PassageOptions::max_optimised_candidates).
-      for (int pass = 0; pass < 2 && !found; ++pass) {
-        const bool optimise = pass == 1;
+      // Every candidate with quintic joins first (cheap, exact), at each tilt-rate share in
+      // turn, then the best few with re-planned joins (PassageOptions::max_optimised_candidates).
+      const std::size_t passes = options.join_tilt_rate_shares.size() + 1;
+      for (std::size_t pass = 0; pass < passes && !found; ++pass) {
+        const bool optimise = pass + 1 == passes;
+        const double share = optimise ? options.join_tilt_rate_shares.front() : options.join_tilt_rate_shares[pass];
         std::size_t tried = 0;
         for (const Candidate& candidate : candidates) {
           if (Clock::now() > deadline) break;
@@ -534,13 +541,13 @@ PassageResult PlanPassages(const Trajectory& searched, const Corridor& corridor,
           State in = CrossingStart(candidate.crossing);
           in.yaw = anchor.yaw;
           const auto into = Connection(anchor, in, anchor_polytope, candidate.entry, frames[f].yaw, corridor, body,
-                                       limits, d_safe_m, keep, check, options, optimise, deadline);
+                                       limits, d_safe_m, keep, check, options, share, optimise, deadline);
           if (!into) continue;
           std::optional<Trajectory> out_of;
           if (last) {
             out_of = Connection(CrossingEnd(candidate.crossing), goal, candidate.exit, corridor.polytopes.size() - 1,
-                                frames[f].yaw, corridor, body, limits, d_safe_m, keep, check, options, optimise,
-                                deadline);
+                                frames[f].yaw, corridor, body, limits, d_safe_m, keep, check, options, share,
+                                optimise, deadline);
             if (!out_of) continue;
           }
           for (const auto& piece : into->segments()) AppendInPieces(piece, &direct);

@@ -243,7 +243,7 @@ TEST(Cli, PlannerConfigSetsAnyStageOptionAndRejectsBadKeys) {
 
 TEST(Cli, PlannerConfigSetsRefineOptions) {
   // Default refinement holds the limits: the JSON reports its runs and no piece beyond them.
-  RunResult r = RunNeedle("plan gap --gap-width 0.65 --json");
+  RunResult r = RunNeedle("plan forest --seed 1 --json");
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   auto j = nlohmann::json::parse(r.out);
   ASSERT_TRUE(j.contains("refine")) << r.out;

@@ -25,6 +25,11 @@ TEST(PassageOptions, BadValuesNameTheirField) {
   o = PassageOptions();
   o.speeds_mps = {3.0, nan};
   EXPECT_NE(o.Validate().find("speeds_mps"), std::string::npos);
+  o = PassageOptions();
+  o.join_tilt_rate_shares = {};
+  EXPECT_NE(o.Validate().find("join_tilt_rate_shares"), std::string::npos);
+  o.join_tilt_rate_shares = {0.6, 1.2};
+  EXPECT_NE(o.Validate().find("join_tilt_rate_shares"), std::string::npos);
 }
 
 State RandomState(std::mt19937_64& rng) {

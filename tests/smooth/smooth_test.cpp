@@ -44,11 +44,15 @@ double CrossingJerkStep(const Trajectory& t) {
   return worst;
 }
 
-TEST(JerkEasing, TheNarrowGapsCrossingIsMetWithoutAJerkStep) {
+TEST(JerkEasing, TheNarrowGapsCrossingIsMetWithoutAJerkStepWithGentleJoins) {
   ScenarioParameters p;
   p.gap_width_m = 0.50;
   PlannerOptions options = testing_support::WithLoadIndependentGuideAndCorridor(
       PlannerOptions::ForMethod(PlannerMethod::kNeedle));
+  // Joins at the gentle tilt-rate share only (then re-planned whole-body), which the septic
+  // can ease within its own share; the default's steeper quintic join (share 0.85) leaves it
+  // none to spare.
+  options.passage.join_tilt_rate_shares = {kTiltRateShare};
   const Planned eased = PlanScenario("gap", p, options);
   ASSERT_EQ(eased.plan.status, Status::kSuccess) << eased.plan.message;
   ASSERT_TRUE(eased.plan.smooth.has_value());

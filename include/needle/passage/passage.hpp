@@ -76,6 +76,11 @@ struct PassageOptions {
   // of the search's LQMT shot between them (optimize/window.hpp).
   WholeBodyWindowOptions connection;
   int max_quintic_candidates = 24;   // crossings (best first) tried with quintic joins
+  // Shares of the body-rate limit a quintic join's tilt rate may reach, tried in this order
+  // (each over the candidates) before joins are re-planned whole-body: the gentle share first
+  // (the 40 deg window flies without contact only with its gentler turn), the steeper where no
+  // gentle quintic exists (the 0.50 m gap: 3 ms instead of ~190 ms of re-planned windows).
+  std::vector<double> join_tilt_rate_shares = {kTiltRateShare, 0.85};
   int max_optimised_candidates = 3;  // then those that get re-planned joins
   // A guard for the whole stage, ms: the work is bounded by the counts above (so the result
   // does not depend on the machine's speed), this only stops a pathological case.
@@ -122,7 +127,8 @@ std::optional<PolynomialSegment> QuinticJoin(const State& from, const State& to,
                                              double max_duration_s, std::size_t first, std::size_t last,
                                              const Corridor& corridor, const BodyShape& body,
                                              const VehicleLimits& limits, double keep,
-                                             const HierarchicalCheckOptions& check);
+                                             const HierarchicalCheckOptions& check,
+                                             double tilt_rate_share = kTiltRateShare);
 
 // `join` within the limits shrunk by `keep` (thrust and tilt included), its tilt rate within
 // tilt_rate_share of the body-rate limit, and inside the corridor from polytope `first` to
