@@ -149,8 +149,8 @@ TEST(ClosedLoopTest, TheThrustReferencedObserverToleratesASlowerLaterVehicle) {
 // `needle bench flight`) seed 5 of these hits a tree and diverges, and 3 and 4 graze one.
 TEST(ClosedLoopTest, PlannedForestFliesWithoutContact) {
   PlannerOptions options = PlannerOptions::ForMethod(PlannerMethod::kNeedle);
-  // Independent of the machine's speed: the bounded search gets a quarter of this, and with
-  // 5 s it ran out on seed 3 of a sanitizer build, whose paper's-lattice plan grazes a tree.
+  // Independent of the machine's speed: a sanitizer build is ~3x slower, and the bounded
+  // search hands over to the paper's lattice by its expansion count, not by this budget.
   options.search.time_budget_ms = 60000.0;
   options = testing_support::WithLoadIndependentGuideAndCorridor(options);
   for (unsigned seed = 1; seed <= 5; ++seed) {
@@ -163,6 +163,35 @@ TEST(ClosedLoopTest, PlannedForestFliesWithoutContact) {
     ASSERT_EQ(f.status, Status::kSuccess) << "seed " << seed << ": " << f.message;
     EXPECT_EQ(f.contact_count, 0u) << "seed " << seed << ", first contact at " << f.first_contact_time_s.value_or(-1.0);
     EXPECT_LT(f.tracking.position_max_m, 0.5) << "seed " << seed;
+  }
+}
+
+// The narrow passages planned and flown from rest: the 0.50 m and 0.65 m gaps (the body spans
+// 0.70 m; through the 0.50 m gap it rolls about 76 deg at 2.5 m/s^2 of thrust) and the 40 and
+// 45 deg windows are verified flyable (C2, the yaw within its rate) and flown without contact.
+TEST(ClosedLoopTest, PlannedNarrowPassagesFlyWithoutContact) {
+  const PlannerOptions options =
+      testing_support::WithLoadIndependentGuideAndCorridor(PlannerOptions::ForMethod(PlannerMethod::kNeedle));
+  struct Passage {
+    const char* scenario;
+    double gap_width_m;
+    double window_angle_deg;
+  };
+  for (const Passage& passage : {Passage{"gap", 0.50, 0.0}, Passage{"gap", 0.65, 0.0}, Passage{"window", 0.0, 40.0},
+                                 Passage{"window", 0.0, 45.0}}) {
+    ScenarioParameters p;
+    if (passage.gap_width_m > 0.0) p.gap_width_m = passage.gap_width_m;
+    if (passage.window_angle_deg > 0.0) p.window_angle_deg = passage.window_angle_deg;
+    const std::string what = std::string(passage.scenario) + " " +
+                             std::to_string(passage.gap_width_m > 0.0 ? passage.gap_width_m : passage.window_angle_deg);
+    const testing_support::Planned planned = testing_support::PlanScenario(passage.scenario, p, options);
+    ASSERT_EQ(planned.plan.status, Status::kSuccess) << what << ": " << planned.plan.message;
+    EXPECT_TRUE(planned.verify.ok()) << what << ": " << planned.verify.message;
+    EXPECT_TRUE(planned.verify.flyable()) << what << ": " << planned.verify.message;
+    const FlightResult f = FlyScenario(planned.scenario, planned.plan.trajectory, planned.plan.start_yaw_rad);
+    ASSERT_EQ(f.status, Status::kSuccess) << what << ": " << f.message;
+    EXPECT_EQ(f.contact_count, 0u) << what << ", first contact at " << f.first_contact_time_s.value_or(-1.0);
+    EXPECT_LT(f.tracking.position_max_m, 0.15) << what;
   }
 }
 
