@@ -221,7 +221,7 @@ MpcResult DfMpc::Solve(const State& current, std::span<const ReferenceSample> re
     gradient_.noalias() = gradient_map_[ax] * error_;
     // (u - u_ref)^T Q_u (u - u_ref) = u^T Q_u u - 2 u_ref^T Q_u u + const.
     double reference_jerk_cost = 0.0;
-    if (options_.track_reference_jerk && !std::getenv("XNOJ")) {
+    if (options_.track_reference_jerk) {
       for (int k = 0; k < n; ++k) {
         // The trapezoid mean of the reference's own jerk over step k; none over a step the
         // reference's acceleration makes beyond what its jerk explains (a searched chain kept

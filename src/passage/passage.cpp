@@ -227,7 +227,8 @@ std::optional<PolynomialSegment> CertifyJoin(const PolynomialSegment& join, doub
 namespace {
 
 // A connection between two states, C2 with both: first the shortest quintic within the
-// limits (shrunk by `keep`) and tilt_rate_share of the body-rate limit, inside the corridor from polytope `first`
+// limits (shrunk by `keep`) and tilt_rate_share of the body-rate limit, inside the corridor
+// from polytope `first`
 // to `last` by the search's own hierarchical check (`check`: the centre with d_safe, or the
 // body's vertices where the centre lacks it, as near a start or goal close to a wall); else
 // that quintic at the first duration within the derivative limits, re-planned whole-body

@@ -62,11 +62,11 @@ struct MpcOptions {
   Eigen::Vector3d weight_jerk = Eigen::Vector3d::Constant(0.005);  // must be > 0
   // true: Q_u weighs the jerk's deviation from the reference's, u_k - (j~_k + j~_{k+1}) / 2
   // (the trapezoid mean of the reference's own jerk over the step; over an acceleration step
-  // of the reference, nothing); false: the jerk itself, Eq. 30 as printed. Weighing u alone makes the prediction lag wherever the
-  // reference's acceleration (its attitude) turns fast: a turn into a passage crossing at
-  // 40 m/s^3 costs Q_u j^2 = 8 per step against Q_a = 1 per m/s^2 of acceleration error, so
-  // the MPC cuts it by about 1.5 m/s^2, 35 deg of attitude at low thrust
-  // (docs/design.md#mpc-reference-jerk).
+  // of the reference, nothing); false: the jerk itself, Eq. 30 as printed. Weighing u alone
+  // makes the prediction lag wherever the reference's acceleration (its attitude) turns fast:
+  // a turn into a passage crossing at 40 m/s^3 costs Q_u j^2 = 8 per step against Q_a = 1 per
+  // m/s^2 of acceleration error, so the MPC cuts it by about 1.5 m/s^2, 35 deg of attitude at
+  // low thrust (docs/design.md#mpc-reference-jerk).
   bool track_reference_jerk = true;
   // Over a prediction step whose reference acceleration changes by more than this beyond what
   // the trapezoid jerk explains (m/s^2), the reference has an acceleration step and the jerk
